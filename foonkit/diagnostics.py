@@ -1,0 +1,116 @@
+"""Diagnostics: what the validators and readers report about a document.
+
+A diagnostic has a stable code (``FKnnn``, documented in ``CODES``), a severity, a location
+(a JSON pointer into a plan, and a line number for text files) and a message. The plain
+rendering reads like a linter: ``plan.json:/units/3/inputs/0: FK104 error: ...``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from enum import Enum
+
+
+class Severity(str, Enum):
+    """How bad a diagnostic is."""
+
+    ERROR = "error"  #: the document is invalid
+    WARNING = "warning"  #: suspicious but allowed; the document stays valid
+    INFO = "info"  #: for the record (e.g. a value that was normalised)
+
+
+#: Every diagnostic code with its default severity and meaning. README's table is made from it.
+CODES: dict[str, tuple[Severity, str]] = {
+    # structure: reading and schema
+    "FK001": (Severity.ERROR, "file cannot be read (missing, a directory, or no permission)"),
+    "FK002": (Severity.ERROR, "file is not valid UTF-8"),
+    "FK003": (Severity.ERROR, "file is not valid JSON"),
+    "FK004": (Severity.ERROR, "document does not match the JSON Schema"),
+    "FK005": (Severity.ERROR, "document does not match the data model (pydantic)"),
+    "FK006": (Severity.ERROR, "unknown file kind (expected a plan, domain, scene or FOON text)"),
+    # FOON text reading
+    "FK010": (Severity.ERROR, "FOON text: malformed line"),
+    "FK011": (Severity.WARNING, "FOON text: unusual but readable value (kept as written)"),
+    "FK012": (Severity.ERROR, "FOON text: unit without a motion line (skipped)"),
+    "FK013": (Severity.ERROR, "FOON text: unit without output objects"),
+    "FK014": (Severity.ERROR, "FOON text: unit without input objects"),
+    "FK015": (Severity.WARNING, "FOON text: state line before any object line (ignored)"),
+    "FK016": (Severity.WARNING, "FOON text: one id names two different labels"),
+    # graph structure
+    "FK101": (Severity.ERROR, "duplicate id"),
+    "FK102": (Severity.ERROR, "dangling reference: the id names no node"),
+    "FK103": (Severity.ERROR, "reference of the wrong kind (edges must run object -> action -> object)"),
+    "FK104": (Severity.ERROR, "unit without outputs"),
+    "FK105": (Severity.ERROR, "unit without inputs"),
+    "FK106": (Severity.ERROR, "action node used by no unit or by more than one"),
+    "FK107": (Severity.WARNING, "object node used by no unit"),
+    "FK108": (Severity.ERROR, "cycle in a plan"),
+    "FK109": (Severity.WARNING, "cycle in a network (allowed: e.g. a mixer turned on and off)"),
+    "FK110": (Severity.ERROR, "role binds an object that is not an input or output of the unit"),
+    "FK111": (Severity.WARNING, "the same object appears twice on one side of a unit"),
+    # values
+    "FK201": (Severity.ERROR, "pose is not finite"),
+    "FK202": (Severity.WARNING, "quaternion not unit length within tolerance: normalised"),
+    "FK203": (Severity.ERROR, "quaternion far from unit length (or zero)"),
+    "FK204": (Severity.ERROR, "frame span out of order (start > end) or negative"),
+    "FK205": (Severity.ERROR, "confidence or success rate outside [0, 1] or not finite"),
+    # semantics
+    "FK301": (Severity.ERROR, "object state not available: neither initial nor produced earlier"),
+    # domain checks (the [build] issue)
+    "FK401": (Severity.ERROR, "action not declared in the domain"),
+    "FK402": (Severity.ERROR, "object class not declared in the domain"),
+    "FK403": (Severity.ERROR, "role missing or bound to an object of the wrong class"),
+    "FK404": (Severity.ERROR, "precondition not met"),
+    "FK405": (Severity.ERROR, "instance count exceeded"),
+    "FK406": (Severity.WARNING, "state not declared for the object class"),
+}
+
+
+@dataclass(frozen=True)
+class Diagnostic:
+    """One finding about one place in one document."""
+
+    code: str
+    severity: Severity
+    message: str
+    pointer: str = ""  # JSON pointer ("/units/3/inputs/0"); "" = the whole document
+    line: int | None = None  # 1-based line for text inputs
+    path: str = ""  # the file it is about
+
+    def __post_init__(self) -> None:
+        if self.code not in CODES:
+            raise ValueError(f"undocumented diagnostic code {self.code!r}")
+
+    @property
+    def is_error(self) -> bool:
+        return self.severity is Severity.ERROR
+
+    def location(self) -> str:
+        """``file:line`` for text, ``file:/pointer`` for JSON, ``file`` for the whole file."""
+        where = self.path or "<input>"
+        if self.line is not None:
+            where += f":{self.line}"
+        if self.pointer:
+            where += f":{self.pointer}"
+        return where
+
+    def render(self) -> str:
+        return f"{self.location()}: {self.code} {self.severity.value}: {self.message}"
+
+    def to_json(self) -> dict:
+        data = asdict(self)
+        data["severity"] = self.severity.value
+        del data["path"]
+        return data
+
+
+def diag(code: str, message: str, **where) -> Diagnostic:
+    """A diagnostic with the code's default severity."""
+    return Diagnostic(code=code, severity=CODES[code][0], message=message, **where)
+
+
+def with_path(diagnostics, path: str) -> list[Diagnostic]:
+    """The same diagnostics, all naming ``path``."""
+    from dataclasses import replace
+
+    return [replace(d, path=path) for d in diagnostics]
