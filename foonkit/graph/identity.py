@@ -1,0 +1,77 @@
+"""FOON identity levels: when two object nodes or two units are "the same".
+
+Level 1: object label (and instance). Level 2: + states (label and related object).
+Level 3: + contents / ingredients. A unit's key is the multiset of its input keys, the action
+label and the multiset of its output keys (motion flags and times are not identity).
+Keys are plain tuples, so dedupe and merge are hash lookups, linear in the input size.
+"""
+
+from __future__ import annotations
+
+from ..schema import FunctionalUnit, ObjectNode, Plan, State
+
+LEVELS = (1, 2, 3)
+
+
+def check_level(level: int) -> int:
+    from ..errors import UnknownName
+
+    if level not in LEVELS:
+        raise UnknownName("identity level", str(level), [str(v) for v in LEVELS])
+    return level
+
+
+def state_key(state: State, level: int) -> tuple:
+    if level >= 3:
+        return (state.label, state.related or "", tuple(sorted(state.contents or ())))
+    return (state.label, state.related or "")
+
+
+def object_key(node: ObjectNode, level: int = 3) -> tuple:
+    """Hashable identity of an object node at ``level``."""
+    base = (node.label, node.instance or 0)
+    if level == 1:
+        return base
+    return (*base, tuple(sorted(state_key(s, level) for s in node.states)))
+
+
+def unit_key(unit: FunctionalUnit, action_label: str, object_keys: dict[str, tuple]) -> tuple:
+    """Hashable identity of a unit given the keys of its objects (by node id)."""
+    inputs = tuple(sorted(object_keys[ref.object] for ref in unit.inputs))
+    outputs = tuple(sorted(object_keys[ref.object] for ref in unit.outputs))
+    return (inputs, action_label, outputs)
+
+
+def plan_unit_keys(plan: Plan, level: int = 3) -> list[tuple]:
+    """The key of every unit of ``plan`` at ``level``, in unit order.
+
+    Units that reference unknown ids are keyed with the raw id, so a malformed plan still
+    gets keys (validation reports the dangling ids).
+    """
+    keys = {node.id: object_key(node, level) for node in plan.objects}
+    labels = {action.id: action.label for action in plan.actions}
+
+    def key_of(object_id: str) -> tuple:
+        return keys.get(object_id, ("?", object_id))
+
+    return [
+        (
+            tuple(sorted(key_of(r.object) for r in unit.inputs)),
+            labels.get(unit.action, "?" + unit.action),
+            tuple(sorted(key_of(r.object) for r in unit.outputs)),
+        )
+        for unit in plan.units
+    ]
+
+
+def object_name(node: ObjectNode) -> str:
+    """``leg#2 [in hand]``-style readable name of an object node."""
+    parts = []
+    for s in node.states:
+        text = s.label
+        if s.related:
+            text += f" [{s.related}]"
+        if s.contents:
+            text += " {" + ", ".join(s.contents) + "}"
+        parts.append(text)
+    return node.name + (" (" + "; ".join(parts) + ")" if parts else "")
