@@ -64,8 +64,8 @@ def plan_unit_keys(plan: Plan, level: int = 3) -> list[tuple]:
     ]
 
 
-def object_name(node: ObjectNode) -> str:
-    """``leg#2 [in hand]``-style readable name of an object node."""
+def states_text(node: ObjectNode) -> str:
+    """``in [bowl]; contains {salt, pepper}``-style text of a node's states."""
     parts = []
     for s in node.states:
         text = s.label
@@ -74,4 +74,10 @@ def object_name(node: ObjectNode) -> str:
         if s.contents:
             text += " {" + ", ".join(s.contents) + "}"
         parts.append(text)
-    return node.name + (" (" + "; ".join(parts) + ")" if parts else "")
+    return "; ".join(parts)
+
+
+def object_name(node: ObjectNode) -> str:
+    """``leg#2 (in hand)``-style readable name of an object node."""
+    states = states_text(node)
+    return node.name + (f" ({states})" if states else "")

@@ -1,8 +1,8 @@
 """Plan JSON files: structural checking (JSON Schema and pydantic) and canonical writing.
 
-Canonical form: keys sorted, nodes and units sorted by id (natural order: ``o2`` before
-``o10``), default values left out, two-space indent, ``\\n`` line ends. The same plan always
-gives the same bytes.
+Canonical form: keys sorted, object and action nodes sorted by id (natural order: ``o2``
+before ``o10``), units kept in the plan's order (it is the execution order), default values
+left out, two-space indent, ``\\n`` line ends. The same plan always gives the same bytes.
 """
 
 from __future__ import annotations
@@ -42,12 +42,32 @@ def _validator(name: str) -> jsonschema.protocols.Validator:
 
 
 def schema_diagnostics(data: object, name: str = "plan", path: str = "") -> list[Diagnostic]:
-    """JSON Schema errors (independent of pydantic), one FK004 diagnostic each."""
+    """JSON Schema errors (independent of pydantic), one FK004 diagnostic each.
+
+    For ``anyOf`` failures (optional fields) the most specific sub-error is reported, so the
+    message names the field that is wrong rather than "not valid under any of the schemas".
+    """
+    out = []
     errors = sorted(_validator(name).iter_errors(data), key=lambda e: list(map(str, e.path)))
-    return [
-        diag("FK004", f"{name} schema: {_short(e.message)}", pointer=pointer(e.path), path=path)
-        for e in errors
-    ]
+    for error in errors:
+        error = _most_specific(error)
+        found = repr(error.instance)
+        message = error.message if len(found) > 60 or found in error.message else (
+            f"{error.message} (found {found})")
+        out.append(diag("FK004", f"{name} schema: {_short(message)}",
+                        pointer=pointer(error.absolute_path), path=path))
+    return out
+
+
+def _most_specific(error):
+    """The deepest sub-error of an ``anyOf`` failure, skipping the "or null" branch."""
+    while error.context:
+        candidates = [e for e in error.context
+                      if not (e.validator == "type" and e.validator_value == "null")]
+        if not candidates:
+            break
+        error = max(candidates, key=lambda e: len(e.absolute_path))
+    return error
 
 
 def _short(message: str, limit: int = 200) -> str:
@@ -96,12 +116,11 @@ def load_plan_json(path: str | Path) -> Plan:
 
 
 def canonical_plan(plan: Plan) -> Plan:
-    """The same plan with objects, actions and units sorted by natural id."""
+    """The same plan with objects and actions sorted by natural id (units keep their order)."""
     return plan.model_copy(
         update={
             "objects": sorted(plan.objects, key=lambda n: natural_key(n.id)),
             "actions": sorted(plan.actions, key=lambda n: natural_key(n.id)),
-            "units": sorted(plan.units, key=lambda u: natural_key(u.id)),
         }
     )
 

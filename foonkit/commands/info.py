@@ -1,0 +1,54 @@
+"""``foonkit info``: counts of units, objects and actions, and distinct counts per level."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from ..graph.identity import LEVELS, object_key, plan_unit_keys
+from ._common import OutputFormat, print_json
+from .plans import load_input_plans
+
+
+def plan_counts(plans) -> dict:
+    """Raw counts, and the distinct units and objects at each identity level."""
+    counts = {
+        "files": len(plans),
+        "units": sum(len(p.units) for p in plans),
+        "objects": sum(len(p.objects) for p in plans),
+        "actions": sum(len(p.actions) for p in plans),
+        "levels": {},
+    }
+    for level in LEVELS:
+        units = set()
+        objects = set()
+        for plan in plans:
+            units.update(plan_unit_keys(plan, level))
+            objects.update(object_key(n, level) for n in plan.objects)
+        counts["levels"][str(level)] = {"units": len(units), "objects": len(objects)}
+    return counts
+
+
+def info(
+    paths: list[Path] = typer.Argument(..., help="Plans, FOON files or folders."),
+    output: OutputFormat = typer.Option(OutputFormat.text, "--format", help="text or json."),
+) -> None:
+    """Count units, objects and actions, and the distinct ones at FOON levels 1, 2 and 3."""
+    plans = load_input_plans(paths)
+    counts = plan_counts(plans)
+    if output is OutputFormat.json:
+        print_json(counts)
+        return
+    typer.echo(f"files    {counts['files']}")
+    typer.echo(f"units    {counts['units']}")
+    typer.echo(f"objects  {counts['objects']}")
+    typer.echo(f"actions  {counts['actions']}")
+    typer.echo("distinct after dedupe:")
+    for level, c in counts["levels"].items():
+        typer.echo(f"  level {level}: {c['units']} units, {c['objects']} objects")
+
+
+def register(app: typer.Typer) -> set[str]:
+    app.command("info")(info)
+    return {"info"}

@@ -1,0 +1,163 @@
+"""Plan diff: which units one plan adds, removes or changes relative to another.
+
+Units are matched by their identity key at a FOON level (``graph.identity``); when a key occurs
+several times, occurrences pair up in plan order. A matched pair is *changed* when anything
+beyond the key differs: the full level-3 objects, motion flags, the action's span, times,
+confidence, success rate, roles or params, or the objects' poses.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from .graph.identity import check_level, object_key, object_name
+from .schema import FunctionalUnit, Plan
+
+FORMAT_VERSION = 1
+ACTION_FIELDS = ("span", "start_time", "end_time", "confidence", "success_rate", "entity",
+                 "composite", "params")
+
+
+@dataclass
+class UnitChange:
+    a: str
+    b: str
+    text: str
+    changes: list[tuple[str, object, object]]
+
+
+@dataclass
+class PlanDiff:
+    level: int
+    added: list[tuple[str, str]] = field(default_factory=list)  # (unit id in B, text)
+    removed: list[tuple[str, str]] = field(default_factory=list)  # (unit id in A, text)
+    changed: list[UnitChange] = field(default_factory=list)
+
+    @property
+    def same(self) -> bool:
+        return not (self.added or self.removed or self.changed)
+
+    def summary(self) -> str:
+        if self.same:
+            return "No changes."
+        return f"{len(self.added)} added, {len(self.removed)} removed, {len(self.changed)} changed."
+
+    def render(self) -> str:
+        lines = [f"+ {uid}: {text}" for uid, text in self.added]
+        lines += [f"- {uid}: {text}" for uid, text in self.removed]
+        for change in self.changed:
+            ids = change.a if change.a == change.b else f"{change.a} -> {change.b}"
+            lines.append(f"~ {ids}: {change.text}")
+            lines += [f"    {name}: {_show(old)} -> {_show(new)}" for name, old, new in change.changes]
+        return "\n".join([*lines, self.summary()]) + "\n"
+
+    def to_json(self) -> dict:
+        return {
+            "format_version": FORMAT_VERSION,
+            "level": self.level,
+            "added": [{"unit": u, "text": t} for u, t in self.added],
+            "removed": [{"unit": u, "text": t} for u, t in self.removed],
+            "changed": [
+                {"a": c.a, "b": c.b, "text": c.text,
+                 "changes": [{"field": n, "old": _jsonable(o), "new": _jsonable(v)}
+                             for n, o, v in c.changes]}
+                for c in self.changed
+            ],
+            "summary": self.summary(),
+        }
+
+
+def _jsonable(value):
+    if hasattr(value, "model_dump"):
+        return value.model_dump(mode="json")
+    return value
+
+
+def _show(value) -> str:
+    if value is None:
+        return "(none)"
+    if hasattr(value, "model_dump"):
+        value = value.model_dump(mode="json")
+    return str(value)
+
+
+class _Side:
+    """Lookups for one plan."""
+
+    def __init__(self, plan: Plan, level: int) -> None:
+        self.objects = {n.id: n for n in plan.objects}
+        self.actions = {a.id: a for a in plan.actions}
+        self.keys = {n.id: object_key(n, level) for n in plan.objects}
+        self.full = {n.id: object_key(n, 3) for n in plan.objects}
+
+    def ref_key(self, oid: str, table) -> tuple:
+        return table.get(oid, ("?", oid))
+
+    def unit_key(self, unit: FunctionalUnit) -> tuple:
+        action = self.actions.get(unit.action)
+        return (
+            tuple(sorted(self.ref_key(r.object, self.keys) for r in unit.inputs)),
+            action.label if action else "?",
+            tuple(sorted(self.ref_key(r.object, self.keys) for r in unit.outputs)),
+        )
+
+    def text(self, unit: FunctionalUnit) -> str:
+        def names(refs):
+            return ", ".join(
+                object_name(self.objects[r.object]) if r.object in self.objects else r.object
+                for r in refs
+            )
+
+        action = self.actions.get(unit.action)
+        return f"{action.label if action else unit.action}: {names(unit.inputs)} -> {names(unit.outputs)}"
+
+    def detail(self, unit: FunctionalUnit) -> dict[str, object]:
+        """Everything compared beyond the key."""
+        action = self.actions.get(unit.action)
+        out: dict[str, object] = {}
+        for side in ("inputs", "outputs"):
+            refs = getattr(unit, side)
+            out[side] = sorted(
+                (object_name(self.objects[r.object]) if r.object in self.objects else r.object)
+                + (" (moving)" if r.moving else "")
+                for r in refs
+            )
+            for r in refs:
+                node = self.objects.get(r.object)
+                if node is not None and node.pose is not None:
+                    out[f"pose of {node.name}"] = node.pose
+        if action is not None:
+            for name in ACTION_FIELDS:
+                out[name] = getattr(action, name)
+            out["roles"] = {
+                role: self.objects[oid].name if oid in self.objects else oid
+                for role, oid in action.roles.items()
+            }
+        return out
+
+
+def diff_plans(a: Plan, b: Plan, level: int = 3) -> PlanDiff:
+    """What changes from plan ``a`` to plan ``b`` at identity ``level``."""
+    check_level(level)
+    side_a, side_b = _Side(a, level), _Side(b, level)
+    pending: dict[tuple, list[FunctionalUnit]] = {}
+    for unit in b.units:
+        pending.setdefault(side_b.unit_key(unit), []).append(unit)
+    result = PlanDiff(level=level)
+    for unit in a.units:
+        matches = pending.get(side_a.unit_key(unit))
+        if not matches:
+            result.removed.append((unit.id, side_a.text(unit)))
+            continue
+        other = matches.pop(0)
+        old, new = side_a.detail(unit), side_b.detail(other)
+        changes = [(k, old.get(k), new.get(k)) for k in sorted(old.keys() | new.keys())
+                   if old.get(k) != new.get(k)]
+        if changes:
+            result.changed.append(UnitChange(unit.id, other.id, side_a.text(unit), changes))
+    for units in pending.values():
+        for unit in units:
+            result.added.append((unit.id, side_b.text(unit)))
+    order_b = {u.id: i for i, u in enumerate(b.units)}
+    result.added.sort(key=lambda item: order_b[item[0]])
+    return result

@@ -1,0 +1,102 @@
+"""Dedupe and merge plans at a FOON identity level, in linear time.
+
+Every object node and unit is reduced to its identity key (``identity.py``); one dict lookup
+per node and per unit finds its twin, so merging n units costs O(n) hashing (plus one sort for
+canonical ids), not the pairwise scans of the reference FOON tools. The first occurrence of a
+node or unit keeps its attributes (pose, times, confidence); later duplicates only add
+provenance. Merged ids are given in the sorted order of the keys, so the result does not depend
+on the order of the inputs at level 3.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from ..schema import ActionNode, FunctionalUnit, Metadata, ObjectNode, Plan, UnitObject
+from .identity import check_level, object_key
+
+
+def merge_plans(plans: Sequence[Plan], level: int = 3, name: str | None = None) -> Plan:
+    """One plan holding every distinct unit (at ``level``) of ``plans``.
+
+    The result is a ``network`` when more than one plan goes in or any input is a network.
+    """
+    check_level(level)
+    objects: dict[tuple, ObjectNode] = {}
+    units: dict[tuple, tuple[ActionNode, dict[str, tuple], list, list]] = {}
+    provenance: list[str] = []
+    for plan in plans:
+        provenance.extend(plan.metadata.provenance or [plan.metadata.source or plan.metadata.name or ""])
+        key_of = {}
+        for node in plan.objects:
+            key = object_key(node, level)
+            key_of[node.id] = key
+            if key not in objects:
+                objects[key] = node
+        action_of = {a.id: a for a in plan.actions}
+        for unit in plan.units:
+            action = action_of.get(unit.action)
+            if action is None:
+                continue  # dangling action id: validation reports it; nothing to merge
+            ins = _side(unit.inputs, key_of)
+            outs = _side(unit.outputs, key_of)
+            if ins is None or outs is None:
+                continue
+            key = (tuple(sorted(k for k, _ in ins)), action.label, tuple(sorted(k for k, _ in outs)))
+            if key not in units:
+                role_keys = {r: key_of[o] for r, o in action.roles.items() if o in key_of}
+                units[key] = (action, role_keys, ins, outs)
+    object_keys = sorted(objects)
+    new_object_id = {key: f"o{i}" for i, key in enumerate(object_keys, 1)}
+    merged_objects = [
+        objects[key].model_copy(update={"id": new_object_id[key]}) for key in object_keys
+    ]
+    merged_actions, merged_units = [], []
+    for i, key in enumerate(sorted(units), 1):
+        action, role_keys, ins, outs = units[key]
+        roles = {role: new_object_id[k] for role, k in role_keys.items()}
+        merged_actions.append(action.model_copy(update={"id": f"a{i}", "roles": roles}))
+        merged_units.append(
+            FunctionalUnit.model_construct(
+                id=f"u{i}",
+                inputs=[UnitObject.model_construct(object=new_object_id[k], moving=m) for k, m in ins],
+                action=f"a{i}",
+                outputs=[
+                    UnitObject.model_construct(object=new_object_id[k], moving=m) for k, m in outs
+                ],
+            )
+        )
+    kind = "network" if len(plans) != 1 or any(p.kind == "network" for p in plans) else plans[0].kind
+    first = plans[0].metadata if plans else Metadata()
+    metadata = Metadata(
+        name=name or (first.name if len(plans) == 1 else "merged"),
+        source=first.source if len(plans) == 1 else None,
+        domain=_common(p.metadata.domain for p in plans),
+        recognizer=_common(p.metadata.recognizer for p in plans),
+        provenance=[p for p in provenance if p],
+        extra={"merge_level": level},
+    )
+    return Plan(kind=kind, metadata=metadata).model_copy(
+        update={"objects": merged_objects, "actions": merged_actions, "units": merged_units}
+    )
+
+
+def _side(refs: list[UnitObject], key_of: dict[str, tuple]) -> list[tuple[tuple, bool]] | None:
+    """(key, moving) per reference, one entry per distinct key (moving if any was moving)."""
+    seen: dict[tuple, bool] = {}
+    for ref in refs:
+        key = key_of.get(ref.object)
+        if key is None:
+            return None
+        seen[key] = seen.get(key, False) or ref.moving
+    return list(seen.items())
+
+
+def _common(values) -> str | None:
+    distinct = {v for v in values if v}
+    return distinct.pop() if len(distinct) == 1 else None
+
+
+def dedupe_plan(plan: Plan, level: int = 3) -> Plan:
+    """``plan`` with duplicate units (at ``level``) removed."""
+    return merge_plans([plan], level=level)

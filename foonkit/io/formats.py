@@ -1,0 +1,64 @@
+"""Writing a plan in the format its output file's extension names."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..errors import UnknownName
+from ..schema import Plan
+from .atomic import write_text_atomic
+
+
+def _json(plan: Plan) -> str:
+    from .plan_json import plan_to_json
+
+    return plan_to_json(plan)
+
+
+def _foon(plan: Plan) -> str:
+    from .foon_text import write_foon_text
+
+    return write_foon_text(plan)
+
+
+def _dot(plan: Plan) -> str:
+    from ..graph.export import to_dot
+
+    return to_dot(plan)
+
+
+def _mermaid(plan: Plan) -> str:
+    from ..graph.export import to_mermaid
+
+    return to_mermaid(plan)
+
+
+def _graphml(plan: Plan) -> str:
+    from ..graph.export import to_graphml
+
+    return to_graphml(plan)
+
+
+#: Output extension -> (renderer, description).
+WRITERS = {
+    ".json": (_json, "foonkit plan JSON"),
+    ".txt": (_foon, "FOON text"),
+    ".foon": (_foon, "FOON text"),
+    ".dot": (_dot, "Graphviz DOT"),
+    ".gv": (_dot, "Graphviz DOT"),
+    ".mmd": (_mermaid, "Mermaid flowchart"),
+    ".graphml": (_graphml, "GraphML"),
+}
+
+
+def render_plan(plan: Plan, out: Path) -> str:
+    """The text of ``plan`` in the format ``out``'s extension names."""
+    suffix = out.suffix.lower()
+    if suffix not in WRITERS:
+        raise UnknownName("output format", suffix or "(no extension)", WRITERS, where=str(out))
+    return WRITERS[suffix][0](plan)
+
+
+def write_plan(plan: Plan, out: Path) -> None:
+    """Write ``plan`` to ``out`` atomically, in the format its extension names."""
+    write_text_atomic(out, render_plan(plan, out))

@@ -1,0 +1,246 @@
+"""Semantic validation of plans: the rules JSON Schema cannot express.
+
+Structure (JSON Schema and the pydantic model) is checked when a file is read
+(``foonkit.io.plan_json``); this module checks a ``Plan`` that was read:
+
+- ids: unique across objects, actions and units (FK101); references resolve (FK102) to a node
+  of the right kind, so edges run object -> action -> object (FK103);
+- units: at least one input (FK105) and one output (FK104), one action node per unit (FK106);
+  roles bind objects of the unit (FK110);
+- values: poses finite (FK201) with unit quaternions (FK202 normalised within
+  ``QUATERNION_TOLERANCE``, FK203 beyond), frame spans ordered (FK204), confidences and
+  success rates in [0, 1] (FK205);
+- state continuity in a ``plan`` (FK301): every input of a unit is initial (made by no unit)
+  or made by an earlier unit in the plan's order;
+- cycles: an error in a ``plan`` (FK108), a warning in a ``network`` (FK109), where merged FOONs
+  hold legitimate state cycles (a mixer turned on and off).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+
+import networkx as nx
+
+from .diagnostics import Diagnostic, diag
+from .graph.identity import object_name
+from .graph.plan_graph import PlanGraph
+from .schema import Plan, Pose
+
+#: |norm - 1| up to this is normalised with a warning; beyond it the quaternion is an error.
+QUATERNION_TOLERANCE = 1e-2
+#: |norm - 1| below this is treated as exactly unit length.
+QUATERNION_EXACT = 1e-6
+
+
+def validate_plan(plan: Plan, path: str = "", domain=None) -> list[Diagnostic]:
+    """Every semantic problem of ``plan``; with ``domain``, also the domain's rules."""
+    out: list[Diagnostic] = []
+    where = {"path": path}
+    out += _check_ids(plan, where)
+    out += _check_units(plan, where)
+    out += _check_values(plan, where)
+    if not any(d.code in ("FK101", "FK102", "FK103") for d in out):
+        out += _check_cycles(plan, where)
+        if plan.kind == "plan":
+            out += _check_continuity(plan, where)
+    if domain is not None:
+        from .domains.check import check_plan_against_domain
+
+        out += check_plan_against_domain(plan, domain, path=path)
+    return out
+
+
+def _check_ids(plan: Plan, where) -> list[Diagnostic]:
+    out = []
+    seen: dict[str, str] = {}
+    for section in ("objects", "actions", "units"):
+        for i, item in enumerate(getattr(plan, section)):
+            pointer = f"/{section}/{i}/id"
+            if item.id in seen:
+                out.append(
+                    diag("FK101", f"id {item.id!r} is used again (first at {seen[item.id]})",
+                         pointer=pointer, **where)
+                )
+            else:
+                seen[item.id] = pointer
+    return out
+
+
+def _check_units(plan: Plan, where) -> list[Diagnostic]:
+    out = []
+    objects = {n.id for n in plan.objects}
+    actions = {a.id for a in plan.actions}
+    units = {u.id for u in plan.units}
+    action_users: dict[str, list[int]] = {}
+    used_objects = set()
+    for i, unit in enumerate(plan.units):
+        base = f"/units/{i}"
+        for side in ("inputs", "outputs"):
+            refs = getattr(unit, side)
+            if not refs:
+                code = "FK105" if side == "inputs" else "FK104"
+                out.append(diag(code, f"unit {unit.id!r} has no {side}; a functional unit needs "
+                                      f"at least one input and one output",
+                                pointer=f"{base}/{side}", **where))
+            counts = Counter(r.object for r in refs)
+            for j, ref in enumerate(refs):
+                pointer = f"{base}/{side}/{j}"
+                used_objects.add(ref.object)
+                if ref.object not in objects:
+                    if ref.object in actions or ref.object in units:
+                        out.append(diag("FK103", f"{side[:-1]} {ref.object!r} is not an object "
+                                                 "node; edges must run object -> action -> object",
+                                        pointer=pointer, **where))
+                    else:
+                        out.append(diag("FK102", f"{side[:-1]} {ref.object!r} names no object node",
+                                        pointer=pointer, **where))
+                elif counts[ref.object] > 1 and refs.index(ref) != j:
+                    out.append(diag("FK111", f"object {ref.object!r} is listed twice in {side}",
+                                    pointer=pointer, **where))
+        if unit.action not in actions:
+            code = "FK103" if unit.action in objects else "FK102"
+            out.append(diag(code, f"action {unit.action!r} names no action node",
+                            pointer=f"{base}/action", **where))
+        else:
+            action_users.setdefault(unit.action, []).append(i)
+    for j, action in enumerate(plan.actions):
+        users = action_users.get(action.id, [])
+        if len(users) != 1:
+            what = "no unit" if not users else f"{len(users)} units ({', '.join(map(str, users))})"
+            out.append(diag("FK106", f"action {action.id!r} is used by {what}; each action node "
+                                     "belongs to exactly one unit",
+                            pointer=f"/actions/{j}", **where))
+    unit_objects = {u.action: {r.object for r in (*u.inputs, *u.outputs)} for u in plan.units}
+    for j, action in enumerate(plan.actions):
+        members = unit_objects.get(action.id)
+        if members is None:
+            continue
+        for role, oid in action.roles.items():
+            if oid not in members:
+                out.append(diag("FK110", f"role {role!r} binds {oid!r}, which is not an input or "
+                                         "output of its unit",
+                                pointer=f"/actions/{j}/roles/{role}", **where))
+    for i, node in enumerate(plan.objects):
+        if node.id not in used_objects:
+            out.append(diag("FK107", f"object {object_name(node)!r} ({node.id}) is in no unit",
+                            pointer=f"/objects/{i}", **where))
+    return out
+
+
+def quaternion_problem(pose: Pose, pointer: str, where) -> Diagnostic | None:
+    """FK201/FK202/FK203 for one pose, or None when it is fine."""
+    if not pose.is_finite():
+        return diag("FK201", f"pose has non-finite values: position {list(pose.position)}, "
+                             f"quaternion {list(pose.quaternion)}", pointer=pointer, **where)
+    norm = math.sqrt(sum(q * q for q in pose.quaternion))
+    if abs(norm - 1.0) <= QUATERNION_EXACT:
+        return None
+    if abs(norm - 1.0) <= QUATERNION_TOLERANCE:
+        return diag("FK202", f"quaternion norm is {norm:.6f}, expected 1; normalised",
+                    pointer=pointer + "/quaternion", **where)
+    return diag("FK203", f"quaternion norm is {norm:.6g}, expected 1 (within "
+                         f"{QUATERNION_TOLERANCE}); quaternions are [x, y, z, w]",
+                pointer=pointer + "/quaternion", **where)
+
+
+def _poses_in(value, pointer: str):
+    """Poses held in an action's params (dicts with position and quaternion), with pointers."""
+    if isinstance(value, dict):
+        if "position" in value and "quaternion" in value:
+            try:
+                yield Pose.model_validate(value), pointer
+            except Exception:  # noqa: BLE001 - malformed params pose: reported as such below
+                yield None, pointer
+            return
+        for key, item in value.items():
+            yield from _poses_in(item, f"{pointer}/{key}")
+    elif isinstance(value, list):
+        for k, item in enumerate(value):
+            yield from _poses_in(item, f"{pointer}/{k}")
+
+
+def _check_values(plan: Plan, where) -> list[Diagnostic]:
+    out = []
+    for i, node in enumerate(plan.objects):
+        if node.pose is not None:
+            problem = quaternion_problem(node.pose, f"/objects/{i}/pose", where)
+            if problem:
+                out.append(problem)
+    for j, action in enumerate(plan.actions):
+        base = f"/actions/{j}"
+        for pose, pointer in _poses_in(action.params, f"{base}/params"):
+            if pose is None:
+                out.append(diag("FK201", "expected a pose {position: [x, y, z], quaternion: "
+                                         "[x, y, z, w], frame}", pointer=pointer, **where))
+            else:
+                problem = quaternion_problem(pose, pointer, where)
+                if problem:
+                    out.append(problem)
+        if action.span is not None:
+            s, e = action.span.start, action.span.end
+            if s < 0 or e < s:
+                out.append(diag("FK204", f"frame span [{s}, {e}] must have 0 <= start <= end",
+                                pointer=f"{base}/span", **where))
+        for field in ("confidence", "success_rate"):
+            value = getattr(action, field)
+            if value is not None and not (math.isfinite(value) and 0.0 <= value <= 1.0):
+                out.append(diag("FK205", f"{field} is {value}, expected a number in [0, 1]",
+                                pointer=f"{base}/{field}", **where))
+    return out
+
+
+def _check_cycles(plan: Plan, where) -> list[Diagnostic]:
+    deps = PlanGraph(plan).unit_dependency_graph()
+    try:
+        edges = nx.find_cycle(deps)
+    except nx.NetworkXNoCycle:
+        return []
+    cycle = [u for u, _ in edges] + [edges[0][0]]
+    index = {u.id: i for i, u in enumerate(plan.units)}
+    if plan.kind == "plan":
+        return [diag("FK108", "units form a cycle: " + " -> ".join(cycle) + "; a plan must be "
+                              "acyclic (use kind 'network' for merged FOONs)",
+                     pointer=f"/units/{index[cycle[0]]}", **where)]
+    return [diag("FK109", "units form a cycle: " + " -> ".join(cycle),
+                 pointer=f"/units/{index[cycle[0]]}", **where)]
+
+
+def _check_continuity(plan: Plan, where) -> list[Diagnostic]:
+    out = []
+    producers: dict[str, list[int]] = {}
+    for i, unit in enumerate(plan.units):
+        ins = {r.object for r in unit.inputs}
+        for ref in unit.outputs:
+            if ref.object not in ins:
+                producers.setdefault(ref.object, []).append(i)
+    names = {n.id: object_name(n) for n in plan.objects}
+    for i, unit in enumerate(plan.units):
+        for j, ref in enumerate(unit.inputs):
+            made_by = producers.get(ref.object)
+            if made_by and min(made_by) > i:
+                later = plan.units[min(made_by)].id
+                out.append(diag("FK301", f"input {names.get(ref.object, ref.object)!r} of unit "
+                                         f"{unit.id!r} is not available yet: it is made only by "
+                                         f"the later unit {later!r}",
+                                pointer=f"/units/{i}/inputs/{j}", **where))
+    return out
+
+
+def normalised(plan: Plan) -> Plan:
+    """``plan`` with object-pose quaternions scaled to unit length (those within tolerance)."""
+    objects = []
+    changed = False
+    for node in plan.objects:
+        pose = node.pose
+        if pose is not None and pose.is_finite():
+            norm = math.sqrt(sum(q * q for q in pose.quaternion))
+            if QUATERNION_EXACT < abs(norm - 1) <= QUATERNION_TOLERANCE:
+                pose = pose.model_copy(
+                    update={"quaternion": tuple(q / norm for q in pose.quaternion)}
+                )
+                node = node.model_copy(update={"pose": pose})
+                changed = True
+        objects.append(node)
+    return plan.model_copy(update={"objects": objects}) if changed else plan
