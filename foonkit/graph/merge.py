@@ -4,8 +4,9 @@ Every object node and unit is reduced to its identity key (``identity.py``); one
 per node and per unit finds its twin, so merging n units costs O(n) hashing (plus one sort for
 canonical ids), not the pairwise scans of the reference FOON tools. The first occurrence of a
 node or unit keeps its attributes (pose, times, confidence); later duplicates only add
-provenance. Merged ids are given in the sorted order of the keys, so the result does not depend
-on the order of the inputs at level 3.
+provenance. Motion flags and goal marks are combined with "or" (moved, or a goal, in any of
+the duplicates). Merged ids are given in the sorted order of the keys, so the units and objects
+of the result do not depend on the order of the inputs at level 3.
 """
 
 from __future__ import annotations
@@ -33,6 +34,8 @@ def merge_plans(plans: Sequence[Plan], level: int = 3, name: str | None = None) 
             key_of[node.id] = key
             if key not in objects:
                 objects[key] = node
+            elif node.goal and not objects[key].goal:
+                objects[key] = objects[key].model_copy(update={"goal": True})
         action_of = {a.id: a for a in plan.actions}
         for unit in plan.units:
             action = action_of.get(unit.action)
@@ -42,10 +45,15 @@ def merge_plans(plans: Sequence[Plan], level: int = 3, name: str | None = None) 
             outs = _side(unit.outputs, key_of)
             if ins is None or outs is None:
                 continue
-            key = (tuple(sorted(k for k, _ in ins)), action.label, tuple(sorted(k for k, _ in outs)))
+            key = (tuple(k for k, _ in ins), action.label, tuple(k for k, _ in outs))
             if key not in units:
                 role_keys = {r: key_of[o] for r, o in action.roles.items() if o in key_of}
                 units[key] = (action, role_keys, ins, outs)
+            else:
+                _, _, known_ins, known_outs = units[key]
+                for side, known in ((ins, known_ins), (outs, known_outs)):
+                    for item, (_, moving) in zip(known, side):
+                        item[1] = item[1] or moving
     object_keys = sorted(objects)
     new_object_id = {key: f"o{i}" for i, key in enumerate(object_keys, 1)}
     merged_objects = [
@@ -59,10 +67,14 @@ def merge_plans(plans: Sequence[Plan], level: int = 3, name: str | None = None) 
         merged_units.append(
             FunctionalUnit.model_construct(
                 id=f"u{i}",
-                inputs=[UnitObject.model_construct(object=new_object_id[k], moving=m) for k, m in ins],
+                inputs=[
+                    UnitObject.model_construct(object=new_object_id[k], moving=m)
+                    for k, m in ins
+                ],
                 action=f"a{i}",
                 outputs=[
-                    UnitObject.model_construct(object=new_object_id[k], moving=m) for k, m in outs
+                    UnitObject.model_construct(object=new_object_id[k], moving=m)
+                    for k, m in outs
                 ],
             )
         )
@@ -81,15 +93,16 @@ def merge_plans(plans: Sequence[Plan], level: int = 3, name: str | None = None) 
     )
 
 
-def _side(refs: list[UnitObject], key_of: dict[str, tuple]) -> list[tuple[tuple, bool]] | None:
-    """(key, moving) per reference, one entry per distinct key (moving if any was moving)."""
-    seen: dict[tuple, bool] = {}
+def _side(refs: list[UnitObject], key_of: dict[str, tuple]) -> list[list] | None:
+    """[key, moving] per reference, sorted by key (so equal units line up element-wise)."""
+    side = []
     for ref in refs:
         key = key_of.get(ref.object)
         if key is None:
             return None
-        seen[key] = seen.get(key, False) or ref.moving
-    return list(seen.items())
+        side.append([key, ref.moving])
+    side.sort(key=lambda item: item[0])
+    return side
 
 
 def _common(values) -> str | None:

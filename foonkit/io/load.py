@@ -145,6 +145,11 @@ def load_plans(paths: list[Path]) -> tuple[list[Plan], list[Diagnostic]]:
             if first is None:
                 raise InputError(f"expected a plan, found a {doc.kind} document", where=str(path))
             raise InputError(f"{first.code} {first.message}", where=first.location())
-        plans.append(doc.plan)
+        plan = doc.plan
+        if plan.metadata.source is None:
+            plan = plan.model_copy(
+                update={"metadata": plan.metadata.model_copy(update={"source": str(path)})}
+            )
+        plans.append(plan)
         problems.extend(doc.diagnostics)
     return plans, problems

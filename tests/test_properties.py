@@ -1,0 +1,51 @@
+"""Properties of diff and merge over random plans."""
+
+from hypothesis import given, settings
+
+from foonkit.diff import diff_plans
+from foonkit.graph import merge_plans, plan_unit_keys
+from foonkit.io.plan_json import plan_from_data, plan_to_data, plan_to_json
+from tests.strategies import plans
+
+SETTINGS = settings(max_examples=60, deadline=None)
+
+
+@SETTINGS
+@given(plans())
+def test_diff_of_a_plan_with_itself_is_empty(a):
+    for level in (1, 2, 3):
+        assert diff_plans(a, a, level=level).same
+
+
+@SETTINGS
+@given(plans())
+def test_merge_is_idempotent(a):
+    once = merge_plans([a])
+    assert merge_plans([once]).units == once.units
+    assert merge_plans([once]).objects == once.objects
+    assert merge_plans([a, a]).units == once.units
+
+
+@SETTINGS
+@given(plans(), plans())
+def test_merge_is_commutative_at_level_3(a, b):
+    ab, ba = merge_plans([a, b]), merge_plans([b, a])
+    assert ab.objects == ba.objects
+    assert ab.units == ba.units
+    assert sorted(plan_unit_keys(ab)) == sorted(plan_unit_keys(ba))
+    assert diff_plans(ab, ba).added == [] and diff_plans(ab, ba).removed == []
+
+
+@SETTINGS
+@given(plans())
+def test_merge_keeps_every_distinct_unit(a):
+    assert set(plan_unit_keys(merge_plans([a]))) == set(plan_unit_keys(a))
+
+
+@SETTINGS
+@given(plans())
+def test_plan_json_round_trip_is_lossless_and_canonical(a):
+    back, problems = plan_from_data(plan_to_data(a))
+    assert problems == []
+    assert plan_to_json(back) == plan_to_json(a)
+    assert plan_unit_keys(back) == plan_unit_keys(a)
