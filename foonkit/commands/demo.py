@@ -1,0 +1,22 @@
+"""``foonkit demo``: the main job end to end on the bundled example."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from ..demo import run_foon_demo
+
+
+def demo(
+    out: Path = typer.Option(Path("out/demo"), "--out", "-o", help="Folder for the results."),
+    goal: str = typer.Option("whipped cream", "--goal", help="Goal of the task-tree search."),
+) -> None:
+    """Run the main job end to end on the bundled example."""
+    run_foon_demo(out, goal)
+
+
+def register(app: typer.Typer) -> set[str]:
+    app.command("demo")(demo)
+    return {"demo"}
