@@ -1,0 +1,651 @@
+"""FOON text files: one reader for every dialect in the wild, one writer (FOON-111 style).
+
+A FOON text file is a list of functional units separated by ``//`` lines. A unit is its
+input object lines (each followed by its state lines), one motion line, then its output
+object lines. Fields are separated by tabs. The dialects this reader accepts, and how each
+rule is read:
+
+Lines
+    * ``O<id>\\tlabel[\\tflag][\\t('!' | category)]...``: an object. ``<id>`` is optional
+      (label-only files such as sadman3's ``FOON.txt`` write ``O\\tonion``); placeholder ids
+      (``O1`` on every line, ``universal_FOON.txt``) are accepted too. The line kind is decided
+      by the first field only (``O``, ``S`` or ``M`` followed by digits or nothing), so a
+      capital "O" inside a label never confuses the parser.
+    * ``flag``: ``1`` = the object moves in the action (``UnitObject.moving``), ``0`` = it
+      does not; missing (label-only dialects) = 0. ``00`` (one line of FOON-111) is read as 0
+      with an FK011 warning; anything else is FK010 and read as 0.
+    * Fields after the flag: ``!`` marks a goal object (``ObjectNode.goal``); any other
+      non-empty value is the dish category (FOON-111's 4th field, ``ObjectNode.category``),
+      kept as written.
+    * A label ``name#k`` (k a positive integer) is read as ``label=name, instance=k`` (that is
+      how the writer stores foonkit's instances; no FOON file in the wild uses ``#``).
+    * ``S<id>\\tlabel[\\t'[' related ']'][\\t'{' item(,item)* '}']``: a state of the object
+      line above it. ``[...]`` names a related object, ``{...}`` lists contents/ingredients;
+      both may appear on any state, in either order (the 2017 dialect puts ``{...}`` on states
+      other than ``contains``). Empty trailing fields (the 2017 dialect's trailing tabs) are
+      ignored. Contents items are stripped of surrounding spaces; duplicates are kept.
+      A third field without brackets is read as a related object (FK011).
+    * ``M<id>\\tlabel['*'][\\ttimes][\\tentity\\tsuccess_rate]``: the motion. ``*`` marks a
+      composite unit (``ActionNode.composite``). ``times`` is ``start\\tend`` (FOON-111, 2017,
+      MPII decimal seconds) or one field ``<start,end>``, ``<start-end>`` or ``<Assumed>``
+      (foon_to_pddl, olp_llm, sadman3). ``<X>`` without a separator means start = end = X.
+      Times are kept exactly as written (``Assumed`` too); a value that is not ``Assumed``,
+      ``m:ss``, ``m:ss:cc``, ``h:mm:ss`` or decimal seconds (``Assume``, ``1:116``, ``3:0s7``)
+      gets an FK011 warning. A bracket field that is not one interval (``<1:00-1:04,1:05-1:07>``
+      or an unclosed ``<Assumed``) is kept whole in ``start_time`` (``end_time`` = None).
+      ``entity`` and ``success_rate`` (weighted FOON) go to the action node.
+    * ``//``: ends a unit. ``#...``: a comment; ``# Source:\\t<url>`` lines are collected in
+      ``metadata.extra["sources"]``, other comments in ``metadata.extra["header"]``.
+      Blank lines are skipped. CRLF, LF and CR line ends (also mixed) are all accepted.
+
+Units
+    * A unit without a motion line is skipped (FK012): which objects are inputs and which
+      outputs cannot be told (FOON-111 0083).
+    * A unit without output objects is kept (FK013), one without inputs too (FK014), so that
+      validation also flags them (FOON-111 0018).
+    * A second motion line before ``//`` (a missing separator) is FK010: the unit read so far
+      is closed and a new one begins with no inputs.
+    * A file that ends without a final ``//`` is fine.
+
+Graph
+    Within one file, object occurrences that are identical at FOON level 3 (label, instance,
+    states with related objects and contents; ``foonkit.graph.identity.object_key``) are one
+    object node, so units link into a graph. ``goal`` is set on the node when any occurrence
+    has ``!``; the category is the first one seen (a conflicting one is FK011). The motion
+    flag stays per occurrence. Each unit has its own action node. Ids: objects ``o1, o2, ...``
+    in first-appearance order, actions ``a1, ...``, units ``u1, ...``. The ids written in the
+    file are not kept; an id that names two labels is reported once (FK016).
+
+Reading never raises on content: a file that cannot be read or is not UTF-8 gives a plan with
+no units and an FK001 / FK002 diagnostic. Every malformed line gives a diagnostic with the
+path and 1-based line, what was expected and what was found, and reading goes on.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+from ..diagnostics import Diagnostic, diag, with_path
+from ..errors import InputError
+from ..schema import ActionNode, FunctionalUnit, Metadata, ObjectNode, Plan, State, UnitObject
+from .jsonfile import read_text
+
+_TIME = re.compile(r"Assumed|\d+(?::\d\d){1,2}|\d+(?:\.\d+)?")
+_INSTANCE = re.compile(r"(.+)#([1-9]\d*)")
+
+
+def is_regular_time(value: str) -> bool:
+    """``Assumed``, ``m:ss``, ``m:ss:cc``, ``h:mm:ss`` or decimal seconds."""
+    return _TIME.fullmatch(value) is not None
+
+
+class _RawObject:
+    """One object occurrence as written, before it is matched to a node."""
+
+    __slots__ = ("label", "instance", "moving", "goal", "category", "states", "line")
+
+    def __init__(self, label, instance, moving, goal, category, line):
+        self.label, self.instance = label, instance
+        self.moving, self.goal, self.category = moving, goal, category
+        self.states: list[tuple] = []  # (label, related | None, contents tuple | None)
+        self.line = line
+
+    def key(self) -> tuple:
+        # Must equal foonkit.graph.identity.object_key(node, 3) of the node built from it
+        # (checked by the tests); computed from the raw tuples to avoid building models.
+        return (
+            self.label,
+            self.instance or 0,
+            tuple(sorted((s[0], s[1] or "", tuple(sorted(s[2] or ()))) for s in self.states)),
+        )
+
+
+class _Unit:
+    __slots__ = ("inputs", "motion", "outputs", "first_line")
+
+    def __init__(self, first_line: int):
+        self.inputs: list[_RawObject] = []
+        self.motion: dict | None = None
+        self.outputs: list[_RawObject] = []
+        self.first_line = first_line
+
+
+class _Reader:
+    """A single pass over the lines of one file."""
+
+    def __init__(self, path: str):
+        self.path = path
+        self.diagnostics: list[Diagnostic] = []
+        self.sources: list[str] = []
+        self.header: list[str] = []
+        # graph being built
+        self.node_ids: dict[tuple, str] = {}
+        self.nodes: list[dict] = []  # per node: label, instance, states, goal, category
+        self.actions: list[ActionNode] = []
+        self.units: list[FunctionalUnit] = []
+        # FOON ids seen: kind -> id -> label; ids already reported as conflicting
+        self.ids: dict[str, dict[str, str]] = {"O": {}, "S": {}, "M": {}}
+        self.id_conflicts: set[tuple[str, str]] = set()
+        self.time_ok: dict[str, bool] = {}
+
+    # -- diagnostics -------------------------------------------------------------------------
+    def report(self, code: str, line: int, message: str) -> None:
+        self.diagnostics.append(diag(code, message, line=line, path=self.path))
+
+    def check_id(self, kind: str, ident: str, label: str, line: int) -> None:
+        known = self.ids[kind]
+        previous = known.get(ident)
+        if previous is None:
+            known[ident] = label
+        elif previous != label and (kind, ident) not in self.id_conflicts:
+            self.id_conflicts.add((kind, ident))
+            self.report(
+                "FK016",
+                line,
+                f"{kind}{ident} names {previous!r} earlier and {label!r} here; the labels are "
+                f"what counts (further conflicts for {kind}{ident} are not reported)",
+            )
+
+    # -- the pass ------------------------------------------------------------------------------
+    def read(self, text: str) -> None:
+        lines = text.replace("\r\n", "\n").replace("\r", "\n").split("\n")
+        unit: _Unit | None = None
+        obj: _RawObject | None = None
+        skipping = False  # the current object line was malformed: drop its state lines
+        lineno = 0
+        for lineno, raw in enumerate(lines, 1):
+            if not raw or raw[0] in " \t":
+                raw = raw.strip()
+                if not raw:
+                    continue
+            first = raw[0]
+            if first == "/" and raw.startswith("//"):
+                if raw != "//" and raw[2:].strip():
+                    self.report("FK011", lineno, f"expected '//' alone, found {raw!r}; read as '//'")
+                if unit is not None:
+                    self.close(unit, lineno)
+                unit, obj, skipping = None, None, False
+                continue
+            if first == "#":
+                self.comment(raw[1:].strip())
+                continue
+            fields = raw.split("\t")
+            head = fields[0].strip()
+            ident = head[1:]
+            if first not in "OSM" or (ident and not ident.isdigit()):
+                self.report(
+                    "FK010",
+                    lineno,
+                    "expected a line starting with O, S or M (optionally followed by an id "
+                    f"number), '//' or '#', found {head[:40]!r}; line ignored",
+                )
+                continue
+            if first == "O":
+                if unit is None:
+                    unit = _Unit(lineno)
+                obj = self.object_line(fields, ident, lineno)
+                skipping = obj is None
+                if obj is not None:
+                    (unit.inputs if unit.motion is None else unit.outputs).append(obj)
+            elif first == "S":
+                if obj is None:
+                    if not skipping:
+                        self.report(
+                            "FK015",
+                            lineno,
+                            "expected an object line (O) before this state line, found none "
+                            "in this unit; state ignored",
+                        )
+                    continue
+                state = self.state_line(fields, ident, lineno)
+                if state is not None:
+                    obj.states.append(state)
+            else:  # M
+                if unit is None:
+                    unit = _Unit(lineno)
+                elif unit.motion is not None:
+                    self.report(
+                        "FK010",
+                        lineno,
+                        f"expected '//' before a second motion line (the unit began at line "
+                        f"{unit.first_line}); closed that unit here and began a new one",
+                    )
+                    self.close(unit, lineno)
+                    unit = _Unit(lineno)
+                unit.motion = self.motion_line(fields, ident, lineno)
+                obj, skipping = None, False
+        if unit is not None:
+            self.close(unit, lineno)
+
+    def comment(self, text: str) -> None:
+        if text.startswith("Source:"):
+            url = text[len("Source:") :].strip()
+            if url:
+                self.sources.append(url)
+                return
+        if text:
+            self.header.append(text)
+
+    def object_line(self, fields: list[str], ident: str, line: int) -> _RawObject | None:
+        label = fields[1].strip() if len(fields) > 1 else ""
+        if not label:
+            self.report(
+                "FK010", line, "expected 'O<id> TAB label TAB flag', found no label; object ignored"
+            )
+            return None
+        if ident:
+            self.check_id("O", ident, label, line)
+        moving = False
+        if len(fields) > 2:
+            flag = fields[2].strip()
+            if flag == "1":
+                moving = True
+            elif flag == "0" or flag == "":
+                pass
+            elif flag.isdigit() and int(flag) in (0, 1):
+                moving = int(flag) == 1
+                self.report(
+                    "FK011", line, f"expected motion flag 0 or 1, found {flag!r}; read as {int(flag)}"
+                )
+            else:
+                self.report(
+                    "FK010", line, f"expected motion flag 0 or 1, found {flag[:20]!r}; read as 0"
+                )
+        goal, category = False, None
+        for extra in fields[3:]:
+            extra = extra.strip()
+            if extra == "!":
+                goal = True
+            elif extra:
+                if category is not None:
+                    self.report(
+                        "FK011",
+                        line,
+                        f"expected one dish category, found {category!r} and {extra!r}; kept the first",
+                    )
+                else:
+                    category = extra
+        instance = None
+        if "#" in label:
+            m = _INSTANCE.fullmatch(label)
+            if m:
+                label, instance = m.group(1), int(m.group(2))
+        return _RawObject(label, instance, moving, goal, category, line)
+
+    def state_line(self, fields: list[str], ident: str, line: int) -> tuple | None:
+        label = fields[1].strip() if len(fields) > 1 else ""
+        if not label:
+            self.report("FK010", line, "expected 'S<id> TAB label', found no label; state ignored")
+            return None
+        if ident:
+            self.check_id("S", ident, label, line)
+        related = contents = None
+        for extra in fields[2:]:
+            extra = extra.strip()
+            if not extra:
+                continue
+            if extra[0] == "{":
+                if contents is not None:
+                    self.report("FK011", line, f"expected one {{...}} field, found another {extra!r}; ignored")
+                    continue
+                inner = extra[1:-1] if extra.endswith("}") else extra[1:]
+                if not extra.endswith("}"):
+                    self.report("FK011", line, f"expected '{{...}}', found {extra!r} (unclosed); read up to the end")
+                items = [item.strip() for item in inner.split(",")]
+                if "" in items and inner.strip():
+                    self.report("FK011", line, f"found an empty item in {extra!r}; dropped it")
+                contents = tuple(item for item in items if item)
+            elif extra[0] == "[":
+                if related is not None:
+                    self.report("FK011", line, f"expected one [...] field, found another {extra!r}; ignored")
+                    continue
+                if not extra.endswith("]"):
+                    self.report("FK011", line, f"expected '[...]', found {extra!r} (unclosed); read up to the end")
+                    related = extra[1:].strip()
+                else:
+                    related = extra[1:-1].strip()
+                related = related or None
+            else:
+                if related is not None:
+                    self.report("FK010", line, f"expected '[related]' or '{{contents}}', found {extra!r}; ignored")
+                    continue
+                self.report(
+                    "FK011",
+                    line,
+                    f"expected '[related]' or '{{contents}}', found {extra!r}; read as related object",
+                )
+                related = extra
+        return (label, related, contents)
+
+    def motion_line(self, fields: list[str], ident: str, line: int) -> dict:
+        label = fields[1].strip() if len(fields) > 1 else ""
+        composite = False
+        if label.endswith("*"):
+            label, composite = label[:-1].rstrip(), True
+        if not label:
+            self.report("FK010", line, "expected 'M<id> TAB label', found no label; read as '?'")
+            label = "?"
+        if ident:
+            self.check_id("M", ident, label, line)
+        rest = [f.strip() for f in fields[2:]]
+        while rest and not rest[-1]:
+            rest.pop()
+        start = end = entity = None
+        rate: float | None = None
+        if rest and rest[0].startswith("<"):
+            start, end = self.bracket_times(rest[0], line)
+            tail = rest[1:]
+        else:
+            start = rest[0] or None if rest else None
+            end = rest[1] or None if len(rest) > 1 else None
+            if start is not None:
+                self.check_time(start, line)
+            if end is not None and end != start:
+                self.check_time(end, line)
+            tail = rest[2:]
+        if tail:
+            entity = tail[0] or None
+            if len(tail) == 1:
+                self.report(
+                    "FK011",
+                    line,
+                    f"expected 'entity TAB success_rate' after the times, found only {tail[0]!r}",
+                )
+            else:
+                try:
+                    rate = float(tail[1]) if tail[1] else None
+                except ValueError:
+                    self.report(
+                        "FK010", line, f"expected a success rate (a number), found {tail[1][:20]!r}; ignored"
+                    )
+            if len(tail) > 2:
+                self.report(
+                    "FK010",
+                    line,
+                    f"expected at most 'times TAB entity TAB success_rate', found {len(tail) - 2} "
+                    "more field(s); ignored",
+                )
+        return {
+            "label": label,
+            "composite": composite,
+            "start_time": start,
+            "end_time": end,
+            "entity": entity,
+            "success_rate": rate,
+        }
+
+    def bracket_times(self, field: str, line: int) -> tuple[str | None, str | None]:
+        inner = field[1:-1].strip() if field.endswith(">") else None
+        parts: list[str] | None = None
+        if inner is not None:
+            if "," in inner and "-" not in inner:
+                parts = inner.split(",")
+            elif "-" in inner and "," not in inner:
+                parts = inner.split("-")
+            elif "," not in inner and "-" not in inner and inner:
+                parts = [inner, inner]
+        if parts is None or len(parts) != 2 or not all(p.strip() for p in parts):
+            self.report(
+                "FK011",
+                line,
+                f"expected times as '<start,end>', '<start-end>' or '<Assumed>', found {field[:60]!r}; "
+                "kept as written",
+            )
+            return field, None
+        start, end = parts[0].strip(), parts[1].strip()
+        self.check_time(start, line)
+        if end != start:
+            self.check_time(end, line)
+        return start, end
+
+    def check_time(self, value: str, line: int) -> None:
+        ok = self.time_ok.get(value)
+        if ok is None:
+            ok = self.time_ok[value] = is_regular_time(value)
+        if not ok:
+            self.report(
+                "FK011",
+                line,
+                f"expected a time (Assumed, m:ss, m:ss:cc, h:mm:ss or seconds), found {value[:30]!r}; "
+                "kept as written",
+            )
+
+    # -- building the graph ------------------------------------------------------------------
+    def close(self, unit: _Unit, line: int) -> None:
+        """Turn a finished unit into model objects (or report why it cannot be one)."""
+        if unit.motion is None:
+            if unit.inputs:
+                self.report(
+                    "FK012",
+                    line,
+                    f"the unit that began at line {unit.first_line} has no motion line (expected "
+                    "one M line between its inputs and outputs); unit skipped",
+                )
+            return
+        where = f"the unit that began at line {unit.first_line}"
+        if not unit.inputs:
+            self.report("FK014", line, f"{where} has no input objects (expected O lines before its M line)")
+        if not unit.outputs:
+            self.report("FK013", line, f"{where} has no output objects (expected O lines after its M line)")
+        n = len(self.units) + 1
+        action = ActionNode(id=f"a{n}", **unit.motion)
+        self.actions.append(action)
+        self.units.append(
+            FunctionalUnit(
+                id=f"u{n}",
+                inputs=[self.ref(o) for o in unit.inputs],
+                action=action.id,
+                outputs=[self.ref(o) for o in unit.outputs],
+            )
+        )
+
+    def ref(self, obj: _RawObject) -> UnitObject:
+        key = obj.key()
+        node_id = self.node_ids.get(key)
+        if node_id is None:
+            node_id = self.node_ids[key] = f"o{len(self.nodes) + 1}"
+            self.nodes.append(
+                {
+                    "id": node_id,
+                    "label": obj.label,
+                    "instance": obj.instance,
+                    "states": obj.states,
+                    "goal": obj.goal,
+                    "category": obj.category,
+                }
+            )
+        else:
+            node = self.nodes[int(node_id[1:]) - 1]
+            if obj.goal:
+                node["goal"] = True
+            if obj.category is not None:
+                if node["category"] is None:
+                    node["category"] = obj.category
+                elif node["category"] != obj.category:
+                    self.report(
+                        "FK011",
+                        obj.line,
+                        f"this object was given dish category {node['category']!r} before, "
+                        f"{obj.category!r} here; kept the first",
+                    )
+        return UnitObject(object=node_id, moving=obj.moving)
+
+    def plan(self) -> Plan:
+        def state(raw: tuple) -> State:
+            return State(
+                label=raw[0], related=raw[1], contents=list(raw[2]) if raw[2] is not None else None
+            )
+
+        objects = [
+            ObjectNode(
+                id=n["id"],
+                label=n["label"],
+                instance=n["instance"],
+                states=[state(s) for s in n["states"]],
+                goal=n["goal"],
+                category=n["category"],
+            )
+            for n in self.nodes
+        ]
+        extra: dict = {}
+        if self.sources:
+            extra["sources"] = self.sources
+        if self.header:
+            extra["header"] = self.header
+        name = Path(self.path).stem if self.path else None
+        return Plan(
+            kind="network",
+            metadata=Metadata(name=name, source=self.path or None, extra=extra),
+            objects=objects,
+            actions=self.actions,
+            units=self.units,
+        )
+
+
+def parse_foon_text(text: str, path: str = "") -> tuple[Plan, list[Diagnostic]]:
+    """Read FOON text already in memory; ``path`` names it in diagnostics and metadata."""
+    reader = _Reader(path)
+    reader.read(text)
+    return reader.plan(), reader.diagnostics
+
+
+def read_foon_text(
+    source: str | Path, *, text: str | None = None, path: str | None = None
+) -> tuple[Plan, list[Diagnostic]]:
+    """Read a FOON text file (or ``text``, when given, named ``path`` or ``source``).
+
+    Never raises on content. A file that cannot be read or decoded as UTF-8 gives a plan with
+    no units and one FK001 / FK002 diagnostic (so callers handle one kind of result).
+    """
+    where = str(path if path is not None else source)
+    if text is None:
+        text, problems = read_text(Path(source))
+        if text is None:
+            problems = with_path(problems, where)
+            name = Path(where).stem if where else None
+            return Plan(kind="network", metadata=Metadata(name=name, source=where or None)), problems
+    return parse_foon_text(text, where)
+
+
+# -- writing -------------------------------------------------------------------------------------
+
+
+def _check(value: str, where: str, forbidden: str = "\t\n\r") -> str:
+    bad = [c for c in forbidden if c in value]
+    if bad or value != value.strip() or not value:
+        found = f"the character {bad[0]!r}" if bad else "surrounding spaces or an empty value"
+        raise InputError(
+            f"cannot be written as FOON text (it would not read back the same): found {found} in {value!r}",
+            where=where,
+        )
+    return value
+
+
+def write_foon_text(plan: Plan, *, newline: str = "\n") -> str:
+    """FOON-111 style text of ``plan``: ids, tabs, ``//`` after every unit.
+
+    Ids are given per label in first-appearance order (objects, states and motions each count
+    from 0), so the same plan always gives the same bytes. Header: ``metadata.extra["sources"]``
+    as ``# Source:`` lines and ``metadata.extra["header"]`` as ``#`` lines, then ``//``.
+    Written per occurrence: label (``label#k`` for an instance), motion flag, ``!`` for a goal,
+    the dish category, states with ``[related]`` and ``{contents}``; per unit: motion label
+    (``*`` when composite), start and end time, entity and success rate. Not representable in
+    FOON text and left out: node ids, roles, spans, confidences, poses, params and attrs.
+    Raises ``InputError`` (with a JSON pointer) for a value that would not read back the same
+    (a tab or line break in a label, a comma in a contents item) or a dangling id.
+    """
+    objects = {node.id: (i, node) for i, node in enumerate(plan.objects)}
+    actions = {node.id: (i, node) for i, node in enumerate(plan.actions)}
+    object_ids: dict[str, int] = {}
+    state_ids: dict[str, int] = {}
+    motion_ids: dict[str, int] = {}
+    rendered: dict[str, list[str]] = {}  # node id -> [object line fields after the flag, states]
+    out: list[str] = []
+    extra = plan.metadata.extra or {}
+    for url in extra.get("sources", []) or []:
+        out.append(f"# Source:\t{_check(str(url), '/metadata/extra/sources', chr(10) + chr(13))}")
+    for text in extra.get("header", []) or []:
+        out.append(f"# {_check(str(text), '/metadata/extra/header', chr(10) + chr(13))}")
+    if out:
+        out.append("//")
+
+    def object_text(node_index: int, node: ObjectNode) -> list[str]:
+        cached = rendered.get(node.id)
+        if cached is not None:
+            return cached
+        where = f"/objects/{node_index}"
+        label = _check(node.label, where + "/label")
+        if _INSTANCE.fullmatch(label):
+            raise InputError(
+                f"a label ending in '#<number>' would read back as an instance: {label!r}",
+                where=where + "/label",
+            )
+        if node.instance is not None:
+            label = f"{label}#{node.instance}"
+        oid = object_ids.setdefault(label, len(object_ids))
+        tail = ""
+        if node.goal:
+            tail += "\t!"
+        if node.category is not None:
+            tail += "\t" + _check(node.category, where + "/category")
+            if node.category == "!":
+                raise InputError("a dish category cannot be '!'", where=where + "/category")
+        lines = [f"O{oid}\t{label}\t", tail]
+        for j, s in enumerate(node.states):
+            sw = f"{where}/states/{j}"
+            slabel = _check(s.label, sw + "/label")
+            sid = state_ids.setdefault(slabel, len(state_ids))
+            line = f"S{sid}\t{slabel}"
+            if s.related is not None:
+                line += "\t[" + _check(s.related, sw + "/related") + "]"
+            if s.contents is not None:
+                items = [_check(c, f"{sw}/contents/{k}", "\t\n\r,") for k, c in enumerate(s.contents)]
+                line += "\t{" + ",".join(items) + "}"
+            lines.append(line)
+        rendered[node.id] = lines
+        return lines
+
+    def refs(unit_index: int, side: str, refs_) -> None:
+        for k, ref in enumerate(refs_):
+            found = objects.get(ref.object)
+            if found is None:
+                raise InputError(
+                    f"names no object node: {ref.object!r}", where=f"/units/{unit_index}/{side}/{k}/object"
+                )
+            lines = object_text(*found)
+            out.append(lines[0] + ("1" if ref.moving else "0") + lines[1])
+            out.extend(lines[2:])
+
+    for u, unit in enumerate(plan.units):
+        refs(u, "inputs", unit.inputs)
+        found = actions.get(unit.action)
+        if found is None:
+            raise InputError(f"names no action node: {unit.action!r}", where=f"/units/{u}/action")
+        a, action = found
+        where = f"/actions/{a}"
+        label = _check(action.label, where + "/label")
+        if label.endswith("*"):
+            raise InputError("an action label cannot end with '*' in FOON text", where=where + "/label")
+        mid = motion_ids.setdefault(label, len(motion_ids))
+        fields = [f"M{mid}", label + ("*" if action.composite else "")]
+        start = "" if action.start_time is None else _check(action.start_time, where + "/start_time")
+        end = "" if action.end_time is None else _check(action.end_time, where + "/end_time")
+        if end.startswith("<") or (start.startswith("<") and action.end_time is not None):
+            raise InputError(
+                "a time starting with '<' can only be a start time kept as written (no end time)",
+                where=where,
+            )
+        weighted = action.entity is not None or action.success_rate is not None
+        if action.end_time is None and (start.startswith("<") or (start and not weighted)):
+            fields.append(start)  # one field: a bracket form kept as written, or a lone time
+        elif action.end_time is not None or weighted:
+            fields += [start, end]
+        if weighted:
+            fields.append("" if action.entity is None else _check(action.entity, where + "/entity"))
+            if action.success_rate is not None:
+                fields.append(repr(float(action.success_rate)))
+        out.append("\t".join(fields))
+        refs(u, "outputs", unit.outputs)
+        out.append("//")
+    return newline.join(out) + newline if out else ""
