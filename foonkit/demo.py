@@ -2,7 +2,8 @@
 
 For now it runs the FOON part of the pipeline on the bundled FOON example
 (``examples/foon/subgraphs``, 111 recipe subgraphs, MIT): read every file, merge them into one
-network, validate it, retrieve the task tree for a goal and render it as Mermaid and DOT.
+network, validate it, then retrieve from the network the task tree that makes a recipe's goal
+from what that recipe's video starts with (its kitchen), and render it as Mermaid and DOT.
 """
 
 from __future__ import annotations
@@ -15,10 +16,11 @@ from rich.progress import Progress
 
 from .commands.info import plan_counts
 from .diagnostics import Severity
-from .errors import InputError
+from .errors import InputError, UnknownName
+from .graph.identity import object_key
 from .graph.export import to_dot, to_mermaid
 from .graph.merge import merge_plans
-from .graph.retrieve import goal_nodes, parse_goal, retrieve_task_tree
+from .graph.retrieve import default_kitchen, goal_nodes, parse_goal, retrieve_task_tree
 from .io.atomic import write_text_atomic
 from .io.foon_text import read_foon_text
 from .io.plan_json import plan_to_json
@@ -27,7 +29,12 @@ from .validate import validate_plan
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
-def run_foon_demo(out: Path, goal: str = "whipped cream", console: Console | None = None) -> dict:
+def run_foon_demo(
+    out: Path,
+    goal: str = "whipped cream",
+    recipe: str = "0001-whipped_cream",
+    console: Console | None = None,
+) -> dict:
     """Load, merge, validate and search the bundled FOON example; write results under ``out``."""
     console = console or Console(stderr=True)
     folder = EXAMPLES / "foon" / "subgraphs"
@@ -56,12 +63,19 @@ def run_foon_demo(out: Path, goal: str = "whipped cream", console: Console | Non
         f"lines reported) and merged them into {len(network.units)} distinct units in "
         f"{elapsed:.2f} s; the network has {errors} validation error(s)"
     )
-    tree = retrieve_task_tree(network, goal_nodes(network, parse_goal(goal)))
+    by_name = {p.metadata.name: p for p in plans}
+    if recipe not in by_name:
+        raise UnknownName("recipe", recipe, by_name)
+    starts_with = {object_key(n) for n in by_name[recipe].objects
+                   if n.id in default_kitchen(by_name[recipe])}
+    kitchen = {n.id for n in network.objects if object_key(n) in starts_with}
+    tree = retrieve_task_tree(network, goal_nodes(network, parse_goal(goal)), kitchen=kitchen)
     stem = goal.split(":")[0].replace(" ", "_")
     write_text_atomic(out / f"{stem}_tree.json", plan_to_json(tree))
     write_text_atomic(out / f"{stem}_tree.mmd", to_mermaid(tree))
     write_text_atomic(out / f"{stem}_tree.dot", to_dot(tree))
-    console.print(f"[bold]task tree[/] for {goal!r}: {len(tree.units)} units:")
+    console.print(f"[bold]task tree[/] for {goal!r} from the {len(kitchen)} items {recipe} "
+                  f"starts with: {len(tree.units)} units:")
     actions = {a.id: a.label for a in tree.actions}
     for i, unit in enumerate(tree.units, 1):
         console.print(f"  {i:2d}. {actions[unit.action]}")

@@ -115,7 +115,8 @@ def retrieve_task_tree(
         return (weights or {}).get(action.label, 1.0 if not weights else 0.0)
 
     level = _forward_levels(plan, kitchen, inputs)
-    for goal in goals:
+    # a goal that is already available gives an empty tree: try the ones to be made first
+    for goal in sorted(goals, key=lambda g: g in kitchen):
         if goal not in level:
             continue
         chosen: list[str] = []
