@@ -134,9 +134,9 @@ def _read_yaml(path: Path) -> Document:
     return document_from_data(data, where)
 
 
-def load_plans(paths: list[Path]) -> tuple[list[Plan], list[Diagnostic]]:
-    """Plans from files and folders. Raises ``InputError`` for a file that cannot be read or
-    holds no plan; returns the other read diagnostics (FOON text quirks, ...) alongside."""
+def load_plans(paths: list[Path]) -> tuple[list[tuple[str, Plan]], list[Diagnostic]]:
+    """(file, plan) pairs from files and folders. Raises ``InputError`` for a file that cannot
+    be read or holds no plan; returns the other read diagnostics (FOON text quirks, ...)."""
     plans, problems = [], []
     for path in expand_paths(paths):
         doc = read_document(path)
@@ -150,6 +150,6 @@ def load_plans(paths: list[Path]) -> tuple[list[Plan], list[Diagnostic]]:
             plan = plan.model_copy(
                 update={"metadata": plan.metadata.model_copy(update={"source": str(path)})}
             )
-        plans.append(plan)
+        plans.append((str(path), plan))
         problems.extend(doc.diagnostics)
     return plans, problems
