@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from functools import partial
 from pathlib import Path
 
 from foonkit.graph.identity import object_key
@@ -73,11 +74,12 @@ def main() -> int:
         return 2
     files = sorted(FOON_111.glob("*.txt"))
     rows = []
-    for name, paths, target in (("FOON-111 (111 files)", files, 0.5), ("MPII (1 file)", [MPII], 2.0)):
-        t_load, plans = best_of(args.repeat, lambda: load(paths))
-        t_merge, merged = best_of(args.repeat, lambda: merge_plans(plans, level=3))
-        t_validate, diags = best_of(args.repeat, lambda: validate_plan(merged))
-        t_naive, kept = best_of(1, lambda: naive_dedupe(plans))
+    inputs = (("FOON-111 (111 files)", files, 0.5), ("MPII (1 file)", [MPII], 2.0))
+    for name, paths, target in inputs:
+        t_load, plans = best_of(args.repeat, partial(load, paths))
+        t_merge, merged = best_of(args.repeat, partial(merge_plans, plans, level=3))
+        t_validate, _ = best_of(args.repeat, partial(validate_plan, merged))
+        t_naive, kept = best_of(1, partial(naive_dedupe, plans))
         assert len(kept) == len(merged.units), (len(kept), len(merged.units))
         ours = t_load + t_merge
         rows.append((name, sum(len(p.units) for p in plans), len(merged.units), t_load, t_merge,

@@ -17,8 +17,8 @@ from rich.progress import Progress
 from .commands.info import plan_counts
 from .diagnostics import Severity
 from .errors import InputError, UnknownName
-from .graph.identity import object_key
 from .graph.export import to_dot, to_mermaid
+from .graph.identity import object_key
 from .graph.merge import merge_plans
 from .graph.retrieve import default_kitchen, goal_nodes, parse_goal, retrieve_task_tree
 from .io.atomic import write_text_atomic

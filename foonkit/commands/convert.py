@@ -8,8 +8,8 @@ import typer
 
 from ..graph.identity import check_level
 from ..graph.merge import merge_plans
-from ..io.formats import WRITERS, render_plan
 from ..io.atomic import write_text_atomic
+from ..io.formats import WRITERS, render_plan
 from .plans import load_input_plans
 
 OUT_HELP = "Output file; its extension picks the format: " + ", ".join(

@@ -8,8 +8,8 @@ import typer
 
 from ..graph.merge import merge_plans
 from ..graph.retrieve import goal_nodes, kitchen_from_items, parse_goal, retrieve_task_tree
-from ..io.formats import render_plan
 from ..io.atomic import write_text_atomic
+from ..io.formats import render_plan
 from ..io.kitchen import read_kitchen, read_weights
 from .convert import OUT_HELP
 from .plans import load_input_plans

@@ -24,7 +24,7 @@ def schema(
     folder = out or default_schema_dir()
     if check:
         stale = stale_schemas(folder)
-        for name, diff in stale.items():
+        for diff in stale.values():
             typer.echo(diff, nl=False)
         if stale:
             typer.echo(

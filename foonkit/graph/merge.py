@@ -52,7 +52,7 @@ def merge_plans(plans: Sequence[Plan], level: int = 3, name: str | None = None) 
             else:
                 _, _, known_ins, known_outs = units[key]
                 for side, known in ((ins, known_ins), (outs, known_outs)):
-                    for item, (_, moving) in zip(known, side):
+                    for item, (_, moving) in zip(known, side, strict=True):
                         item[1] = item[1] or moving
     object_keys = sorted(objects)
     new_object_id = {key: f"o{i}" for i, key in enumerate(object_keys, 1)}

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import difflib
 import json
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 from .registry import SCHEMA_MODELS, model_for
@@ -17,7 +17,7 @@ SCHEMA_ID_BASE = "https://foonkit.dev/schemas"
 SCHEMA_VERSION_OF = {"plan": "1.0"}
 
 
-@lru_cache(maxsize=None)
+@cache
 def json_schema(name: str) -> dict:
     """The JSON Schema of ``name`` with a versioned ``$id`` and sorted ``$defs``."""
     model = model_for(name)
