@@ -22,6 +22,7 @@ from .graph.identity import object_key
 from .graph.merge import merge_plans
 from .graph.retrieve import default_kitchen, goal_nodes, parse_goal, retrieve_task_tree
 from .io.atomic import write_text_atomic
+from .io.formats import write_plan
 from .io.foon_text import read_foon_text
 from .io.plan_json import plan_to_json
 from .validate import validate_plan
@@ -74,12 +75,13 @@ def run_foon_demo(
     write_text_atomic(out / f"{stem}_tree.json", plan_to_json(tree))
     write_text_atomic(out / f"{stem}_tree.mmd", to_mermaid(tree))
     write_text_atomic(out / f"{stem}_tree.dot", to_dot(tree))
+    write_plan(tree, out / f"{stem}_tree.rrd")
     console.print(f"[bold]task tree[/] for {goal!r} from the {len(kitchen)} items {recipe} "
                   f"starts with: {len(tree.units)} units:")
     actions = {a.id: a.label for a in tree.actions}
     for i, unit in enumerate(tree.units, 1):
         console.print(f"  {i:2d}. {actions[unit.action]}")
-    console.print(f"[bold]wrote[/] {out}/network.json and {stem}_tree.(json|mmd|dot)")
+    console.print(f"[bold]wrote[/] {out}/network.json and {stem}_tree.(json|mmd|dot|rrd)")
     return {"files": len(files), "units": counts["units"], "distinct": len(network.units),
             "tree_units": len(tree.units), "errors": errors}
 

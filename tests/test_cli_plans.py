@@ -226,3 +226,12 @@ def test_debug_shows_traceback(tmp_path):
 
     with pytest.raises(InputError):
         main(["--debug", "convert", str(tmp_path / "missing.json"), "-o", str(tmp_path / "x.json")])
+
+
+def test_convert_to_a_rerun_recording(cli, tmp_path):
+    out = tmp_path / "plan.rrd"
+    res = cli("convert", POUR, "-o", out)
+    assert res.code == 0, res
+    data = out.read_bytes()
+    assert data[:4] == b"RRF2" and len(data) > 1000
+    assert oct(out.stat().st_mode & 0o777) != oct(0o600)

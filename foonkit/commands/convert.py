@@ -8,18 +8,16 @@ import typer
 
 from ..graph.identity import check_level
 from ..graph.merge import merge_plans
-from ..io.atomic import write_text_atomic
-from ..io.formats import WRITERS, render_plan
+from ..io.formats import FORMATS, write_plan
 from .plans import load_input_plans
 
 OUT_HELP = "Output file; its extension picks the format: " + ", ".join(
-    f"{ext} ({desc})" for ext, (_, desc) in WRITERS.items()
+    f"{ext} ({desc})" for ext, desc in FORMATS.items()
 )
 
 
 def _write(plan, out: Path) -> None:
-    text = render_plan(plan, out)  # fails on an unknown extension before anything is written
-    write_text_atomic(out, text)
+    write_plan(plan, out)
     typer.echo(f"wrote {out}: {len(plan.units)} units, {len(plan.objects)} objects")
 
 

@@ -8,8 +8,7 @@ import typer
 
 from ..graph.merge import merge_plans
 from ..graph.retrieve import goal_nodes, kitchen_from_items, parse_goal, retrieve_task_tree
-from ..io.atomic import write_text_atomic
-from ..io.formats import render_plan
+from ..io.formats import write_plan
 from ..io.kitchen import read_kitchen, read_weights
 from .convert import OUT_HELP
 from .plans import load_input_plans
@@ -32,8 +31,7 @@ def retrieve(
     available = kitchen_from_items(plan, read_kitchen(kitchen)) if kitchen else None
     rates = read_weights(weights) if weights else None
     tree = retrieve_task_tree(plan, goals, kitchen=available, weights=rates)
-    text = render_plan(tree, out)
-    write_text_atomic(out, text)
+    write_plan(tree, out)
     typer.echo(f"wrote {out}: task tree of {len(tree.units)} units for {goal!r}")
 
 

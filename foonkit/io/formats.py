@@ -6,7 +6,7 @@ from pathlib import Path
 
 from ..errors import UnknownName
 from ..schema import Plan
-from .atomic import write_text_atomic
+from .atomic import atomic_path, write_text_atomic
 
 
 def _json(plan: Plan) -> str:
@@ -51,14 +51,33 @@ WRITERS = {
 }
 
 
+def _rerun(plan: Plan, path: Path) -> None:
+    from ..graph.export import write_rerun
+
+    write_rerun(plan, path)
+
+
+#: Output extension -> (writer to a path, description), for binary formats.
+FILE_WRITERS = {
+    ".rrd": (_rerun, "rerun recording of the plan graph"),
+}
+FORMATS = {ext: desc for ext, (_, desc) in (*WRITERS.items(), *FILE_WRITERS.items())}
+
+
 def render_plan(plan: Plan, out: Path) -> str:
-    """The text of ``plan`` in the format ``out``'s extension names."""
+    """The text of ``plan`` in the (text) format ``out``'s extension names."""
     suffix = out.suffix.lower()
     if suffix not in WRITERS:
-        raise UnknownName("output format", suffix or "(no extension)", WRITERS, where=str(out))
+        raise UnknownName("output format", suffix or "(no extension)", FORMATS, where=str(out))
     return WRITERS[suffix][0](plan)
 
 
 def write_plan(plan: Plan, out: Path) -> None:
     """Write ``plan`` to ``out`` atomically, in the format its extension names."""
-    write_text_atomic(out, render_plan(plan, out))
+    suffix = out.suffix.lower()
+    if suffix in FILE_WRITERS:
+        with atomic_path(out) as tmp:
+            FILE_WRITERS[suffix][0](plan, tmp)
+        return
+    text = render_plan(plan, out)  # an unknown extension fails before anything is written
+    write_text_atomic(out, text)
