@@ -36,6 +36,9 @@ CODES: dict[str, tuple[Severity, str]] = {
     "FK014": (Severity.ERROR, "FOON text: unit without input objects"),
     "FK015": (Severity.WARNING, "FOON text: state line before any object line (ignored)"),
     "FK016": (Severity.WARNING, "FOON text: one id names two different labels"),
+    "FK017": (Severity.ERROR, "FOON JSON: malformed value (that part is skipped or read as empty)"),
+    "FK018": (Severity.WARNING, "FOON JSON: unknown key (ignored) or missing key (read as empty)"),
+    "FK019": (Severity.WARNING, "FOON text or JSON: no functional units found (empty or not FOON)"),
     # graph structure
     "FK101": (Severity.ERROR, "duplicate id"),
     "FK102": (Severity.ERROR, "dangling reference: the id names no node"),

@@ -80,6 +80,22 @@ def is_regular_time(value: str) -> bool:
     return _TIME.fullmatch(value) is not None
 
 
+def split_instance(label: str) -> tuple[str, int | None]:
+    """``'leg#2'`` -> ``('leg', 2)``; any other label -> ``(label, None)``."""
+    if "#" in label:
+        m = _INSTANCE.fullmatch(label)
+        if m:
+            return m.group(1), int(m.group(2))
+    return label, None
+
+
+def split_composite(label: str) -> tuple[str, bool]:
+    """``'pour*'`` -> ``('pour', True)``: a trailing ``*`` marks a composite unit."""
+    if label.endswith("*"):
+        return label[:-1].rstrip(), True
+    return label, False
+
+
 class _RawObject:
     """One object occurrence as written, before it is matched to a node."""
 
@@ -111,27 +127,129 @@ class _Unit:
         self.first_line = first_line
 
 
-class _Reader:
-    """A single pass over the lines of one file."""
+class FoonBuilder:
+    """Builds a plan from FOON units one at a time: shares object nodes at level 3, numbers ids.
+
+    Used by the text reader and by ``foonkit.io.foon_json``. ``close`` takes a finished unit
+    (raw objects and a motion dict) and reports, at the given line or JSON pointer, why it
+    cannot be a unit (no motion: skipped) or what is missing (no inputs or outputs: kept).
+    """
 
     def __init__(self, path: str):
         self.path = path
         self.diagnostics: list[Diagnostic] = []
         self.sources: list[str] = []
         self.header: list[str] = []
-        # graph being built
+        self.extra: dict = {}
         self.node_ids: dict[tuple, str] = {}
-        self.nodes: list[dict] = []  # per node: label, instance, states, goal, category
+        self.nodes: list[dict] = []  # per node: id, label, instance, states, goal, category
         self.actions: list[ActionNode] = []
         self.units: list[FunctionalUnit] = []
+
+    def report(self, code: str, line: int | None, message: str, pointer: str = "") -> None:
+        self.diagnostics.append(diag(code, message, line=line, pointer=pointer, path=self.path))
+
+    def close(self, unit: _Unit, line: int | None = None, pointer: str = "", what: str = "") -> None:
+        """Turn a finished unit into model objects (or report why it cannot be one)."""
+        what = what or f"the unit that began at line {unit.first_line}"
+        if unit.motion is None:
+            if unit.inputs or pointer:
+                self.report(
+                    "FK012",
+                    line,
+                    f"{what} has no motion (expected one between its inputs and outputs); "
+                    "unit skipped",
+                    pointer,
+                )
+            return
+        if not unit.inputs:
+            self.report("FK014", line, f"{what} has no input objects", pointer)
+        if not unit.outputs:
+            self.report("FK013", line, f"{what} has no output objects", pointer)
+        n = len(self.units) + 1
+        action = ActionNode(id=f"a{n}", **unit.motion)
+        self.actions.append(action)
+        self.units.append(
+            FunctionalUnit(
+                id=f"u{n}",
+                inputs=[self.ref(o) for o in unit.inputs],
+                action=action.id,
+                outputs=[self.ref(o) for o in unit.outputs],
+            )
+        )
+
+    def ref(self, obj: _RawObject) -> UnitObject:
+        key = obj.key()
+        node_id = self.node_ids.get(key)
+        if node_id is None:
+            node_id = self.node_ids[key] = f"o{len(self.nodes) + 1}"
+            self.nodes.append(
+                {
+                    "id": node_id,
+                    "label": obj.label,
+                    "instance": obj.instance,
+                    "states": obj.states,
+                    "goal": obj.goal,
+                    "category": obj.category,
+                }
+            )
+        else:
+            node = self.nodes[int(node_id[1:]) - 1]
+            if obj.goal:
+                node["goal"] = True
+            if obj.category is not None:
+                if node["category"] is None:
+                    node["category"] = obj.category
+                elif node["category"] != obj.category:
+                    self.report(
+                        "FK011",
+                        obj.line,
+                        f"this object was given dish category {node['category']!r} before, "
+                        f"{obj.category!r} here; kept the first",
+                    )
+        return UnitObject(object=node_id, moving=obj.moving)
+
+    def plan(self) -> Plan:
+        def state(raw: tuple) -> State:
+            return State(
+                label=raw[0], related=raw[1], contents=list(raw[2]) if raw[2] is not None else None
+            )
+
+        objects = [
+            ObjectNode(
+                id=n["id"],
+                label=n["label"],
+                instance=n["instance"],
+                states=[state(s) for s in n["states"]],
+                goal=n["goal"],
+                category=n["category"],
+            )
+            for n in self.nodes
+        ]
+        extra: dict = dict(self.extra)
+        if self.sources:
+            extra["sources"] = self.sources
+        if self.header:
+            extra["header"] = self.header
+        name = Path(self.path).stem if self.path else None
+        return Plan(
+            kind="network",
+            metadata=Metadata(name=name, source=self.path or None, extra=extra),
+            objects=objects,
+            actions=self.actions,
+            units=self.units,
+        )
+
+
+class _Reader(FoonBuilder):
+    """A single pass over the lines of one file."""
+
+    def __init__(self, path: str):
+        super().__init__(path)
         # FOON ids seen: kind -> id -> label; ids already reported as conflicting
         self.ids: dict[str, dict[str, str]] = {"O": {}, "S": {}, "M": {}}
         self.id_conflicts: set[tuple[str, str]] = set()
         self.time_ok: dict[str, bool] = {}
-
-    # -- diagnostics -------------------------------------------------------------------------
-    def report(self, code: str, line: int, message: str) -> None:
-        self.diagnostics.append(diag(code, message, line=line, path=self.path))
 
     def check_id(self, kind: str, ident: str, label: str, line: int) -> None:
         known = self.ids[kind]
@@ -195,7 +313,7 @@ class _Reader:
                             "FK015",
                             lineno,
                             "expected an object line (O) before this state line, found none "
-                            "in this unit; state ignored",
+                            "since the unit began or since its motion line; state ignored",
                         )
                     continue
                 state = self.state_line(fields, ident, lineno)
@@ -266,11 +384,7 @@ class _Reader:
                     )
                 else:
                     category = extra
-        instance = None
-        if "#" in label:
-            m = _INSTANCE.fullmatch(label)
-            if m:
-                label, instance = m.group(1), int(m.group(2))
+        label, instance = split_instance(label)
         return _RawObject(label, instance, moving, goal, category, line)
 
     def state_line(self, fields: list[str], ident: str, line: int) -> tuple | None:
@@ -320,9 +434,7 @@ class _Reader:
 
     def motion_line(self, fields: list[str], ident: str, line: int) -> dict:
         label = fields[1].strip() if len(fields) > 1 else ""
-        composite = False
-        if label.endswith("*"):
-            label, composite = label[:-1].rstrip(), True
+        label, composite = split_composite(label)
         if not label:
             self.report("FK010", line, "expected 'M<id> TAB label', found no label; read as '?'")
             label = "?"
@@ -411,102 +523,12 @@ class _Reader:
                 "kept as written",
             )
 
-    # -- building the graph ------------------------------------------------------------------
-    def close(self, unit: _Unit, line: int) -> None:
-        """Turn a finished unit into model objects (or report why it cannot be one)."""
-        if unit.motion is None:
-            if unit.inputs:
-                self.report(
-                    "FK012",
-                    line,
-                    f"the unit that began at line {unit.first_line} has no motion line (expected "
-                    "one M line between its inputs and outputs); unit skipped",
-                )
-            return
-        where = f"the unit that began at line {unit.first_line}"
-        if not unit.inputs:
-            self.report("FK014", line, f"{where} has no input objects (expected O lines before its M line)")
-        if not unit.outputs:
-            self.report("FK013", line, f"{where} has no output objects (expected O lines after its M line)")
-        n = len(self.units) + 1
-        action = ActionNode(id=f"a{n}", **unit.motion)
-        self.actions.append(action)
-        self.units.append(
-            FunctionalUnit(
-                id=f"u{n}",
-                inputs=[self.ref(o) for o in unit.inputs],
-                action=action.id,
-                outputs=[self.ref(o) for o in unit.outputs],
-            )
-        )
-
-    def ref(self, obj: _RawObject) -> UnitObject:
-        key = obj.key()
-        node_id = self.node_ids.get(key)
-        if node_id is None:
-            node_id = self.node_ids[key] = f"o{len(self.nodes) + 1}"
-            self.nodes.append(
-                {
-                    "id": node_id,
-                    "label": obj.label,
-                    "instance": obj.instance,
-                    "states": obj.states,
-                    "goal": obj.goal,
-                    "category": obj.category,
-                }
-            )
-        else:
-            node = self.nodes[int(node_id[1:]) - 1]
-            if obj.goal:
-                node["goal"] = True
-            if obj.category is not None:
-                if node["category"] is None:
-                    node["category"] = obj.category
-                elif node["category"] != obj.category:
-                    self.report(
-                        "FK011",
-                        obj.line,
-                        f"this object was given dish category {node['category']!r} before, "
-                        f"{obj.category!r} here; kept the first",
-                    )
-        return UnitObject(object=node_id, moving=obj.moving)
-
-    def plan(self) -> Plan:
-        def state(raw: tuple) -> State:
-            return State(
-                label=raw[0], related=raw[1], contents=list(raw[2]) if raw[2] is not None else None
-            )
-
-        objects = [
-            ObjectNode(
-                id=n["id"],
-                label=n["label"],
-                instance=n["instance"],
-                states=[state(s) for s in n["states"]],
-                goal=n["goal"],
-                category=n["category"],
-            )
-            for n in self.nodes
-        ]
-        extra: dict = {}
-        if self.sources:
-            extra["sources"] = self.sources
-        if self.header:
-            extra["header"] = self.header
-        name = Path(self.path).stem if self.path else None
-        return Plan(
-            kind="network",
-            metadata=Metadata(name=name, source=self.path or None, extra=extra),
-            objects=objects,
-            actions=self.actions,
-            units=self.units,
-        )
-
-
 def parse_foon_text(text: str, path: str = "") -> tuple[Plan, list[Diagnostic]]:
     """Read FOON text already in memory; ``path`` names it in diagnostics and metadata."""
     reader = _Reader(path)
     reader.read(text)
+    if not reader.units and not any(d.is_error for d in reader.diagnostics):
+        reader.report("FK019", None, "expected FOON functional units, found none (empty file?)")
     return reader.plan(), reader.diagnostics
 
 
