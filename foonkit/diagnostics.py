@@ -117,3 +117,31 @@ def with_path(diagnostics, path: str) -> list[Diagnostic]:
     from dataclasses import replace
 
     return [replace(d, path=path) for d in diagnostics]
+
+
+def codes_table() -> str:
+    """The Markdown table of every code (README.md carries it between the codes markers)."""
+    rows = ["| code | severity | meaning |", "|---|---|---|"]
+    rows += [f"| {code} | {sev.value} | {text} |" for code, (sev, text) in sorted(CODES.items())]
+    return "\n".join(rows)
+
+
+def update_readme(path) -> bool:
+    """Rewrite the codes table in README ``path``; True when it changed."""
+    from pathlib import Path
+
+    path = Path(path)
+    text = path.read_text(encoding="utf-8")
+    start, end = "<!-- codes:start -->", "<!-- codes:end -->"
+    head, _, rest = text.partition(start)
+    _, _, tail = rest.partition(end)
+    new = f"{head}{start}\n{codes_table()}\n{end}{tail}"
+    if new != text:
+        path.write_text(new, encoding="utf-8")
+    return new != text
+
+
+if __name__ == "__main__":  # python -m foonkit.diagnostics README.md
+    import sys
+
+    print("updated" if update_readme(sys.argv[1] if len(sys.argv) > 1 else "README.md") else "current")

@@ -121,3 +121,10 @@ def test_every_code_is_documented():
     with pytest.raises(ValueError):
         Diagnostic(code="FK999", severity=Severity.ERROR, message="x")
     assert all(code.startswith("FK") and len(code) == 5 for code in CODES)
+
+
+def test_readme_lists_every_diagnostic_code():
+    from foonkit.diagnostics import codes_table
+
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    assert codes_table() in readme, "run: .venv/bin/python -m foonkit.diagnostics README.md"
