@@ -305,7 +305,7 @@ def write_foon_api_json(plan: Plan) -> dict:
 
     Ids are numbered per label in first-appearance order (from 0), as in the text writer.
     Contents go to the object's ``ingredients`` (foon_api holds one list per object: the
-    first state with contents gives it). Not representable and left out: goal, category,
+    contents of all its states, in order; reading puts them on the ``contains`` state). Not representable and left out: goal, category,
     node ids, roles, spans, confidences, poses, params. Times that are None are written as
     null (foon_api itself writes "Assumed"). Dangling ids raise ``InputError``.
     """
@@ -328,8 +328,8 @@ def write_foon_api_json(plan: Plan) -> dict:
             if s.related is not None:
                 entry["relative_object"] = s.related
             states.append(entry)
-            if ingredients is None and s.contents is not None:
-                ingredients = list(s.contents)
+            if s.contents is not None:
+                ingredients = (ingredients or []) + list(s.contents)
         return {
             "object_id": object_ids.setdefault(label, len(object_ids)),
             "object_label": label,

@@ -30,9 +30,11 @@ MALFORMED = FOON / "malformed"
 NOT_GRAPHS = {"Main Index.txt", "StateIndex.txt", "motionIndex.txt", "motion.txt"}
 
 
-def signature(plan: Plan, goal_and_category: bool = True) -> list[tuple]:
+def signature(plan: Plan, goal_and_category: bool = True, key=None) -> list[tuple]:
     """Every unit at FOON level 3 plus what FOON text carries per occurrence and per motion:
-    motion flags, goal, category, action label, composite, times, entity, success rate."""
+    motion flags, goal, category, action label, composite, times, entity, success rate.
+    ``key`` replaces ``object_key(node, 3)`` when given."""
+    key = key or (lambda node: object_key(node, 3))
     nodes = {n.id: n for n in plan.objects}
     actions = {a.id: a for a in plan.actions}
 
@@ -41,7 +43,7 @@ def signature(plan: Plan, goal_and_category: bool = True) -> list[tuple]:
         for ref in refs:
             node = nodes[ref.object]
             extra = (node.goal, node.category or "") if goal_and_category else ()
-            out.append((object_key(node, 3), ref.moving, *extra))
+            out.append((key(node), ref.moving, *extra))
         return sorted(out)
 
     return [
