@@ -37,14 +37,35 @@ import math
 
 from ..diagnostics import Diagnostic
 from ..schema import Plan
-from .foon_text import FoonBuilder, _RawObject, _Unit, is_regular_time, split_composite, split_instance
+from .foon_text import (
+    FoonBuilder,
+    _RawObject,
+    _Unit,
+    is_regular_time,
+    split_composite,
+    split_instance,
+)
 from .plan_json import pointer as json_pointer
 
 _UNIT_KEYS = {"input_nodes", "motion_node", "output_nodes"}
 _SADMAN_OBJECT_KEYS = ("label", "states", "ingredients", "container")
-_API_OBJECT_KEYS = {"object_id", "object_label", "object_states", "ingredients", "object_in_motion", "has_portions"}
+_API_OBJECT_KEYS = {
+    "object_id",
+    "object_label",
+    "object_states",
+    "ingredients",
+    "object_in_motion",
+    "has_portions",
+}
 _API_STATE_KEYS = {"state_id", "state_label", "relative_object"}
-_API_MOTION_KEYS = {"motion_id", "motion_label", "start_time", "end_time", "robot_type", "weight_success"}
+_API_MOTION_KEYS = {
+    "motion_id",
+    "motion_label",
+    "start_time",
+    "end_time",
+    "robot_type",
+    "weight_success",
+}
 
 
 def is_foon_json(data: object) -> bool:
@@ -93,7 +114,10 @@ class _JsonReader(FoonBuilder):
         elif isinstance(data, list):
             units, base = data, []
         else:
-            self.error([], f"expected a FOON JSON list of units or a foon_api document, found {_kind(data)}")
+            self.error(
+                [],
+                f"expected a FOON JSON list of units or a foon_api document, found {_kind(data)}",
+            )
             return
         shapes = set()
         for i, unit in enumerate(units):
@@ -112,14 +136,22 @@ class _JsonReader(FoonBuilder):
                 label, composite = split_composite(motion.strip())
                 raw.motion = {"label": label or "?", "composite": composite}
             elif motion is not None:
-                self.error([*where, "motion_node"], f"expected a motion label or object, found {_kind(motion)}")
+                self.error(
+                    [*where, "motion_node"],
+                    f"expected a motion label or object, found {_kind(motion)}",
+                )
             for side, target in (("input_nodes", raw.inputs), ("output_nodes", raw.outputs)):
                 nodes = unit.get(side)
                 if nodes is None:
-                    self.error([*where, side], f"missing {side!r} (expected a list of objects); read as []")
+                    self.error(
+                        [*where, side], f"missing {side!r} (expected a list of objects); read as []"
+                    )
                     continue
                 if not isinstance(nodes, list):
-                    self.error([*where, side], f"expected a list of objects, found {_kind(nodes)}; read as []")
+                    self.error(
+                        [*where, side],
+                        f"expected a list of objects, found {_kind(nodes)}; read as []",
+                    )
                     continue
                 for j, node in enumerate(nodes):
                     obj = self.object(node, [*where, side, j])
@@ -140,27 +172,35 @@ class _JsonReader(FoonBuilder):
     def label(self, node: dict, key: str, where: list) -> str | None:
         label = node.get(key)
         if not isinstance(label, str) or not label.strip():
-            self.error([*where, key], f"expected a non-empty label, found {_kind(label)}; object skipped")
+            self.error(
+                [*where, key], f"expected a non-empty label, found {_kind(label)}; object skipped"
+            )
             return None
         return label.strip()
 
     def strings(self, node: dict, key: str, where: list, missing_ok: bool = False) -> list[str]:
         if key not in node:
             if not missing_ok:
-                self.report("FK018", None, f"missing key {key!r}; read as []", json_pointer([*where, key]))
+                self.report(
+                    "FK018", None, f"missing key {key!r}; read as []", json_pointer([*where, key])
+                )
             return []
         values = node[key]
         if values is None:
             return []
         if not isinstance(values, list):
-            self.error([*where, key], f"expected a list of strings, found {_kind(values)}; read as []")
+            self.error(
+                [*where, key], f"expected a list of strings, found {_kind(values)}; read as []"
+            )
             return []
         out = []
         for k, v in enumerate(values):
             if isinstance(v, str) and v.strip():
                 out.append(v.strip())
             else:
-                self.error([*where, key, k], f"expected a non-empty string, found {_kind(v)}; skipped")
+                self.error(
+                    [*where, key, k], f"expected a non-empty string, found {_kind(v)}; skipped"
+                )
         return out
 
     def sadman_object(self, node: dict, where: list) -> _RawObject | None:
@@ -175,12 +215,20 @@ class _JsonReader(FoonBuilder):
         if ingredients:
             obj.states.append(("contains", None, tuple(ingredients)))
         if "container" not in node:
-            self.report("FK018", None, "missing key 'container'; read as null", json_pointer([*where, "container"]))
+            self.report(
+                "FK018",
+                None,
+                "missing key 'container'; read as null",
+                json_pointer([*where, "container"]),
+            )
         container = node.get("container")
         if isinstance(container, str) and container.strip():
             obj.states.append(("in", container.strip(), None))
         elif container is not None and container != "":
-            self.error([*where, "container"], f"expected a label or null, found {_kind(container)}; ignored")
+            self.error(
+                [*where, "container"],
+                f"expected a label or null, found {_kind(container)}; ignored",
+            )
         return obj
 
     def api_object(self, node: dict, where: list) -> _RawObject | None:
@@ -199,7 +247,10 @@ class _JsonReader(FoonBuilder):
         obj = _RawObject(label, instance, moving, False, None, None)
         states = node.get("object_states", [])
         if not isinstance(states, list):
-            self.error([*where, "object_states"], f"expected a list of states, found {_kind(states)}; read as []")
+            self.error(
+                [*where, "object_states"],
+                f"expected a list of states, found {_kind(states)}; read as []",
+            )
             states = []
         for k, state in enumerate(states):
             sw = [*where, "object_states", k]
@@ -209,11 +260,16 @@ class _JsonReader(FoonBuilder):
             self.warn_keys(state, _API_STATE_KEYS, sw)
             slabel = state.get("state_label")
             if not isinstance(slabel, str) or not slabel.strip():
-                self.error([*sw, "state_label"], f"expected a non-empty label, found {_kind(slabel)}; state skipped")
+                self.error(
+                    [*sw, "state_label"],
+                    f"expected a non-empty label, found {_kind(slabel)}; state skipped",
+                )
                 continue
             related = state.get("relative_object")
             if related is not None and not isinstance(related, str):
-                self.error([*sw, "relative_object"], f"expected a label, found {_kind(related)}; ignored")
+                self.error(
+                    [*sw, "relative_object"], f"expected a label, found {_kind(related)}; ignored"
+                )
                 related = None
             obj.states.append((slabel.strip(), (related or "").strip() or None, None))
         ingredients = self.strings(node, "ingredients", where, missing_ok=True)
@@ -229,7 +285,9 @@ class _JsonReader(FoonBuilder):
     def api_motion(self, motion: dict, where: list) -> dict | None:
         label = motion.get("motion_label")
         if not isinstance(label, str) or not label.strip():
-            self.error([*where, "motion_label"], f"expected a non-empty label, found {_kind(label)}")
+            self.error(
+                [*where, "motion_label"], f"expected a non-empty label, found {_kind(label)}"
+            )
             return None
         self.warn_keys(motion, _API_MOTION_KEYS, where)
         label, composite = split_composite(label.strip())
@@ -266,7 +324,9 @@ class _JsonReader(FoonBuilder):
                 if not math.isfinite(rate):
                     raise ValueError
             except (TypeError, ValueError):
-                self.error([*where, "weight_success"], f"expected a number, found {rate!r}; ignored")
+                self.error(
+                    [*where, "weight_success"], f"expected a number, found {rate!r}; ignored"
+                )
                 rate = None
         out["success_rate"] = rate
         return out
@@ -305,7 +365,8 @@ def write_foon_api_json(plan: Plan) -> dict:
 
     Ids are numbered per label in first-appearance order (from 0), as in the text writer.
     Contents go to the object's ``ingredients`` (foon_api holds one list per object: the
-    contents of all its states, in order; reading puts them on the ``contains`` state). Not representable and left out: goal, category,
+    contents of all its states, in order; reading puts them on the ``contains`` state).
+    Not representable and left out: goal, category,
     node ids, roles, spans, confidences, poses, params. Times that are None are written as
     null (foon_api itself writes "Assumed"). Dangling ids raise ``InputError``.
     """
@@ -324,7 +385,10 @@ def write_foon_api_json(plan: Plan) -> dict:
         label = node.label if node.instance is None else f"{node.label}#{node.instance}"
         states, ingredients = [], None
         for s in node.states:
-            entry = {"state_id": state_ids.setdefault(s.label, len(state_ids)), "state_label": s.label}
+            entry = {
+                "state_id": state_ids.setdefault(s.label, len(state_ids)),
+                "state_label": s.label,
+            }
             if s.related is not None:
                 entry["relative_object"] = s.related
             states.append(entry)

@@ -92,7 +92,7 @@ def split_instance(label: str) -> tuple[str, int | None]:
 def split_composite(label: str) -> tuple[str, bool]:
     """``'pour*'`` -> ``('pour', True)``: a trailing ``*`` marks a composite unit."""
     if label.endswith("*"):
-        return label[:-1].rstrip(), True
+        return label.rstrip("*").rstrip(), True
     return label, False
 
 
@@ -149,7 +149,9 @@ class FoonBuilder:
     def report(self, code: str, line: int | None, message: str, pointer: str = "") -> None:
         self.diagnostics.append(diag(code, message, line=line, pointer=pointer, path=self.path))
 
-    def close(self, unit: _Unit, line: int | None = None, pointer: str = "", what: str = "") -> None:
+    def close(
+        self, unit: _Unit, line: int | None = None, pointer: str = "", what: str = ""
+    ) -> None:
         """Turn a finished unit into model objects (or report why it cannot be one)."""
         what = what or f"the unit that began at line {unit.first_line}"
         if unit.motion is None:
@@ -280,7 +282,9 @@ class _Reader(FoonBuilder):
             first = raw[0]
             if first == "/" and raw.startswith("//"):
                 if raw != "//" and raw[2:].strip():
-                    self.report("FK011", lineno, f"expected '//' alone, found {raw!r}; read as '//'")
+                    self.report(
+                        "FK011", lineno, f"expected '//' alone, found {raw!r}; read as '//'"
+                    )
                 if unit is not None:
                     self.close(unit, lineno)
                 unit, obj, skipping = None, None, False
@@ -364,7 +368,9 @@ class _Reader(FoonBuilder):
             elif flag.isdigit() and int(flag) in (0, 1):
                 moving = int(flag) == 1
                 self.report(
-                    "FK011", line, f"expected motion flag 0 or 1, found {flag!r}; read as {int(flag)}"
+                    "FK011",
+                    line,
+                    f"expected motion flag 0 or 1, found {flag!r}; read as {int(flag)}",
                 )
             else:
                 self.report(
@@ -380,7 +386,8 @@ class _Reader(FoonBuilder):
                     self.report(
                         "FK011",
                         line,
-                        f"expected one dish category, found {category!r} and {extra!r}; kept the first",
+                        f"expected one dish category, found {category!r} and {extra!r}; "
+                        "kept the first",
                     )
                 else:
                     category = extra
@@ -401,33 +408,52 @@ class _Reader(FoonBuilder):
                 continue
             if extra[0] == "{":
                 if contents is not None:
-                    self.report("FK011", line, f"expected one {{...}} field, found another {extra!r}; ignored")
+                    self.report(
+                        "FK011",
+                        line,
+                        f"expected one {{...}} field, found another {extra!r}; ignored",
+                    )
                     continue
                 inner = extra[1:-1] if extra.endswith("}") else extra[1:]
                 if not extra.endswith("}"):
-                    self.report("FK011", line, f"expected '{{...}}', found {extra!r} (unclosed); read up to the end")
+                    self.report(
+                        "FK011",
+                        line,
+                        f"expected '{{...}}', found {extra!r} (unclosed); read up to the end",
+                    )
                 items = [item.strip() for item in inner.split(",")]
                 if "" in items and inner.strip():
                     self.report("FK011", line, f"found an empty item in {extra!r}; dropped it")
                 contents = tuple(item for item in items if item)
             elif extra[0] == "[":
                 if related is not None:
-                    self.report("FK011", line, f"expected one [...] field, found another {extra!r}; ignored")
+                    self.report(
+                        "FK011", line, f"expected one [...] field, found another {extra!r}; ignored"
+                    )
                     continue
                 if not extra.endswith("]"):
-                    self.report("FK011", line, f"expected '[...]', found {extra!r} (unclosed); read up to the end")
+                    self.report(
+                        "FK011",
+                        line,
+                        f"expected '[...]', found {extra!r} (unclosed); read up to the end",
+                    )
                     related = extra[1:].strip()
                 else:
                     related = extra[1:-1].strip()
                 related = related or None
             else:
                 if related is not None:
-                    self.report("FK010", line, f"expected '[related]' or '{{contents}}', found {extra!r}; ignored")
+                    self.report(
+                        "FK010",
+                        line,
+                        f"expected '[related]' or '{{contents}}', found {extra!r}; ignored",
+                    )
                     continue
                 self.report(
                     "FK011",
                     line,
-                    f"expected '[related]' or '{{contents}}', found {extra!r}; read as related object",
+                    f"expected '[related]' or '{{contents}}', found {extra!r}; "
+                    "read as related object",
                 )
                 related = extra
         return (label, related, contents)
@@ -469,7 +495,9 @@ class _Reader(FoonBuilder):
                     rate = float(tail[1]) if tail[1] else None
                 except ValueError:
                     self.report(
-                        "FK010", line, f"expected a success rate (a number), found {tail[1][:20]!r}; ignored"
+                        "FK010",
+                        line,
+                        f"expected a success rate (a number), found {tail[1][:20]!r}; ignored",
                     )
             if len(tail) > 2:
                 self.report(
@@ -501,7 +529,8 @@ class _Reader(FoonBuilder):
             self.report(
                 "FK011",
                 line,
-                f"expected times as '<start,end>', '<start-end>' or '<Assumed>', found {field[:60]!r}; "
+                "expected times as '<start,end>', '<start-end>' or '<Assumed>', "
+                f"found {field[:60]!r}; "
                 "kept as written",
             )
             return field, None
@@ -519,9 +548,11 @@ class _Reader(FoonBuilder):
             self.report(
                 "FK011",
                 line,
-                f"expected a time (Assumed, m:ss, m:ss:cc, h:mm:ss or seconds), found {value[:30]!r}; "
+                "expected a time (Assumed, m:ss, m:ss:cc, h:mm:ss or seconds), "
+                f"found {value[:30]!r}; "
                 "kept as written",
             )
+
 
 def parse_foon_text(text: str, path: str = "") -> tuple[Plan, list[Diagnostic]]:
     """Read FOON text already in memory; ``path`` names it in diagnostics and metadata."""
@@ -546,7 +577,9 @@ def read_foon_text(
         if text is None:
             problems = with_path(problems, where)
             name = Path(where).stem if where else None
-            return Plan(kind="network", metadata=Metadata(name=name, source=where or None)), problems
+            return Plan(
+                kind="network", metadata=Metadata(name=name, source=where or None)
+            ), problems
     return parse_foon_text(text, where)
 
 
@@ -558,7 +591,8 @@ def _check(value: str, where: str, forbidden: str = "\t\n\r") -> str:
     if bad or value != value.strip() or not value:
         found = f"the character {bad[0]!r}" if bad else "surrounding spaces or an empty value"
         raise InputError(
-            f"cannot be written as FOON text (it would not read back the same): found {found} in {value!r}",
+            "cannot be written as FOON text (it would not read back the same): "
+            f"found {found} in {value!r}",
             where=where,
         )
     return value
@@ -598,7 +632,7 @@ def write_foon_text(plan: Plan, *, newline: str = "\n") -> str:
             return cached
         where = f"/objects/{node_index}"
         label = _check(node.label, where + "/label")
-        if _INSTANCE.fullmatch(label):
+        if node.instance is None and _INSTANCE.fullmatch(label):
             raise InputError(
                 f"a label ending in '#<number>' would read back as an instance: {label!r}",
                 where=where + "/label",
@@ -622,7 +656,9 @@ def write_foon_text(plan: Plan, *, newline: str = "\n") -> str:
             if s.related is not None:
                 line += "\t[" + _check(s.related, sw + "/related") + "]"
             if s.contents is not None:
-                items = [_check(c, f"{sw}/contents/{k}", "\t\n\r,") for k, c in enumerate(s.contents)]
+                items = [
+                    _check(c, f"{sw}/contents/{k}", "\t\n\r,") for k, c in enumerate(s.contents)
+                ]
                 line += "\t{" + ",".join(items) + "}"
             lines.append(line)
         rendered[node.id] = lines
@@ -633,7 +669,8 @@ def write_foon_text(plan: Plan, *, newline: str = "\n") -> str:
             found = objects.get(ref.object)
             if found is None:
                 raise InputError(
-                    f"names no object node: {ref.object!r}", where=f"/units/{unit_index}/{side}/{k}/object"
+                    f"names no object node: {ref.object!r}",
+                    where=f"/units/{unit_index}/{side}/{k}/object",
                 )
             lines = object_text(*found)
             out.append(lines[0] + ("1" if ref.moving else "0") + lines[1])
@@ -648,10 +685,14 @@ def write_foon_text(plan: Plan, *, newline: str = "\n") -> str:
         where = f"/actions/{a}"
         label = _check(action.label, where + "/label")
         if label.endswith("*"):
-            raise InputError("an action label cannot end with '*' in FOON text", where=where + "/label")
+            raise InputError(
+                "an action label cannot end with '*' in FOON text", where=where + "/label"
+            )
         mid = motion_ids.setdefault(label, len(motion_ids))
         fields = [f"M{mid}", label + ("*" if action.composite else "")]
-        start = "" if action.start_time is None else _check(action.start_time, where + "/start_time")
+        start = (
+            "" if action.start_time is None else _check(action.start_time, where + "/start_time")
+        )
         end = "" if action.end_time is None else _check(action.end_time, where + "/end_time")
         if end.startswith("<") or (start.startswith("<") and action.end_time is not None):
             raise InputError(

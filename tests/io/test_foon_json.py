@@ -124,7 +124,9 @@ def foon_api_key(node) -> tuple:
     """Level 3 as foon_api holds it: states (label, related) and one ingredients list per
     object, not per state."""
     contents = sorted(c for s in node.states for c in (s.contents or ()))
-    states = sorted((s.label, s.related or "") for s in node.states if s.label != "contains" or s.related)
+    states = sorted(
+        (s.label, s.related or "") for s in node.states if s.label != "contains" or s.related
+    )
     return (node.label, node.instance or 0, tuple(states), tuple(contents))
 
 
@@ -163,8 +165,14 @@ def test_is_foon_json_tells_foon_from_plans_and_other_documents():
         ({"functional_units": "no"}, [("FK017", "/functional_units")]),
         ([1], [("FK017", "/0")]),
         (
-            [{"input_nodes": [{"label": "bowl", "states": [], "ingredients": [], "container": None}],
-              "output_nodes": []}],
+            [
+                {
+                    "input_nodes": [
+                        {"label": "bowl", "states": [], "ingredients": [], "container": None}
+                    ],
+                    "output_nodes": [],
+                }
+            ],
             [("FK012", "/0")],
         ),
         (
@@ -177,10 +185,22 @@ def test_is_foon_json_tells_foon_from_plans_and_other_documents():
             ],
         ),
         (
-            [{"input_nodes": [{"label": "bowl", "states": ["ok", 3], "ingredients": "salt",
-                               "container": 5}], "motion_node": "cut",
-              "output_nodes": [{"label": "bowl", "states": [], "ingredients": [],
-                                "container": None}]}],
+            [
+                {
+                    "input_nodes": [
+                        {
+                            "label": "bowl",
+                            "states": ["ok", 3],
+                            "ingredients": "salt",
+                            "container": 5,
+                        }
+                    ],
+                    "motion_node": "cut",
+                    "output_nodes": [
+                        {"label": "bowl", "states": [], "ingredients": [], "container": None}
+                    ],
+                }
+            ],
             [
                 ("FK017", "/0/input_nodes/0/states/1"),
                 ("FK017", "/0/input_nodes/0/ingredients"),
@@ -188,11 +208,26 @@ def test_is_foon_json_tells_foon_from_plans_and_other_documents():
             ],
         ),
         (
-            {"functional_units": [{"input_nodes": [{"object_label": "cup", "object_states": [
-                {"state_label": "empty"}, {"state_id": 3}], "object_in_motion": "maybe"}],
-                "motion_node": {"motion_label": "pour", "start_time": "9:9s9",
-                                "weight_success": "high"},
-                "output_nodes": [{"object_label": "cup", "object_states": []}]}], "extra": 1},
+            {
+                "functional_units": [
+                    {
+                        "input_nodes": [
+                            {
+                                "object_label": "cup",
+                                "object_states": [{"state_label": "empty"}, {"state_id": 3}],
+                                "object_in_motion": "maybe",
+                            }
+                        ],
+                        "motion_node": {
+                            "motion_label": "pour",
+                            "start_time": "9:9s9",
+                            "weight_success": "high",
+                        },
+                        "output_nodes": [{"object_label": "cup", "object_states": []}],
+                    }
+                ],
+                "extra": 1,
+            },
             [
                 ("FK018", "/extra"),
                 ("FK011", "/functional_units/0/motion_node/start_time"),
@@ -213,15 +248,28 @@ def test_malformed_json_is_reported_with_pointers(data, expected):
 def test_foon_api_ingredients_go_to_the_contains_state_or_a_new_one():
     unit = {
         "input_nodes": [
-            {"object_label": "pot", "object_states": [{"state_label": "hot"},
-             {"state_label": "ingredients inside"}], "ingredients": ["rice"],
-             "object_in_motion": 0},
-            {"object_label": "pan", "object_states": [{"state_label": "hot"}],
-             "ingredients": ["oil"], "object_in_motion": 1},
+            {
+                "object_label": "pot",
+                "object_states": [{"state_label": "hot"}, {"state_label": "ingredients inside"}],
+                "ingredients": ["rice"],
+                "object_in_motion": 0,
+            },
+            {
+                "object_label": "pan",
+                "object_states": [{"state_label": "hot"}],
+                "ingredients": ["oil"],
+                "object_in_motion": 1,
+            },
         ],
         "motion_node": {"motion_label": "stir", "start_time": None, "end_time": None},
-        "output_nodes": [{"object_label": "pot", "object_states": [], "ingredients": [],
-                          "object_in_motion": "None"}],
+        "output_nodes": [
+            {
+                "object_label": "pot",
+                "object_states": [],
+                "ingredients": [],
+                "object_in_motion": "None",
+            }
+        ],
     }
     plan, diagnostics = read_foon_json({"functional_units": [unit]})
     assert diagnostics == []

@@ -217,7 +217,9 @@ def test_2017_and_mpii_dialects():
 
 def test_bracket_times_goals_and_assumed():
     plan, d = read_foon_text(
-        shared_path("foon", "davidpaulius-foon_to_pddl", "foon_examples", "FOON-0076-bloody_mary.txt")
+        shared_path(
+            "foon", "davidpaulius-foon_to_pddl", "foon_examples", "FOON-0076-bloody_mary.txt"
+        )
     )
     a = plan.actions[0]
     assert (a.label, a.start_time, a.end_time) == ("pour", "1:06", "1:10")  # <1:06-1:10>
@@ -248,7 +250,12 @@ def test_weighted_fixture_entity_success_rate_capital_o_and_instances():
     oil = next(n for n in plan.objects if n.label == "Orange Oil bottle")
     assert oil.states[0] == State(label="contains", contents=["Olive Oil"])
     pour, align, fry = plan.actions
-    assert (pour.label, pour.composite, pour.entity, pour.success_rate) == ("pour", True, "robot", 0.85)
+    assert (pour.label, pour.composite, pour.entity, pour.success_rate) == (
+        "pour",
+        True,
+        "robot",
+        0.85,
+    )
     assert (align.start_time, align.end_time, align.entity, align.success_rate) == (
         "1:06",
         "1:10",
@@ -419,7 +426,10 @@ def _plan_with(label="bowl", state=State(label="empty"), action="stir", **action
         actions=[ActionNode(id="a1", label=action, **action_fields)],
         units=[
             FunctionalUnit(
-                id="u1", inputs=[UnitObject(object="o1")], action="a1", outputs=[UnitObject(object="o1")]
+                id="u1",
+                inputs=[UnitObject(object="o1")],
+                action="a1",
+                outputs=[UnitObject(object="o1")],
             )
         ],
     )
@@ -429,7 +439,10 @@ def _plan_with(label="bowl", state=State(label="empty"), action="stir", **action
     "plan, where",
     [
         (_plan_with(label="bo\twl"), "/objects/0/label"),
-        (_plan_with(state=State(label="contains", contents=["salt,pepper"])), "/objects/0/states/0/contents/0"),
+        (
+            _plan_with(state=State(label="contains", contents=["salt,pepper"])),
+            "/objects/0/states/0/contents/0",
+        ),
         (_plan_with(state=State(label="in", related="bowl\n")), "/objects/0/states/0/related"),
         (_plan_with(label="size#2"), "/objects/0/label"),
         (_plan_with(action="pour*"), "/actions/0/label"),
@@ -445,7 +458,11 @@ def test_writer_refuses_what_would_not_read_back(plan, where):
 def test_writer_refuses_dangling_ids():
     plan = _plan_with()
     bad = plan.model_copy(
-        update={"units": [FunctionalUnit(id="u1", inputs=[UnitObject(object="o9")], action="a1", outputs=[])]}
+        update={
+            "units": [
+                FunctionalUnit(id="u1", inputs=[UnitObject(object="o9")], action="a1", outputs=[])
+            ]
+        }
     )
     with pytest.raises(InputError, match="o9"):
         write_foon_text(bad)
@@ -469,11 +486,15 @@ def test_times_entity_and_rate_combinations_round_trip():
 
 # -- property: random plans survive the text round trip ----------------------------------------
 
-_words = st.text(
-    alphabet=st.sampled_from("abcdefgOhijklmnoprstuvwxyzO0123456789 -()'/&.:!*#"),
-    min_size=1,
-    max_size=12,
-).map(str.strip).filter(bool)
+_words = (
+    st.text(
+        alphabet=st.sampled_from("abcdefgOhijklmnoprstuvwxyzO0123456789 -()'/&.:!*#"),
+        min_size=1,
+        max_size=12,
+    )
+    .map(str.strip)
+    .filter(bool)
+)
 _labels = _words.filter(lambda s: not s.endswith("*") and not s.startswith(("[", "{")))
 _items = _words.filter(lambda s: "," not in s)
 _times = st.none() | st.sampled_from(["Assumed", "0:01", "1:10:25", "9.205", "Assume", "3:0s7"])
@@ -514,7 +535,9 @@ def _plans(draw) -> Plan:
         )
     n_units = draw(st.integers(1, 4))
     actions, units = [], []
-    refs = st.builds(UnitObject, object=st.sampled_from([o.id for o in objects]), moving=st.booleans())
+    refs = st.builds(
+        UnitObject, object=st.sampled_from([o.id for o in objects]), moving=st.booleans()
+    )
     for i in range(n_units):
         start, end = draw(_times), draw(_times)
         actions.append(
@@ -577,3 +600,55 @@ def test_reading_speed():
     print(f"FOON-111 (111 files): {foon111:.3f} s; MPII (13,574 units): {mpii:.3f} s")
     # generous bounds (a loaded CI machine); the report has the measured figures
     assert foon111 < 1.5 and mpii < 5.0
+
+
+_fragments = st.sampled_from(
+    [
+        "O",
+        "O1",
+        "S",
+        "S2",
+        "M",
+        "M3",
+        "//",
+        "#",
+        "# Source:",
+        "\t",
+        "\n",
+        "\r\n",
+        "\r",
+        " ",
+        "bowl",
+        "Onion",
+        "0",
+        "1",
+        "00",
+        "!",
+        "8",
+        "[cup]",
+        "{salt,}",
+        "{",
+        "[",
+        "<1:00-1:05>",
+        "<Assumed",
+        "Assumed",
+        "1:10",
+        "robot",
+        "0.5",
+        "x",
+        "*",
+        "#2",
+        "\x85",
+        "\u2028",
+    ]
+)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(_fragments, max_size=80).map("".join))
+def test_reader_never_raises_on_content(text):
+    plan, diagnostics = parse_foon_text(text, "fuzz.txt")
+    assert Plan.model_validate(plan.model_dump()) == plan
+    assert all(d.line is None or d.line >= 1 for d in diagnostics)
+    again, _ = parse_foon_text(write_foon_text(plan), "fuzz.txt")
+    assert signature(again) == signature(plan)
