@@ -41,6 +41,7 @@ from .foon_text import (
     FoonBuilder,
     _RawObject,
     _Unit,
+    gc_paused,
     is_regular_time,
     split_composite,
     split_instance,
@@ -353,11 +354,12 @@ def read_foon_json(data: object, path: str = "") -> tuple[Plan, list[Diagnostic]
 
     ``metadata.extra["foon_json"]`` says which variant was read (``sadman3``, ``foon_api``).
     """
-    reader = _JsonReader(path)
-    reader.read(data)
-    if not reader.units and not any(d.is_error for d in reader.diagnostics):
-        reader.report("FK019", None, "expected FOON functional units, found none")
-    return reader.plan(), reader.diagnostics
+    with gc_paused():
+        reader = _JsonReader(path)
+        reader.read(data)
+        if not reader.units and not any(d.is_error for d in reader.diagnostics):
+            reader.report("FK019", None, "expected FOON functional units, found none")
+        return reader.plan(), reader.diagnostics
 
 
 def write_foon_api_json(plan: Plan) -> dict:

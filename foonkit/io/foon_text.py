@@ -45,7 +45,8 @@ Units
       validation also flags them (FOON-111 0018).
     * A second motion line before ``//`` (a missing separator) is FK010: the unit read so far
       is closed and a new one begins with no inputs.
-    * A file that ends without a final ``//`` is fine.
+    * A file that ends without a final ``//`` is fine. A file without any unit (empty) is an
+      FK019 warning.
 
 Graph
     Within one file, object occurrences that are identical at FOON level 3 (label, instance,
@@ -63,12 +64,15 @@ path and 1-based line, what was expected and what was found, and reading goes on
 
 from __future__ import annotations
 
+import contextlib
+import gc
 import re
+from collections.abc import Iterator
 from pathlib import Path
 
 from ..diagnostics import Diagnostic, diag, with_path
 from ..errors import InputError
-from ..schema import ActionNode, FunctionalUnit, Metadata, ObjectNode, Plan, State, UnitObject
+from ..schema import ActionNode, FunctionalUnit, Metadata, ObjectNode, Plan
 from .jsonfile import read_text
 
 _TIME = re.compile(r"Assumed|\d+(?::\d\d){1,2}|\d+(?:\.\d+)?")
@@ -110,10 +114,20 @@ class _RawObject:
     def key(self) -> tuple:
         # Must equal foonkit.graph.identity.object_key(node, 3) of the node built from it
         # (checked by the tests); computed from the raw tuples to avoid building models.
+        states = self.states
+        if not states:
+            return (self.label, self.instance or 0, ())
+        if len(states) == 1:
+            s = states[0]
+            return (
+                self.label,
+                self.instance or 0,
+                ((s[0], s[1] or "", tuple(sorted(s[2])) if s[2] else ()),),
+            )
         return (
             self.label,
             self.instance or 0,
-            tuple(sorted((s[0], s[1] or "", tuple(sorted(s[2] or ()))) for s in self.states)),
+            tuple(sorted((s[0], s[1] or "", tuple(sorted(s[2])) if s[2] else ()) for s in states)),
         )
 
 
@@ -169,18 +183,18 @@ class FoonBuilder:
         if not unit.outputs:
             self.report("FK013", line, f"{what} has no output objects", pointer)
         n = len(self.units) + 1
-        action = ActionNode(id=f"a{n}", **unit.motion)
+        action = {"id": f"a{n}", **unit.motion}
         self.actions.append(action)
         self.units.append(
-            FunctionalUnit(
-                id=f"u{n}",
-                inputs=[self.ref(o) for o in unit.inputs],
-                action=action.id,
-                outputs=[self.ref(o) for o in unit.outputs],
-            )
+            {
+                "id": f"u{n}",
+                "inputs": [self.ref(o) for o in unit.inputs],
+                "action": action["id"],
+                "outputs": [self.ref(o) for o in unit.outputs],
+            }
         )
 
-    def ref(self, obj: _RawObject) -> UnitObject:
+    def ref(self, obj: _RawObject) -> dict:
         key = obj.key()
         node_id = self.node_ids.get(key)
         if node_id is None:
@@ -209,23 +223,22 @@ class FoonBuilder:
                         f"this object was given dish category {node['category']!r} before, "
                         f"{obj.category!r} here; kept the first",
                     )
-        return UnitObject(object=node_id, moving=obj.moving)
+        return {"object": node_id, "moving": obj.moving}
 
     def plan(self) -> Plan:
-        def state(raw: tuple) -> State:
-            return State(
-                label=raw[0], related=raw[1], contents=list(raw[2]) if raw[2] is not None else None
-            )
-
+        """The plan, validated in one pass over plain data (faster than model by model)."""
         objects = [
-            ObjectNode(
-                id=n["id"],
-                label=n["label"],
-                instance=n["instance"],
-                states=[state(s) for s in n["states"]],
-                goal=n["goal"],
-                category=n["category"],
-            )
+            {
+                **n,
+                "states": [
+                    {
+                        "label": s[0],
+                        "related": s[1],
+                        "contents": None if s[2] is None else list(s[2]),
+                    }
+                    for s in n["states"]
+                ],
+            }
             for n in self.nodes
         ]
         extra: dict = dict(self.extra)
@@ -234,12 +247,14 @@ class FoonBuilder:
         if self.header:
             extra["header"] = self.header
         name = Path(self.path).stem if self.path else None
-        return Plan(
-            kind="network",
-            metadata=Metadata(name=name, source=self.path or None, extra=extra),
-            objects=objects,
-            actions=self.actions,
-            units=self.units,
+        return Plan.model_validate(
+            {
+                "kind": "network",
+                "metadata": {"name": name, "source": self.path or None, "extra": extra},
+                "objects": objects,
+                "actions": self.actions,
+                "units": self.units,
+            }
         )
 
 
@@ -554,13 +569,31 @@ class _Reader(FoonBuilder):
             )
 
 
+@contextlib.contextmanager
+def gc_paused() -> Iterator[None]:
+    """Pause the cyclic garbage collector while a reader allocates many small objects.
+
+    Reading builds hundreds of thousands of tuples, dicts and models and no reference cycles;
+    the collector's repeated scans of them cost more than half the reading time of a large
+    file (MPII: 0.9 s -> 0.4 s). Its previous state is restored afterwards.
+    """
+    was_enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was_enabled:
+            gc.enable()
+
+
 def parse_foon_text(text: str, path: str = "") -> tuple[Plan, list[Diagnostic]]:
     """Read FOON text already in memory; ``path`` names it in diagnostics and metadata."""
-    reader = _Reader(path)
-    reader.read(text)
-    if not reader.units and not any(d.is_error for d in reader.diagnostics):
-        reader.report("FK019", None, "expected FOON functional units, found none (empty file?)")
-    return reader.plan(), reader.diagnostics
+    with gc_paused():
+        reader = _Reader(path)
+        reader.read(text)
+        if not reader.units and not any(d.is_error for d in reader.diagnostics):
+            reader.report("FK019", None, "expected FOON functional units, found none (empty file?)")
+        return reader.plan(), reader.diagnostics
 
 
 def read_foon_text(
