@@ -31,9 +31,9 @@ CODES: dict[str, tuple[Severity, str]] = {
     # FOON text reading
     "FK010": (Severity.ERROR, "FOON text: malformed line"),
     "FK011": (Severity.WARNING, "FOON text: unusual but readable value (kept as written)"),
-    "FK012": (Severity.ERROR, "FOON text: unit without a motion line (skipped)"),
-    "FK013": (Severity.ERROR, "FOON text: unit without output objects"),
-    "FK014": (Severity.ERROR, "FOON text: unit without input objects"),
+    "FK012": (Severity.ERROR, "FOON text or JSON: unit without a motion (skipped)"),
+    "FK013": (Severity.ERROR, "FOON text or JSON: unit without output objects (kept)"),
+    "FK014": (Severity.ERROR, "FOON text or JSON: unit without input objects (kept)"),
     "FK015": (Severity.WARNING, "FOON text: state line before any object line (ignored)"),
     "FK016": (Severity.WARNING, "FOON text: one id names two different labels"),
     "FK017": (Severity.ERROR, "FOON JSON: malformed value (that part is skipped or read as empty)"),

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import json
 import re
-from functools import cache
+from functools import lru_cache
 from pathlib import Path
 
 import jsonschema
@@ -32,7 +32,7 @@ def pointer(parts) -> str:
     return "".join("/" + str(p).replace("~", "~0").replace("/", "~1") for p in parts)
 
 
-@cache
+@lru_cache(maxsize=None)
 def _validator(name: str) -> jsonschema.protocols.Validator:
     from ..schema.export import json_schema
 
