@@ -582,7 +582,9 @@ def test_random_plans_round_trip_losslessly(plan):
     keys = [object_key(n, 3) for n in plan.objects]
     if len(set(keys)) == len(keys):  # no two nodes merge: goal and category kept exactly
         assert signature(again) == signature(plan)
-    assert write_foon_text(again) == text
+        assert write_foon_text(again) == text
+    else:  # nodes merged on reading: stable from then on
+        assert write_foon_text(_canonical(again)) == write_foon_text(again)
 
 
 # -- performance (the lead's benchmark needs FOON-111 in < 0.5 s with merge, MPII in < 2 s) ----
