@@ -66,6 +66,7 @@ from __future__ import annotations
 
 import contextlib
 import gc
+import math
 import re
 from collections.abc import Iterator
 from pathlib import Path
@@ -75,8 +76,8 @@ from ..errors import InputError
 from ..schema import ActionNode, FunctionalUnit, Metadata, ObjectNode, Plan
 from .jsonfile import read_text
 
-_TIME = re.compile(r"Assumed|\d+(?::\d\d){1,2}|\d+(?:\.\d+)?")
-_INSTANCE = re.compile(r"(.+)#([1-9]\d*)")
+_TIME = re.compile(r"Assumed|\d+(?::\d\d){1,2}|\d+(?:\.\d+)?", re.ASCII)
+_INSTANCE = re.compile(r"(.+)#([1-9]\d*)", re.ASCII | re.DOTALL)
 
 
 def is_regular_time(value: str) -> bool:
@@ -310,7 +311,7 @@ class _Reader(FoonBuilder):
             fields = raw.split("\t")
             head = fields[0].strip()
             ident = head[1:]
-            if first not in "OSM" or (ident and not ident.isdigit()):
+            if first not in "OSM" or (ident and not (ident.isascii() and ident.isdigit())):
                 self.report(
                     "FK010",
                     lineno,
@@ -380,7 +381,7 @@ class _Reader(FoonBuilder):
                 moving = True
             elif flag == "0" or flag == "":
                 pass
-            elif flag.isdigit() and int(flag) in (0, 1):
+            elif flag.isascii() and flag.isdigit() and int(flag) in (0, 1):
                 moving = int(flag) == 1
                 self.report(
                     "FK011",
@@ -508,6 +509,8 @@ class _Reader(FoonBuilder):
             else:
                 try:
                     rate = float(tail[1]) if tail[1] else None
+                    if rate is not None and not math.isfinite(rate):
+                        raise ValueError
                 except ValueError:
                     self.report(
                         "FK010",

@@ -642,6 +642,10 @@ _fragments = st.sampled_from(
         "#2",
         "\x85",
         "\u2028",
+        "\u00b2",
+        "\u0661",
+        "nan",
+        "inf",
     ]
 )
 
