@@ -131,8 +131,8 @@ def test_known_quirks_of_foon111_are_reported_at_their_lines():
     plan, d = diags("0083-pastel-fried_savory_pastry.txt")
     assert codes_at(d, "FK012") == [526]  # lines 517-526: no motion line: skipped
     assert "began at line 517" in next(x.message for x in d if x.code == "FK012")
-    spoon = [n for n in plan.objects if n.label == "spoon"]
-    assert spoon and spoon[0].states == []  # line 512: an object without states
+    # line 512: "O416 spoon 0" without states is its own node with no states
+    assert any(n.label == "spoon" and n.states == [] for n in plan.objects)
     _, d = diags("ACT-0054-lentil_kofta-2.txt")
     assert codes_at(d, "FK011") == [72] and "'00'" in d[0].message  # motion flag 00
     _, d = diags("0042-perfect_omelette.txt")
