@@ -289,6 +289,7 @@ class _Reader(FoonBuilder):
         unit: _Unit | None = None
         obj: _RawObject | None = None
         skipping = False  # the current object line was malformed: drop its state lines
+        seen: dict[str, tuple] = {}  # O and S lines read without diagnostics -> what they read
         lineno = 0
         for lineno, raw in enumerate(lines, 1):
             if not raw or raw[0] in " \t":
@@ -308,23 +309,33 @@ class _Reader(FoonBuilder):
             if first == "#":
                 self.comment(raw[1:].strip())
                 continue
-            fields = raw.split("\t")
-            head = fields[0].strip()
-            ident = head[1:]
-            if first not in "OSM" or (ident and not (ident.isascii() and ident.isdigit())):
-                self.report(
-                    "FK010",
-                    lineno,
-                    "expected a line starting with O, S or M (optionally followed by an id "
-                    f"number), '//' or '#', found {head[:40]!r}; line ignored",
-                )
-                continue
+            # Object and state lines repeat a lot ("S215\tno state"): a line read once without
+            # any diagnostic reads the same again (its id was checked the first time).
+            hit = seen.get(raw)
+            if hit is None:
+                fields = raw.split("\t")
+                head = fields[0].strip()
+                ident = head[1:]
+                if first not in "OSM" or (ident and not (ident.isascii() and ident.isdigit())):
+                    self.report(
+                        "FK010",
+                        lineno,
+                        "expected a line starting with O, S or M (optionally followed by an id "
+                        f"number), '//' or '#', found {head[:40]!r}; line ignored",
+                    )
+                    continue
             if first == "O":
                 if unit is None:
                     unit = _Unit(lineno)
-                obj = self.object_line(fields, ident, lineno)
-                skipping = obj is None
-                if obj is not None:
+                if hit is None:
+                    before = len(self.diagnostics)
+                    hit = self.object_line(fields, ident, lineno)
+                    if hit is not None and len(self.diagnostics) == before:
+                        seen[raw] = hit
+                if hit is None:
+                    obj, skipping = None, True
+                else:
+                    obj, skipping = _RawObject(*hit, lineno), False
                     (unit.inputs if unit.motion is None else unit.outputs).append(obj)
             elif first == "S":
                 if obj is None:
@@ -336,9 +347,13 @@ class _Reader(FoonBuilder):
                             "since the unit began or since its motion line; state ignored",
                         )
                     continue
-                state = self.state_line(fields, ident, lineno)
-                if state is not None:
-                    obj.states.append(state)
+                if hit is None:
+                    before = len(self.diagnostics)
+                    hit = self.state_line(fields, ident, lineno)
+                    if hit is not None and len(self.diagnostics) == before:
+                        seen[raw] = hit
+                if hit is not None:
+                    obj.states.append(hit)
             else:  # M
                 if unit is None:
                     unit = _Unit(lineno)
@@ -365,7 +380,8 @@ class _Reader(FoonBuilder):
         if text:
             self.header.append(text)
 
-    def object_line(self, fields: list[str], ident: str, line: int) -> _RawObject | None:
+    def object_line(self, fields: list[str], ident: str, line: int) -> tuple | None:
+        """(label, instance, moving, goal, category) of an object line, or None."""
         label = fields[1].strip() if len(fields) > 1 else ""
         if not label:
             self.report(
@@ -408,7 +424,7 @@ class _Reader(FoonBuilder):
                 else:
                     category = extra
         label, instance = split_instance(label)
-        return _RawObject(label, instance, moving, goal, category, line)
+        return (label, instance, moving, goal, category)
 
     def state_line(self, fields: list[str], ident: str, line: int) -> tuple | None:
         label = fields[1].strip() if len(fields) > 1 else ""
