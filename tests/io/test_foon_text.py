@@ -30,9 +30,11 @@ MALFORMED = FOON / "malformed"
 NOT_GRAPHS = {"Main Index.txt", "StateIndex.txt", "motionIndex.txt", "motion.txt"}
 
 
-def signature(plan: Plan, goal_and_category: bool = True) -> list[tuple]:
+def signature(plan: Plan, goal_and_category: bool = True, key=None) -> list[tuple]:
     """Every unit at FOON level 3 plus what FOON text carries per occurrence and per motion:
-    motion flags, goal, category, action label, composite, times, entity, success rate."""
+    motion flags, goal, category, action label, composite, times, entity, success rate.
+    ``key`` replaces ``object_key(node, 3)`` when given."""
+    key = key or (lambda node: object_key(node, 3))
     nodes = {n.id: n for n in plan.objects}
     actions = {a.id: a for a in plan.actions}
 
@@ -41,7 +43,7 @@ def signature(plan: Plan, goal_and_category: bool = True) -> list[tuple]:
         for ref in refs:
             node = nodes[ref.object]
             extra = (node.goal, node.category or "") if goal_and_category else ()
-            out.append((object_key(node, 3), ref.moving, *extra))
+            out.append((key(node), ref.moving, *extra))
         return sorted(out)
 
     return [
@@ -129,6 +131,8 @@ def test_known_quirks_of_foon111_are_reported_at_their_lines():
     plan, d = diags("0083-pastel-fried_savory_pastry.txt")
     assert codes_at(d, "FK012") == [526]  # lines 517-526: no motion line: skipped
     assert "began at line 517" in next(x.message for x in d if x.code == "FK012")
+    # line 512: "O416 spoon 0" without states is its own node with no states
+    assert any(n.label == "spoon" and n.states == [] for n in plan.objects)
     _, d = diags("ACT-0054-lentil_kofta-2.txt")
     assert codes_at(d, "FK011") == [72] and "'00'" in d[0].message  # motion flag 00
     _, d = diags("0042-perfect_omelette.txt")
@@ -215,7 +219,9 @@ def test_2017_and_mpii_dialects():
 
 def test_bracket_times_goals_and_assumed():
     plan, d = read_foon_text(
-        shared_path("foon", "davidpaulius-foon_to_pddl", "foon_examples", "FOON-0076-bloody_mary.txt")
+        shared_path(
+            "foon", "davidpaulius-foon_to_pddl", "foon_examples", "FOON-0076-bloody_mary.txt"
+        )
     )
     a = plan.actions[0]
     assert (a.label, a.start_time, a.end_time) == ("pour", "1:06", "1:10")  # <1:06-1:10>
@@ -246,7 +252,12 @@ def test_weighted_fixture_entity_success_rate_capital_o_and_instances():
     oil = next(n for n in plan.objects if n.label == "Orange Oil bottle")
     assert oil.states[0] == State(label="contains", contents=["Olive Oil"])
     pour, align, fry = plan.actions
-    assert (pour.label, pour.composite, pour.entity, pour.success_rate) == ("pour", True, "robot", 0.85)
+    assert (pour.label, pour.composite, pour.entity, pour.success_rate) == (
+        "pour",
+        True,
+        "robot",
+        0.85,
+    )
     assert (align.start_time, align.end_time, align.entity, align.success_rate) == (
         "1:06",
         "1:10",
@@ -417,7 +428,10 @@ def _plan_with(label="bowl", state=State(label="empty"), action="stir", **action
         actions=[ActionNode(id="a1", label=action, **action_fields)],
         units=[
             FunctionalUnit(
-                id="u1", inputs=[UnitObject(object="o1")], action="a1", outputs=[UnitObject(object="o1")]
+                id="u1",
+                inputs=[UnitObject(object="o1")],
+                action="a1",
+                outputs=[UnitObject(object="o1")],
             )
         ],
     )
@@ -427,7 +441,10 @@ def _plan_with(label="bowl", state=State(label="empty"), action="stir", **action
     "plan, where",
     [
         (_plan_with(label="bo\twl"), "/objects/0/label"),
-        (_plan_with(state=State(label="contains", contents=["salt,pepper"])), "/objects/0/states/0/contents/0"),
+        (
+            _plan_with(state=State(label="contains", contents=["salt,pepper"])),
+            "/objects/0/states/0/contents/0",
+        ),
         (_plan_with(state=State(label="in", related="bowl\n")), "/objects/0/states/0/related"),
         (_plan_with(label="size#2"), "/objects/0/label"),
         (_plan_with(action="pour*"), "/actions/0/label"),
@@ -443,7 +460,11 @@ def test_writer_refuses_what_would_not_read_back(plan, where):
 def test_writer_refuses_dangling_ids():
     plan = _plan_with()
     bad = plan.model_copy(
-        update={"units": [FunctionalUnit(id="u1", inputs=[UnitObject(object="o9")], action="a1", outputs=[])]}
+        update={
+            "units": [
+                FunctionalUnit(id="u1", inputs=[UnitObject(object="o9")], action="a1", outputs=[])
+            ]
+        }
     )
     with pytest.raises(InputError, match="o9"):
         write_foon_text(bad)
@@ -467,11 +488,15 @@ def test_times_entity_and_rate_combinations_round_trip():
 
 # -- property: random plans survive the text round trip ----------------------------------------
 
-_words = st.text(
-    alphabet=st.sampled_from("abcdefgOhijklmnoprstuvwxyzO0123456789 -()'/&.:!*#"),
-    min_size=1,
-    max_size=12,
-).map(str.strip).filter(bool)
+_words = (
+    st.text(
+        alphabet=st.sampled_from("abcdefgOhijklmnoprstuvwxyzO0123456789 -()'/&.:!*#"),
+        min_size=1,
+        max_size=12,
+    )
+    .map(str.strip)
+    .filter(bool)
+)
 _labels = _words.filter(lambda s: not s.endswith("*") and not s.startswith(("[", "{")))
 _items = _words.filter(lambda s: "," not in s)
 _times = st.none() | st.sampled_from(["Assumed", "0:01", "1:10:25", "9.205", "Assume", "3:0s7"])
@@ -512,7 +537,9 @@ def _plans(draw) -> Plan:
         )
     n_units = draw(st.integers(1, 4))
     actions, units = [], []
-    refs = st.builds(UnitObject, object=st.sampled_from([o.id for o in objects]), moving=st.booleans())
+    refs = st.builds(
+        UnitObject, object=st.sampled_from([o.id for o in objects]), moving=st.booleans()
+    )
     for i in range(n_units):
         start, end = draw(_times), draw(_times)
         actions.append(
@@ -557,7 +584,9 @@ def test_random_plans_round_trip_losslessly(plan):
     keys = [object_key(n, 3) for n in plan.objects]
     if len(set(keys)) == len(keys):  # no two nodes merge: goal and category kept exactly
         assert signature(again) == signature(plan)
-    assert write_foon_text(again) == text
+        assert write_foon_text(again) == text
+    else:  # nodes merged on reading: stable from then on
+        assert write_foon_text(_canonical(again)) == write_foon_text(again)
 
 
 # -- performance (the lead's benchmark needs FOON-111 in < 0.5 s with merge, MPII in < 2 s) ----
@@ -575,3 +604,59 @@ def test_reading_speed():
     print(f"FOON-111 (111 files): {foon111:.3f} s; MPII (13,574 units): {mpii:.3f} s")
     # generous bounds (a loaded CI machine); the report has the measured figures
     assert foon111 < 1.5 and mpii < 5.0
+
+
+_fragments = st.sampled_from(
+    [
+        "O",
+        "O1",
+        "S",
+        "S2",
+        "M",
+        "M3",
+        "//",
+        "#",
+        "# Source:",
+        "\t",
+        "\n",
+        "\r\n",
+        "\r",
+        " ",
+        "bowl",
+        "Onion",
+        "0",
+        "1",
+        "00",
+        "!",
+        "8",
+        "[cup]",
+        "{salt,}",
+        "{",
+        "[",
+        "<1:00-1:05>",
+        "<Assumed",
+        "Assumed",
+        "1:10",
+        "robot",
+        "0.5",
+        "x",
+        "*",
+        "#2",
+        "\x85",
+        "\u2028",
+        "\u00b2",
+        "\u0661",
+        "nan",
+        "inf",
+    ]
+)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(_fragments, max_size=80).map("".join))
+def test_reader_never_raises_on_content(text):
+    plan, diagnostics = parse_foon_text(text, "fuzz.txt")
+    assert Plan.model_validate(plan.model_dump()) == plan
+    assert all(d.line is None or d.line >= 1 for d in diagnostics)
+    again, _ = parse_foon_text(write_foon_text(plan), "fuzz.txt")
+    assert signature(again) == signature(plan)
