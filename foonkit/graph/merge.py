@@ -13,8 +13,12 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+from pydantic import TypeAdapter
+
 from ..schema import ActionNode, FunctionalUnit, Metadata, ObjectNode, Plan, UnitObject
 from .identity import check_level, object_key
+
+_UNITS = TypeAdapter(list[FunctionalUnit])
 
 
 def merge_plans(plans: Sequence[Plan], level: int = 3, name: str | None = None) -> Plan:
@@ -59,25 +63,19 @@ def merge_plans(plans: Sequence[Plan], level: int = 3, name: str | None = None) 
     merged_objects = [
         objects[key].model_copy(update={"id": new_object_id[key]}) for key in object_keys
     ]
-    merged_actions, merged_units = [], []
+    merged_actions, unit_data = [], []
     for i, key in enumerate(sorted(units), 1):
         action, role_keys, ins, outs = units[key]
         roles = {role: new_object_id[k] for role, k in role_keys.items()}
         merged_actions.append(action.model_copy(update={"id": f"a{i}", "roles": roles}))
-        merged_units.append(
-            FunctionalUnit.model_construct(
-                id=f"u{i}",
-                inputs=[
-                    UnitObject.model_construct(object=new_object_id[k], moving=m)
-                    for k, m in ins
-                ],
-                action=f"a{i}",
-                outputs=[
-                    UnitObject.model_construct(object=new_object_id[k], moving=m)
-                    for k, m in outs
-                ],
-            )
-        )
+        unit_data.append({
+            "id": f"u{i}",
+            "inputs": [{"object": new_object_id[k], "moving": m} for k, m in ins],
+            "action": f"a{i}",
+            "outputs": [{"object": new_object_id[k], "moving": m} for k, m in outs],
+        })
+    # one validation pass over plain data is much faster than constructing each model
+    merged_units = _UNITS.validate_python(unit_data)
     kind = "network" if len(plans) != 1 or any(p.kind == "network" for p in plans) else plans[0].kind
     first = plans[0].metadata if plans else Metadata()
     metadata = Metadata(
