@@ -63,6 +63,16 @@ CODES: dict[str, tuple[Severity, str]] = {
     "FK404": (Severity.ERROR, "precondition not met"),
     "FK405": (Severity.ERROR, "instance count exceeded"),
     "FK406": (Severity.WARNING, "state not declared for the object class"),
+    # scenes (the [synth] issue)
+    "FK501": (Severity.ERROR, "scene: a file it names (furniture, part model) is missing or unreadable"),
+    "FK502": (Severity.ERROR, "scene: part id not in the furniture file"),
+    "FK503": (Severity.ERROR, "scene: part with neither a placement nor a placement range"),
+    "FK504": (Severity.ERROR, "scene: empty placement range (a minimum above its maximum)"),
+    "FK505": (Severity.ERROR, "scene: duplicate part id or camera name"),
+    "FK506": (Severity.ERROR, "scene: camera near clip not below far clip"),
+    "FK507": (Severity.WARNING, "scene: camera principal point outside the image"),
+    "FK508": (Severity.ERROR, "scene: pose not in the world frame"),
+    "FK509": (Severity.WARNING, "scene: furniture part missing from the scene (it stays out)"),
 }
 
 

@@ -10,6 +10,7 @@ import importlib
 
 SCHEMA_MODELS: dict[str, tuple[str, str]] = {
     "plan": ("foonkit.schema.plan:Plan", "a FOON plan or network"),
+    "scene": ("foonkit.schema.scene:Scene", "a workbench scene: parts, cameras, lighting, robot"),
 }
 
 

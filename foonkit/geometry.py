@@ -1,0 +1,123 @@
+"""Poses and frames: the one place foonkit does rigid transforms.
+
+Conventions (DESIGN.md): 4x4 homogeneous matrices, quaternions ``[x, y, z, w]``, and
+``T_a_b`` = the pose of frame b in frame a, so ``T_a_c = T_a_b @ T_b_c`` and a point
+``p_b`` maps to ``p_a = T_a_b @ p_b``. Cameras use the OpenCV convention: x right, y down,
+z forward (along the optical axis).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from .schema.common import Pose
+
+#: OpenCV camera frame (x right, y down, z forward) -> OpenGL camera frame (y up, z backward).
+T_GL_CV = np.diag([1.0, -1.0, -1.0, 1.0])
+
+
+def quat_to_matrix(quaternion) -> np.ndarray:
+    """3x3 rotation matrix of a quaternion ``[x, y, z, w]`` (normalised first)."""
+    return Rotation.from_quat(np.asarray(quaternion, dtype=float)).as_matrix()
+
+
+def matrix_to_quat(rotation) -> np.ndarray:
+    """Quaternion ``[x, y, z, w]`` of a 3x3 rotation, with ``w >= 0`` (one canonical sign)."""
+    q = Rotation.from_matrix(np.asarray(rotation, dtype=float)[:3, :3]).as_quat()
+    return -q if q[3] < 0 else q
+
+
+def make_transform(position=(0.0, 0.0, 0.0), quaternion=(0.0, 0.0, 0.0, 1.0)) -> np.ndarray:
+    """4x4 transform from a translation and a quaternion ``[x, y, z, w]``."""
+    T = np.eye(4)
+    T[:3, :3] = quat_to_matrix(quaternion)
+    T[:3, 3] = np.asarray(position, dtype=float)
+    return T
+
+
+def rotation_transform(axis, angle: float, position=(0.0, 0.0, 0.0)) -> np.ndarray:
+    """4x4 transform rotating by ``angle`` radians about ``axis``, then translating."""
+    axis = np.asarray(axis, dtype=float)
+    T = np.eye(4)
+    T[:3, :3] = Rotation.from_rotvec(axis / np.linalg.norm(axis) * angle).as_matrix()
+    T[:3, 3] = np.asarray(position, dtype=float)
+    return T
+
+
+def pose_to_matrix(pose: Pose) -> np.ndarray:
+    """``T_frame_object`` of a :class:`Pose` as a 4x4 matrix."""
+    return make_transform(pose.position, pose.quaternion)
+
+
+def matrix_to_pose(T, frame: str = "world", decimals: int | None = 9) -> Pose:
+    """A :class:`Pose` in ``frame`` from a 4x4 matrix; values rounded to ``decimals`` so that
+    files written from it are reproducible byte for byte (None: no rounding)."""
+    T = np.asarray(T, dtype=float)
+    position, quaternion = T[:3, 3], matrix_to_quat(T[:3, :3])
+    if decimals is not None:
+        position = np.round(position, decimals) + 0.0  # + 0.0 turns -0.0 into 0.0
+        quaternion = np.round(quaternion, decimals) + 0.0
+    return Pose(
+        position=tuple(float(v) for v in position),
+        quaternion=tuple(float(v) for v in quaternion),
+        frame=frame,
+    )
+
+
+def invert(T) -> np.ndarray:
+    """Inverse of a rigid transform (``T_b_a`` from ``T_a_b``), exact for rotations."""
+    T = np.asarray(T, dtype=float)
+    R, t = T[:3, :3], T[:3, 3]
+    out = np.eye(4)
+    out[:3, :3] = R.T
+    out[:3, 3] = -R.T @ t
+    return out
+
+
+def compose(*transforms) -> np.ndarray:
+    """``T_a_b @ T_b_c @ ...`` -> ``T_a_z``."""
+    out = np.eye(4)
+    for T in transforms:
+        out = out @ np.asarray(T, dtype=float)
+    return out
+
+
+def transform_points(T, points) -> np.ndarray:
+    """Apply ``T_a_b`` to an (N, 3) array of points in frame b; returns them in frame a."""
+    points = np.asarray(points, dtype=float).reshape(-1, 3)
+    T = np.asarray(T, dtype=float)
+    return points @ T[:3, :3].T + T[:3, 3]
+
+
+def look_at(eye, target, up=(0.0, 0.0, 1.0)) -> np.ndarray:
+    """``T_world_camera`` (OpenCV axes) of a camera at ``eye`` looking at ``target``."""
+    eye, target, up = (np.asarray(v, dtype=float) for v in (eye, target, up))
+    z = target - eye
+    z /= np.linalg.norm(z)
+    x = np.cross(z, up)
+    if np.linalg.norm(x) < 1e-9:
+        raise ValueError("look_at: the viewing direction is parallel to 'up'")
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    T = np.eye(4)
+    T[:3, 0], T[:3, 1], T[:3, 2], T[:3, 3] = x, y, z, eye
+    return T
+
+
+def interpolate(T0, T1, s: float) -> np.ndarray:
+    """The pose a fraction ``s`` in [0, 1] of the way from ``T0`` to ``T1``: linear in
+    translation, spherical-linear in rotation (the shorter way)."""
+    T0, T1 = np.asarray(T0, dtype=float), np.asarray(T1, dtype=float)
+    r0, r1 = Rotation.from_matrix(T0[:3, :3]), Rotation.from_matrix(T1[:3, :3])
+    delta = (r0.inv() * r1).as_rotvec()
+    out = np.eye(4)
+    out[:3, :3] = (r0 * Rotation.from_rotvec(delta * s)).as_matrix()
+    out[:3, 3] = (1.0 - s) * T0[:3, 3] + s * T1[:3, 3]
+    return out
+
+
+def rotation_angle(T_a, T_b) -> float:
+    """Angle in radians of the rotation between two poses."""
+    R = np.asarray(T_a, dtype=float)[:3, :3].T @ np.asarray(T_b, dtype=float)[:3, :3]
+    return float(np.arccos(np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)))

@@ -1,0 +1,158 @@
+"""Headless RGB-D rendering with pybullet's TinyRenderer (CPU, no display, no GPU).
+
+The renderer loads the workbench, a floor, the part URDFs and the hand proxy into a DIRECT
+pybullet client, moves the bodies to the poses of one frame and renders RGB, metric depth
+(z along the optical axis, from the depth buffer with the near/far clips) and a
+segmentation image of body ids. Intrinsics are honoured exactly through an OpenGL
+projection matrix built from K (OpenCV convention: pixel centres at integer coordinates).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..geometry import T_GL_CV, invert, matrix_to_quat
+from .parts import Furniture
+from .script import HAND_SIZE
+
+HAND_COLOR = (0.86, 0.66, 0.52, 1.0)
+FLOOR_COLOR = (0.35, 0.33, 0.30, 1.0)
+
+
+@dataclass
+class CameraModel:
+    """Pinhole camera: intrinsics in pixels, ``T_world_camera`` (OpenCV axes), clips."""
+
+    width: int
+    height: int
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+    T_world_camera: np.ndarray
+    near: float = 0.1
+    far: float = 4.0
+
+    @property
+    def K(self) -> np.ndarray:
+        return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
+
+    def projection_gl(self) -> list[float]:
+        """OpenGL projection (column-major, as pybullet wants it) equal to K."""
+        w, h, n, f = self.width, self.height, self.near, self.far
+        P = np.zeros((4, 4))
+        P[0, 0] = 2.0 * self.fx / w
+        P[0, 2] = 1.0 - 2.0 * (self.cx + 0.5) / w
+        P[1, 1] = 2.0 * self.fy / h
+        P[1, 2] = 2.0 * (self.cy + 0.5) / h - 1.0
+        P[2, 2] = -(f + n) / (f - n)
+        P[2, 3] = -2.0 * f * n / (f - n)
+        P[3, 2] = -1.0
+        return P.T.flatten().tolist()
+
+    def view_gl(self) -> list[float]:
+        """OpenGL view matrix (column-major): world -> OpenGL camera axes."""
+        return (T_GL_CV @ invert(self.T_world_camera)).T.flatten().tolist()
+
+
+@dataclass
+class Light:
+    direction: tuple[float, float, float]
+    color: tuple[float, float, float]
+    ambient: float
+    diffuse: float
+    specular: float
+    shadows: bool
+
+
+class Renderer:
+    """One pybullet DIRECT client holding the scene's bodies."""
+
+    def __init__(
+        self,
+        furniture: Furniture,
+        colors: dict[str, tuple[float, float, float, float]],
+        bench_size,
+        bench_color,
+    ) -> None:
+        import pybullet as p
+
+        self.p = p
+        self.client = p.connect(p.DIRECT)
+        c = {"physicsClientId": self.client}
+        sx, sy, sz = bench_size
+        bench = p.createVisualShape(p.GEOM_BOX, halfExtents=[sx / 2, sy / 2, sz / 2], rgbaColor=bench_color, **c)
+        p.createMultiBody(0, -1, bench, basePosition=[0, 0, -sz / 2], **c)
+        floor = p.createVisualShape(p.GEOM_BOX, halfExtents=[4, 4, 0.01], rgbaColor=FLOOR_COLOR, **c)
+        p.createMultiBody(0, -1, floor, basePosition=[0, 0, -sz - 0.01], **c)
+        self.bodies: dict[str, int] = {}
+        self.class_of_body: dict[int, int] = {}
+        self.part_of_body: dict[int, str] = {}
+        for part in furniture.parts:
+            body = p.loadURDF(str(part.model.urdf_file), useFixedBase=True, **c)
+            p.changeVisualShape(body, -1, rgbaColor=list(colors[part.id]), **c)
+            self.bodies[part.id] = body
+            self.class_of_body[body] = part.model.class_id
+            self.part_of_body[body] = part.id
+        hand = p.createVisualShape(
+            p.GEOM_BOX, halfExtents=[v / 2 for v in HAND_SIZE], rgbaColor=HAND_COLOR, **c
+        )
+        self.hand = p.createMultiBody(0, -1, hand, basePosition=[0, 0, -5], **c)
+
+    def close(self) -> None:
+        if self.client is not None:
+            self.p.disconnect(self.client)
+            self.client = None
+
+    def __enter__(self) -> Renderer:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def set_poses(self, T_world: dict[str, np.ndarray], T_world_hand: np.ndarray) -> None:
+        for part_id, T in T_world.items():
+            self._place(self.bodies[part_id], T)
+        self._place(self.hand, T_world_hand)
+
+    def _place(self, body: int, T: np.ndarray) -> None:
+        self.p.resetBasePositionAndOrientation(
+            body, T[:3, 3].tolist(), matrix_to_quat(T[:3, :3]).tolist(), physicsClientId=self.client
+        )
+
+    def render(self, camera: CameraModel, light: Light) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """RGB (H, W, 3) uint8, depth (H, W) float metres (0 where nothing is within the far
+        clip) and segmentation (H, W) int32 body ids (-1 = nothing)."""
+        p = self.p
+        _, _, rgba, zbuf, seg = p.getCameraImage(
+            camera.width,
+            camera.height,
+            viewMatrix=camera.view_gl(),
+            projectionMatrix=camera.projection_gl(),
+            renderer=p.ER_TINY_RENDERER,
+            lightDirection=list(light.direction),
+            lightColor=list(light.color),
+            lightAmbientCoeff=light.ambient,
+            lightDiffuseCoeff=light.diffuse,
+            lightSpecularCoeff=light.specular,
+            shadow=1 if light.shadows else 0,
+            physicsClientId=self.client,
+        )
+        shape = (camera.height, camera.width)
+        rgb = np.asarray(rgba, dtype=np.uint8).reshape(shape + (4,))[:, :, :3].copy()
+        z = np.asarray(zbuf, dtype=np.float64).reshape(shape)
+        n, f = camera.near, camera.far
+        depth = f * n / (f - (f - n) * z)
+        depth[z >= 1.0] = 0.0
+        seg = np.asarray(seg, dtype=np.int32).reshape(shape)
+        return rgb, depth, seg
+
+    def class_mask(self, seg: np.ndarray) -> np.ndarray:
+        """Part-class ids (uint8) from body ids; background, workbench and hand are 0."""
+        lut = np.zeros(max(self.class_of_body) + 2, dtype=np.uint8)
+        for body, cls in self.class_of_body.items():
+            lut[body] = cls
+        ids = np.where((seg >= 0) & (seg < len(lut)), seg, len(lut) - 1)
+        return lut[ids]
