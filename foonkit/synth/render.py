@@ -44,9 +44,12 @@ class CameraModel:
         w, h, n, f = self.width, self.height, self.near, self.far
         P = np.zeros((4, 4))
         P[0, 0] = 2.0 * self.fx / w
-        P[0, 2] = 1.0 - 2.0 * (self.cx + 0.5) / w
+        # TinyRenderer samples each pixel half a pixel off the OpenGL pixel centre (measured
+        # with boxes at known points, tests/synth/test_render.py): these offsets put pixel
+        # centres at integer (u, v) as K assumes.
+        P[0, 2] = 1.0 - 2.0 * self.cx / w
         P[1, 1] = 2.0 * self.fy / h
-        P[1, 2] = 2.0 * (self.cy + 0.5) / h - 1.0
+        P[1, 2] = 2.0 * (self.cy + 1.0) / h - 1.0
         P[2, 2] = -(f + n) / (f - n)
         P[2, 3] = -2.0 * f * n / (f - n)
         P[3, 2] = -1.0

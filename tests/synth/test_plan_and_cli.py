@@ -1,0 +1,174 @@
+"""The true plan, determinism, datasets and the failure paths of ``foonkit synth``."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from foonkit.io.plan_json import load_plan_json, plan_to_json, schema_diagnostics
+from foonkit.synth.parts import load_furniture
+from foonkit.synth.generate import default_scene_path
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples" / "ikea"
+
+
+def check_plan_continuity(plan) -> list[str]:
+    """Minimal stand-in for the domain check until [build] lands: each unit's inputs are
+    initial objects or outputs of an earlier unit, in pre-states the vocabulary allows."""
+    problems = []
+    produced = {o.object for u in plan.units for o in u.outputs}
+    available = {o.id for o in plan.objects if o.id not in produced}
+    pre = {
+        "flip_top": "upright", "pick_up": "free", "align": "in hand", "spin": "aligned",
+        "tighten": "inserted", "attach": "in hand", "flip_table": "upside down",
+    }
+    objects = {o.id: o for o in plan.objects}
+    actions = {a.id: a for a in plan.actions}
+    for unit in sorted(plan.units, key=lambda u: actions[u.action].span.start):
+        action = actions[unit.action]
+        for uo in unit.inputs:
+            if uo.object not in available:
+                problems.append(f"{unit.id}: input {uo.object} not available")
+        part = objects[action.roles["part"]]
+        if part.states[0].label != pre[action.label]:
+            problems.append(f"{unit.id}: {part.name} is {part.states[0].label}")
+        if "base" in action.roles and objects[action.roles["base"]].states[0].label != "upside down":
+            problems.append(f"{unit.id}: base not upside down")
+        available |= {o.object for o in unit.outputs}
+    return problems
+
+
+def test_true_plan(tiny_recording):
+    folder, _ = tiny_recording
+    data = json.loads((folder / "plan.json").read_text())
+    assert schema_diagnostics(data, "plan") == []
+    plan = load_plan_json(folder / "plan.json")
+    assert plan.metadata.domain == "ikea_lack_side_table"
+    labels = [a.label for a in sorted(plan.actions, key=lambda a: a.span.start)]
+    assert labels == ["flip_top"] + ["pick_up", "align", "spin", "tighten"] * 4 + ["flip_table"]
+    assert check_plan_continuity(plan) == []
+    furniture = load_furniture(default_scene_path("side_table").parent)
+    objects = {o.id: o for o in plan.objects}
+    annotations = json.loads((folder / "annotations.json").read_text())
+    per_frame = [f["actions"][0]["label"] for f in annotations["frames"]]
+    for action in plan.actions:
+        assert action.confidence == 1.0
+        assert set(per_frame[action.span.start : action.span.end + 1]) != {"NA"}
+        if action.label == "tighten":
+            unit = next(u for u in plan.units if u.action == action.id)
+            out = objects[unit.outputs[0].object]
+            assert out.states[0].label == "attached" and out.states[0].related == "table_top"
+            assert out.pose.frame == "object:table_top"
+            assert action.params["target_pose"] == out.pose.model_dump(mode="json")
+            assert np.allclose(out.pose.position, furniture.part(out.name).T_top_part[:3, 3], atol=1e-6)
+    # written canonically
+    assert (folder / "plan.json").read_text() == plan_to_json(plan)
+
+
+def test_coffee_table_has_the_shelf(tiny_coffee):
+    plan = load_plan_json(tiny_coffee / "plan.json")
+    assert plan.metadata.domain == "ikea_lack_coffee_table"
+    labels = [a.label for a in sorted(plan.actions, key=lambda a: a.span.start)]
+    assert labels[-3:] == ["pick_up", "attach", "flip_table"]
+    assert check_plan_continuity(plan) == []
+    masks = json.loads((tiny_coffee / "synth.json").read_text())["mask_classes"]
+    assert masks["3"] == "shelf"
+
+
+def _files(folder: Path) -> dict[str, bytes]:
+    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+def test_same_seed_same_bytes(tmp_path, tiny_recording, tiny_options):
+    from foonkit.synth.generate import synthesize
+
+    again = tmp_path / "side"
+    synthesize(again, "side_table", seed=5, **tiny_options)
+    first, second = _files(tiny_recording[0]), _files(again)
+    assert first.keys() == second.keys() and len(first) > 100
+    assert [k for k in first if first[k] != second[k]] == []
+    other = tmp_path / "other"
+    synthesize(other, "side_table", seed=6, **tiny_options)
+    assert _files(other)["camera.json"] != first["camera.json"]
+
+
+def test_cli_single_recording(cli, tmp_path):
+    out = tmp_path / "rec"
+    res = cli("synth", "-o", out, "--seed", "1", "--size", "48x36", "--fps", "2", "--duration-scale", "0.4")
+    assert res.code == 0, res
+    assert "frames at 48x36" in res.out
+    assert {p.name for p in out.iterdir()} == {"camera.json", "rgb", "depth", "masks", "annotations.json", "plan.json", "synth.json"}
+    camera = json.loads((out / "camera.json").read_text())
+    assert camera["width"] == 48 and camera["depth_scale"] == 0.001 and camera["fps"] == 2.0
+
+
+def test_cli_dataset_is_deterministic(cli, tmp_path):
+    args = ["--count", "3", "--seed", "4", "--size", "32x24", "--fps", "2", "--duration-scale", "0.3"]
+    assert cli("synth", "-o", tmp_path / "a", *args).code == 0
+    res = cli("synth", "-o", tmp_path / "b", *args)
+    assert res.code == 0 and "3 recordings" in res.out
+    splits = json.loads((tmp_path / "a" / "splits.json").read_text())
+    assert sorted(splits["train"] + splits["val"] + splits["test"]) == ["rec_0000", "rec_0001", "rec_0002"]
+    assert _files(tmp_path / "a") == _files(tmp_path / "b")
+    plans = {(tmp_path / "a" / r / "plan.json").read_text() for r in ("rec_0000", "rec_0001")}
+    assert len(plans) == 2  # recordings differ from each other
+
+
+def test_unknown_furniture_lists_the_known_ones(cli, tmp_path):
+    res = cli("synth", "-o", tmp_path / "x", "--furniture", "side_tabel")
+    assert res.code == 2 and "unknown furniture 'side_tabel'" in res.err and "'side_table'" in res.err
+    res = cli("synth", "-o", tmp_path / "x", "--furniture", "sofa")
+    assert res.code == 2 and "'coffee_table'" in res.err and "'side_table'" in res.err
+    assert not (tmp_path / "x").exists()
+
+
+def test_unwritable_output(cli, tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    res = cli("synth", "-o", blocker / "rec", "--size", "32x24")
+    assert res.code == 2 and "cannot write" in res.err
+    res = cli("synth", "-o", blocker, "--size", "32x24")
+    assert res.code == 2 and "not a folder" in res.err
+    (tmp_path / "full").mkdir()
+    (tmp_path / "full" / "keep.txt").write_text("mine")
+    res = cli("synth", "-o", tmp_path / "full", "--size", "32x24")
+    assert res.code == 2 and "--overwrite" in res.err
+    assert [p.name for p in (tmp_path / "full").iterdir()] == ["keep.txt"]
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--count", "-1"], "expected --count of at least 1, found -1"),
+        (["--count", "0"], "expected --count of at least 1, found 0"),
+        (["--size", "320by240"], "expected --size WIDTHxHEIGHT"),
+        (["--fps", "0"], "expected --fps"),
+    ],
+)
+def test_bad_options(cli, tmp_path, args, message):
+    res = cli("synth", "-o", tmp_path / "x", *args)
+    assert res.code == 2 and message in res.err, res
+    assert not (tmp_path / "x").exists()
+
+
+def test_invalid_scene_file(cli, tmp_path):
+    import shutil
+
+    folder = tmp_path / "furniture"
+    shutil.copytree(EXAMPLES / "side_table", folder)
+    scene = json.loads((folder / "scene.json").read_text())
+    scene["parts"][0]["id"] = "tabletop"
+    path = folder / "bad_scene.json"
+    path.write_text(json.dumps(scene))
+    out = tmp_path / "x"
+    res = cli("synth", "-o", out, "--scene", path, "--size", "32x24")
+    assert res.code == 1 and "FK502" in res.err and "tabletop" in res.err, res
+    path.write_text("{")
+    res = cli("synth", "-o", out, "--scene", path, "--size", "32x24")
+    assert res.code == 2 and "FK003" in res.err
+    res = cli("synth", "-o", out, "--scene", tmp_path / "none.json")
+    assert res.code == 2 and "FK001" in res.err
+    assert not out.exists()
