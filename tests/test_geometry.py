@@ -43,7 +43,9 @@ def test_compose_and_invert():
     T_a_b, T_b_c = random_T(rng), random_T(rng)
     T_a_c = compose(T_a_b, T_b_c)
     p_c = rng.normal(size=(5, 3))
-    assert np.allclose(transform_points(T_a_c, p_c), transform_points(T_a_b, transform_points(T_b_c, p_c)))
+    assert np.allclose(
+        transform_points(T_a_c, p_c), transform_points(T_a_b, transform_points(T_b_c, p_c))
+    )
     assert np.allclose(compose(invert(T_a_b), T_a_b), np.eye(4))
 
 

@@ -14,24 +14,40 @@ def parse_size(text: str) -> tuple[int, int]:
     """``"320x240"`` -> (320, 240)."""
     m = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", text or "")
     if not m or int(m.group(1)) < 8 or int(m.group(2)) < 8:
-        raise InputError(f"expected --size WIDTHxHEIGHT with both at least 8 (e.g. 320x240), found {text!r}")
+        raise InputError(
+            f"expected --size WIDTHxHEIGHT with both at least 8 (e.g. 320x240), found {text!r}"
+        )
     return int(m.group(1)), int(m.group(2))
 
 
 def synth(
-    out: Path = typer.Option(..., "--out", "-o", help="Output folder (a recording, or a dataset with --count)."),
-    furniture: str = typer.Option("side_table", "--furniture", "-f", help="side_table or coffee_table."),
-    scene: Path = typer.Option(None, "--scene", help="Scene file (default: the furniture's bundled scene)."),
+    out: Path = typer.Option(
+        ..., "--out", "-o", help="Output folder (a recording, or a dataset with --count)."
+    ),
+    furniture: str = typer.Option(
+        "side_table", "--furniture", "-f", help="side_table or coffee_table."
+    ),
+    scene: Path = typer.Option(
+        None, "--scene", help="Scene file (default: the furniture's bundled scene)."
+    ),
     seed: int = typer.Option(0, "--seed", help="Random seed; the same seed gives the same files."),
     size: str = typer.Option("320x240", "--size", help="Image size WIDTHxHEIGHT."),
     fps: float = typer.Option(15.0, "--fps", help="Frames per second."),
     count: int = typer.Option(None, "--count", help="Write a dataset of this many recordings."),
-    duration_scale: float = typer.Option(1.0, "--duration-scale", help="Scale every action's duration."),
+    duration_scale: float = typer.Option(
+        1.0, "--duration-scale", help="Scale every action's duration."
+    ),
     overwrite: bool = typer.Option(False, "--overwrite", help="Replace a non-empty output folder."),
 ) -> None:
     """Render a scripted IKEA assembly (RGB, depth, masks, annotations, true plan)."""
     from rich.console import Console
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeRemainingColumn,
+    )
 
     from ..synth.generate import default_scene_path, synthesize, synthesize_dataset
 
@@ -44,23 +60,44 @@ def synth(
         raise InputError(f"expected --count of at least 1, found {count}")
     scene_path = scene if scene is not None else default_scene_path(furniture)
     console = Console(stderr=True)
-    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn())
+    columns = (
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeRemainingColumn(),
+    )
     with Progress(*columns, console=console, transient=True) as progress:
         if count is None:
             task = progress.add_task(f"rendering {out}", total=None)
             summary = synthesize(
-                out, furniture, scene_path, seed, width_height, fps, duration_scale, overwrite,
+                out,
+                furniture,
+                scene_path,
+                seed,
+                width_height,
+                fps,
+                duration_scale,
+                overwrite,
                 on_frame=lambda i, n: progress.update(task, completed=i, total=n),
             )
             message = (
                 f"wrote {out}: {summary['frames']} frames at {width_height[0]}x{width_height[1]}, "
-                f"{summary['seconds']:.1f} s ({summary['frames'] / summary['seconds']:.1f} frames/s), "
+                f"{summary['seconds']:.1f} s "
+                f"({summary['frames'] / summary['seconds']:.1f} frames/s), "
                 f"leg order {', '.join(summary['leg_order'])}"
             )
         else:
             task = progress.add_task(f"rendering {count} recordings", total=count)
             summary = synthesize_dataset(
-                out, count, furniture, scene_path, seed, width_height, fps, duration_scale, overwrite,
+                out,
+                count,
+                furniture,
+                scene_path,
+                seed,
+                width_height,
+                fps,
+                duration_scale,
+                overwrite,
                 on_recording=lambda i, n, s: progress.update(task, completed=i),
             )
             splits = summary["splits"]

@@ -138,7 +138,9 @@ class Recording:
     def __init__(self, folder: str | os.PathLike) -> None:
         self.folder = Path(folder)
         if not self.folder.is_dir():
-            raise InputError("expected a recording folder (camera.json, rgb/, depth/)", where=str(folder))
+            raise InputError(
+                "expected a recording folder (camera.json, rgb/, depth/)", where=str(folder)
+            )
         cam_path = self.folder / "camera.json"
         try:
             data = json.loads(cam_path.read_text(encoding="utf-8"))
@@ -154,7 +156,9 @@ class Recording:
         if not self._rgb_files:
             videos = sorted(self.folder.glob("*.mp4"))
             if not videos:
-                raise InputError("no RGB frames: expected rgb/*.png or rgb.mp4", where=str(self.folder))
+                raise InputError(
+                    "no RGB frames: expected rgb/*.png or rgb.mp4", where=str(self.folder)
+                )
             self._mp4 = _Mp4Frames(videos[0])
         self._depth_files = sorted((self.folder / "depth").glob("*.png"))
         self._mask_files = sorted((self.folder / "masks").glob("*.png"))
@@ -226,7 +230,9 @@ class RecordingWriter:
             (self.folder / name).mkdir(parents=True, exist_ok=True)
         self.count = 0
 
-    def write_frame(self, rgb: np.ndarray, depth_m: np.ndarray, mask: np.ndarray | None = None) -> int:
+    def write_frame(
+        self, rgb: np.ndarray, depth_m: np.ndarray, mask: np.ndarray | None = None
+    ) -> int:
         """Write the next frame; depth in metres is stored as uint16 at ``depth_scale``."""
         name = FRAME_NAME.format(self.count)
         _write_png(self.folder / "rgb" / name, np.ascontiguousarray(rgb[:, :, :3], dtype=np.uint8))
@@ -256,8 +262,12 @@ def write_mp4(frames, path: str | os.PathLike, fps: float) -> None:
     try:
         import imageio.v2 as imageio
     except ImportError:
-        raise InputError("writing MP4 needs imageio and imageio-ffmpeg: pip install 'foonkit[video]'") from None
-    with imageio.get_writer(str(path), format="FFMPEG", fps=fps, codec="libx264", quality=8, macro_block_size=1) as w:
+        raise InputError(
+            "writing MP4 needs imageio and imageio-ffmpeg: pip install 'foonkit[video]'"
+        ) from None
+    with imageio.get_writer(
+        str(path), format="FFMPEG", fps=fps, codec="libx264", quality=8, macro_block_size=1
+    ) as w:
         for frame in frames:
             w.append_data(np.asarray(frame, dtype=np.uint8))
 
@@ -274,12 +284,16 @@ def staged_directory(target: str | os.PathLike, overwrite: bool = False) -> Iter
     if target.exists() and not target.is_dir():
         raise InputError("output exists and is not a folder", where=str(target))
     if target.is_dir() and any(target.iterdir()) and not overwrite:
-        raise InputError("output folder exists and is not empty (use --overwrite)", where=str(target))
+        raise InputError(
+            "output folder exists and is not empty (use --overwrite)", where=str(target)
+        )
     try:
         parent.mkdir(parents=True, exist_ok=True)
         stage = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".partial", dir=parent))
     except OSError as exc:
-        raise InputError(f"cannot write the output folder: {exc.strerror or exc}", where=str(target)) from None
+        raise InputError(
+            f"cannot write the output folder: {exc.strerror or exc}", where=str(target)
+        ) from None
     try:
         yield stage
         if target.exists():

@@ -32,7 +32,11 @@ def load_scene(path: str | Path) -> Scene:
     scene, problems = read_scene(path)
     if scene is None:
         first = next(d for d in problems if d.is_error)
-        error = InputError if first.code in {"FK001", "FK002", "FK003", "FK004", "FK005"} else ValidationFailed
+        error = (
+            InputError
+            if first.code in {"FK001", "FK002", "FK003", "FK004", "FK005"}
+            else ValidationFailed
+        )
         more = sum(d.is_error for d in problems) - 1
         suffix = f" (and {more} more error(s); run 'foonkit validate' for all)" if more else ""
         raise error(f"{first.code} {first.message}{suffix}", where=first.location())

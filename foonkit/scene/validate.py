@@ -69,7 +69,11 @@ def check_scene(scene: Scene, folder: Path, path: str = "") -> list[Diagnostic]:
     for i, part in enumerate(scene.parts):
         at = ["parts", i]
         if part.id in seen:
-            out.append(diag("FK505", f"part {part.id!r} listed twice", pointer=pointer(at + ["id"]), **where))
+            out.append(
+                diag(
+                    "FK505", f"part {part.id!r} listed twice", pointer=pointer(at + ["id"]), **where
+                )
+            )
         seen.add(part.id)
         if declared is not None and part.id not in declared:
             out.append(
@@ -83,7 +87,12 @@ def check_scene(scene: Scene, folder: Path, path: str = "") -> list[Diagnostic]:
             )
         if part.placement is None and part.placement_range is None:
             out.append(
-                diag("FK503", f"part {part.id!r}: expected 'placement' or 'placement_range'", pointer=pointer(at), **where)
+                diag(
+                    "FK503",
+                    f"part {part.id!r}: expected 'placement' or 'placement_range'",
+                    pointer=pointer(at),
+                    **where,
+                )
             )
         if part.placement is not None and part.placement.frame != "world":
             out.append(
@@ -96,7 +105,7 @@ def check_scene(scene: Scene, folder: Path, path: str = "") -> list[Diagnostic]:
             )
         r = part.placement_range
         if r is not None:
-            for axis, (lo, hi) in enumerate(zip(r.position_min, r.position_max)):
+            for axis, (lo, hi) in enumerate(zip(r.position_min, r.position_max, strict=True)):
                 if lo > hi:
                     out.append(
                         diag(
@@ -117,17 +126,36 @@ def check_scene(scene: Scene, folder: Path, path: str = "") -> list[Diagnostic]:
                 )
     if declared is not None:
         for missing in sorted(declared - seen):
-            out.append(diag("FK509", f"furniture part {missing!r} has no placement in the scene", pointer="/parts", **where))
+            out.append(
+                diag(
+                    "FK509",
+                    f"furniture part {missing!r} has no placement in the scene",
+                    pointer="/parts",
+                    **where,
+                )
+            )
 
     names: set[str] = set()
     for i, cam in enumerate(scene.cameras):
         at = ["cameras", i]
         if cam.name in names:
-            out.append(diag("FK505", f"camera {cam.name!r} listed twice", pointer=pointer(at + ["name"]), **where))
+            out.append(
+                diag(
+                    "FK505",
+                    f"camera {cam.name!r} listed twice",
+                    pointer=pointer(at + ["name"]),
+                    **where,
+                )
+            )
         names.add(cam.name)
         if cam.near >= cam.far:
             out.append(
-                diag("FK506", f"near = {cam.near} is not below far = {cam.far}", pointer=pointer(at + ["near"]), **where)
+                diag(
+                    "FK506",
+                    f"near = {cam.near} is not below far = {cam.far}",
+                    pointer=pointer(at + ["near"]),
+                    **where,
+                )
             )
         k = cam.intrinsics
         if not (0 <= k.cx <= k.width and 0 <= k.cy <= k.height):

@@ -21,7 +21,14 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError, UnknownName
-from ..geometry import look_at, make_transform, matrix_to_pose, pose_to_matrix, quat_to_matrix, rotation_transform
+from ..geometry import (
+    look_at,
+    make_transform,
+    matrix_to_pose,
+    pose_to_matrix,
+    quat_to_matrix,
+    rotation_transform,
+)
 from ..io.plan_json import write_plan_json
 from ..io.recording import CameraInfo, RecordingWriter, staged_directory, write_json
 from ..scene import load_scene
@@ -49,7 +56,11 @@ def examples_dir() -> Path:
 
 def known_furniture() -> list[str]:
     folder = examples_dir()
-    return sorted(p.name for p in folder.iterdir() if (p / "scene.json").is_file()) if folder.is_dir() else []
+    return (
+        sorted(p.name for p in folder.iterdir() if (p / "scene.json").is_file())
+        if folder.is_dir()
+        else []
+    )
 
 
 def default_scene_path(furniture: str) -> Path:
@@ -70,7 +81,9 @@ class Variant:
     T_world_hand_rest: np.ndarray
 
 
-def sample_variant(scene: Scene, furniture: Furniture, size: tuple[int, int], rng: np.random.Generator) -> Variant:
+def sample_variant(
+    scene: Scene, furniture: Furniture, size: tuple[int, int], rng: np.random.Generator
+) -> Variant:
     # placements
     T_world_init = {}
     for sp in scene.parts:
@@ -138,7 +151,10 @@ def _scene_and_furniture(scene_path: Path) -> tuple[Scene, Furniture]:
     in_scene = {p.id for p in scene.parts}
     furniture.parts = [p for p in furniture.parts if p.id in in_scene]
     if "table_top" not in in_scene:
-        raise InputError("the scene has no 'table_top' part; the assembly is anchored on it", where=str(scene_path))
+        raise InputError(
+            "the scene has no 'table_top' part; the assembly is anchored on it",
+            where=str(scene_path),
+        )
     return scene, furniture
 
 
@@ -180,20 +196,29 @@ def render_recording(
     objects_per_frame = []
     started = time.perf_counter()
     render_seconds = 0.0
-    with Renderer(furniture, variant.colors, scene.workbench.size, scene.workbench.color) as renderer:
+    with Renderer(
+        furniture, variant.colors, scene.workbench.size, scene.workbench.color
+    ) as renderer:
         for i, frame in enumerate(demo.frames):
             renderer.set_poses(frame.T_world, frame.T_world_hand)
             t0 = time.perf_counter()
             rgb, depth, seg = renderer.render(cam, variant.light)
             render_seconds += time.perf_counter() - t0
             writer.write_frame(rgb, depth, renderer.class_mask(seg))
-            objects_per_frame.append(frame_objects(demo, i, cam.T_world_camera, seg, renderer.bodies))
+            objects_per_frame.append(
+                frame_objects(demo, i, cam.T_world_camera, seg, renderer.bodies)
+            )
             if on_frame:
                 on_frame(i + 1, len(demo.frames))
     writer.write_camera()
-    write_json(out / "annotations.json", annotations_document(demo, objects_per_frame, IKEA_ASM_ACTIONS))
+    write_json(
+        out / "annotations.json", annotations_document(demo, objects_per_frame, IKEA_ASM_ACTIONS)
+    )
     extra = {"seed": list(seeds), "furniture": furniture.name, "leg_order": demo.order}
-    write_plan_json(true_plan(demo, name=name or out.name, source=name or out.name, extra=extra), out / "plan.json")
+    write_plan_json(
+        true_plan(demo, name=name or out.name, source=name or out.name, extra=extra),
+        out / "plan.json",
+    )
     write_json(out / "synth.json", synth_document(demo, scene, seeds, size, duration_scale))
     return {
         "frames": len(demo.frames),
@@ -217,13 +242,19 @@ def synth_document(demo: Demonstration, scene: Scene, seeds, size, duration_scal
         "size": list(size),
         "fps": float(demo.fps),
         "duration_scale": float(duration_scale),
-        "mask_classes": {"0": "background", **{str(i + 1): n for i, n in enumerate(PART_CLASS_NAMES)}},
+        "mask_classes": {
+            "0": "background",
+            **{str(i + 1): n for i, n in enumerate(PART_CLASS_NAMES)},
+        },
         "leg_order": demo.order,
         "segments": [
             {"label": s.label, "start": s.start, "end": s.end, "action": s.action, "part": s.part}
             for s in demo.segments
         ],
-        "assembled": {p.id: matrix_to_pose(p.T_top_part, "object:table_top", 6).model_dump(mode="json") for p in demo.furniture.parts},
+        "assembled": {
+            p.id: matrix_to_pose(p.T_top_part, "object:table_top", 6).model_dump(mode="json")
+            for p in demo.furniture.parts
+        },
         "frames": [
             {
                 "index": i,
@@ -251,7 +282,9 @@ def synthesize(
     """One recording in ``out`` (created atomically)."""
     scene_path = Path(scene_path) if scene_path else default_scene_path(furniture)
     with staged_directory(out, overwrite) as stage:
-        return render_recording(scene_path, stage, seed, size, fps, duration_scale, on_frame, name=Path(out).name)
+        return render_recording(
+            scene_path, stage, seed, size, fps, duration_scale, on_frame, name=Path(out).name
+        )
 
 
 def split_names(names: list[str], seed: int, fractions=(0.8, 0.1, 0.1)) -> dict[str, list[str]]:
@@ -291,13 +324,25 @@ def synthesize_dataset(
     with staged_directory(out, overwrite) as stage:
         for i, name in enumerate(names):
             (stage / name).mkdir()
-            summary = render_recording(scene_path, stage / name, (seed, i), size, fps, duration_scale, name=name)
+            summary = render_recording(
+                scene_path, stage / name, (seed, i), size, fps, duration_scale, name=name
+            )
             summaries.append(summary)
             if on_recording:
                 on_recording(i + 1, count, summary)
         splits = split_names(names, seed)
         write_json(
             stage / "splits.json",
-            {"kind": "dataset_splits", "seed": seed, "furniture": furniture, "count": count, **splits},
+            {
+                "kind": "dataset_splits",
+                "seed": seed,
+                "furniture": furniture,
+                "count": count,
+                **splits,
+            },
         )
-    return {"recordings": count, "frames": sum(s["frames"] for s in summaries), "splits": {k: len(v) for k, v in splits.items()}}
+    return {
+        "recordings": count,
+        "frames": sum(s["frames"] for s in summaries),
+        "splits": {k: len(v) for k, v in splits.items()},
+    }

@@ -21,7 +21,9 @@ class Mesh:
 
     def transformed(self, T) -> Mesh:
         T = np.asarray(T, dtype=float)
-        return Mesh(self.vertices @ T[:3, :3].T + T[:3, 3], self.triangles, self.normals @ T[:3, :3].T)
+        return Mesh(
+            self.vertices @ T[:3, :3].T + T[:3, 3], self.triangles, self.normals @ T[:3, :3].T
+        )
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         return self.vertices.min(axis=0), self.vertices.max(axis=0)

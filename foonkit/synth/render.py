@@ -86,9 +86,13 @@ class Renderer:
         self.client = p.connect(p.DIRECT)
         c = {"physicsClientId": self.client}
         sx, sy, sz = bench_size
-        bench = p.createVisualShape(p.GEOM_BOX, halfExtents=[sx / 2, sy / 2, sz / 2], rgbaColor=bench_color, **c)
+        bench = p.createVisualShape(
+            p.GEOM_BOX, halfExtents=[sx / 2, sy / 2, sz / 2], rgbaColor=bench_color, **c
+        )
         p.createMultiBody(0, -1, bench, basePosition=[0, 0, -sz / 2], **c)
-        floor = p.createVisualShape(p.GEOM_BOX, halfExtents=[4, 4, 0.01], rgbaColor=FLOOR_COLOR, **c)
+        floor = p.createVisualShape(
+            p.GEOM_BOX, halfExtents=[4, 4, 0.01], rgbaColor=FLOOR_COLOR, **c
+        )
         p.createMultiBody(0, -1, floor, basePosition=[0, 0, -sz - 0.01], **c)
         self.bodies: dict[str, int] = {}
         self.class_of_body: dict[int, int] = {}
@@ -125,7 +129,9 @@ class Renderer:
             body, T[:3, 3].tolist(), matrix_to_quat(T[:3, :3]).tolist(), physicsClientId=self.client
         )
 
-    def render(self, camera: CameraModel, light: Light) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def render(
+        self, camera: CameraModel, light: Light
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """RGB (H, W, 3) uint8, depth (H, W) float metres (0 where nothing is within the far
         clip) and segmentation (H, W) int32 body ids (-1 = nothing)."""
         p = self.p

@@ -68,14 +68,19 @@ def _robot(x: float, y: float) -> Robot:
 def side_table_scene() -> Scene:
     """Top upright on the left, the four legs lying side by side on the right."""
     parts = [
-        ScenePart(id="table_top", placement_range=_range((-0.23, -0.03, 0.02), (-0.21, 0.03, 0.02), (-0.2, 0.2)))
+        ScenePart(
+            id="table_top",
+            placement_range=_range((-0.23, -0.03, 0.02), (-0.21, 0.03, 0.02), (-0.2, 0.2)),
+        )
     ]
     for k in range(4):
         x = 0.08 + 0.08 * k
         parts.append(
             ScenePart(
                 id=f"leg#{k + 1}",
-                placement_range=_range((x - 0.012, 0.12, 0.02), (x + 0.012, 0.16, 0.02), (1.45, 1.69), LYING),
+                placement_range=_range(
+                    (x - 0.012, 0.12, 0.02), (x + 0.012, 0.16, 0.02), (1.45, 1.69), LYING
+                ),
             )
         )
     return Scene(
@@ -92,15 +97,23 @@ def side_table_scene() -> Scene:
 def coffee_table_scene() -> Scene:
     """The LACK coffee table: top on the left, shelf on the right, legs in front."""
     parts = [
-        ScenePart(id="table_top", placement_range=_range((-0.50, 0.22, 0.0255), (-0.44, 0.28, 0.0255), (-0.1, 0.1))),
-        ScenePart(id="shelf", placement_range=_range((0.49, 0.27, 0.0064), (0.55, 0.33, 0.0064), (-0.1, 0.1))),
+        ScenePart(
+            id="table_top",
+            placement_range=_range((-0.50, 0.22, 0.0255), (-0.44, 0.28, 0.0255), (-0.1, 0.1)),
+        ),
+        ScenePart(
+            id="shelf",
+            placement_range=_range((0.49, 0.27, 0.0064), (0.55, 0.33, 0.0064), (-0.1, 0.1)),
+        ),
     ]
     for k in range(4):
         x = -0.45 + 0.14 * k
         parts.append(
             ScenePart(
                 id=f"leg#{k + 1}",
-                placement_range=_range((x - 0.02, -0.28, 0.0255), (x + 0.02, -0.22, 0.0255), (1.47, 1.67), LYING),
+                placement_range=_range(
+                    (x - 0.02, -0.28, 0.0255), (x + 0.02, -0.22, 0.0255), (1.47, 1.67), LYING
+                ),
             )
         )
     return Scene(

@@ -123,7 +123,9 @@ class Script:
         for child, T_part_child in self.children.get(part, {}).items():
             self._set_part(child, T @ T_part_child)
 
-    def _segment(self, key: str, label: str, part: str | None, motion: Callable[[float], None]) -> None:
+    def _segment(
+        self, key: str, label: str, part: str | None, motion: Callable[[float], None]
+    ) -> None:
         n = self._count(key)
         start = len(self.demo.frames)
         held = tuple(sorted(self._group(part))) if part else ()
@@ -133,7 +135,9 @@ class Script:
                 Frame({k: v.copy() for k, v in self.poses.items()}, self.hand.copy(), held, label)
             )
         action = DOMAIN_ACTIONS.get(label)
-        self.demo.segments.append(Segment(label, start, start + n - 1, action, part if action else None))
+        self.demo.segments.append(
+            Segment(label, start, start + n - 1, action, part if action else None)
+        )
 
     # ------------------------------------------------------------------ motions
 
@@ -270,7 +274,9 @@ class Script:
         lifted = interpolate(T0, goal, 0.3)
         lifted[2, 3] = max(T0[2, 3], goal[2, 3]) + 0.12
         self.carry("pick up shelf", "pick up shelf", "shelf", self.arc("shelf", lifted, 0.05))
-        self.carry("attach shelf to table", "attach shelf to table", "shelf", self.arc("shelf", goal, 0.05))
+        self.carry(
+            "attach shelf to table", "attach shelf to table", "shelf", self.arc("shelf", goal, 0.05)
+        )
         self.attach("table_top", "shelf")
         self.reach(self.rest)
 
@@ -306,7 +312,9 @@ def run_script(
     shuffle: bool = True,
 ) -> Demonstration:
     """The whole demonstration for ``furniture`` from the initial poses."""
-    script = Script(furniture, T_world_init, T_world_hand_rest, fps, rng, duration_scale, duration_jitter)
+    script = Script(
+        furniture, T_world_init, T_world_hand_rest, fps, rng, duration_scale, duration_jitter
+    )
     top_height = float(T_world_init["table_top"][2, 3])
     legs = [p.id for p in furniture.legs]
     if shuffle:

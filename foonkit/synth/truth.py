@@ -32,7 +32,15 @@ WITH_BASE = {"align", "spin", "tighten", "attach"}
 RELATED_TO_TOP = {"aligned", "inserted", "attached"}
 
 #: IKEA ASM part classes in class-id order (id = index + 1; 0 = background).
-PART_CLASS_NAMES = ["table_top", "leg", "shelf", "side_panel", "front_panel", "bottom_panel", "rear_panel"]
+PART_CLASS_NAMES = [
+    "table_top",
+    "leg",
+    "shelf",
+    "side_panel",
+    "front_panel",
+    "bottom_panel",
+    "rear_panel",
+]
 
 
 def _split(part_id: str) -> tuple[str, int | None]:
@@ -40,7 +48,9 @@ def _split(part_id: str) -> tuple[str, int | None]:
     return label, int(k) if k else None
 
 
-def true_plan(demo: Demonstration, name: str | None = None, source: str | None = None, extra=None) -> Plan:
+def true_plan(
+    demo: Demonstration, name: str | None = None, source: str | None = None, extra=None
+) -> Plan:
     """The plan the script performed, as :class:`foonkit.schema.plan.Plan`."""
     objects: list[ObjectNode] = []
     actions: list[ActionNode] = []
@@ -52,7 +62,13 @@ def true_plan(demo: Demonstration, name: str | None = None, source: str | None =
         oid = f"o{len(objects) + 1}"
         related = "table_top" if state in RELATED_TO_TOP else None
         objects.append(
-            ObjectNode(id=oid, label=label, instance=instance, states=[State(label=state, related=related)], pose=pose)
+            ObjectNode(
+                id=oid,
+                label=label,
+                instance=instance,
+                states=[State(label=state, related=related)],
+                pose=pose,
+            )
         )
         current[part_id] = oid
         return oid
@@ -91,7 +107,9 @@ def true_plan(demo: Demonstration, name: str | None = None, source: str | None =
                 params=params,
             )
         )
-        units.append(FunctionalUnit(id=f"u{len(units) + 1}", inputs=inputs, action=aid, outputs=outputs))
+        units.append(
+            FunctionalUnit(id=f"u{len(units) + 1}", inputs=inputs, action=aid, outputs=outputs)
+        )
         assert objects[int(before[1:]) - 1].states[0].label == pre, (seg, pre)
 
     return Plan(
@@ -116,7 +134,9 @@ def bbox_of(mask: np.ndarray) -> list[int] | None:
     return [int(xs.min()), int(ys.min()), int(xs.max()) + 1, int(ys.max()) + 1]
 
 
-def frame_objects(demo: Demonstration, index: int, T_world_camera, seg: np.ndarray, body_of: dict[str, int]) -> list[dict]:
+def frame_objects(
+    demo: Demonstration, index: int, T_world_camera, seg: np.ndarray, body_of: dict[str, int]
+) -> list[dict]:
     """The visible parts of one frame: label, id, score 1, bbox and pose in ``demo_camera``."""
     T_camera_world = invert(T_world_camera)
     frame = demo.frames[index]
@@ -126,11 +146,21 @@ def frame_objects(demo: Demonstration, index: int, T_world_camera, seg: np.ndarr
         if box is None:
             continue
         pose = matrix_to_pose(T_camera_world @ frame.T_world[part.id], "demo_camera", 6)
-        out.append({"id": part.id, "label": part.label, "score": 1.0, "bbox": box, "pose": pose.model_dump(mode="json")})
+        out.append(
+            {
+                "id": part.id,
+                "label": part.label,
+                "score": 1.0,
+                "bbox": box,
+                "pose": pose.model_dump(mode="json"),
+            }
+        )
     return out
 
 
-def annotations_document(demo: Demonstration, objects_per_frame: list[list[dict]], action_classes: list[str]) -> dict:
+def annotations_document(
+    demo: Demonstration, objects_per_frame: list[list[dict]], action_classes: list[str]
+) -> dict:
     """The detections document of the ground truth (shape of [build]'s detections schema)."""
     frames = []
     for i, frame in enumerate(demo.frames):
@@ -150,5 +180,3 @@ def annotations_document(demo: Demonstration, objects_per_frame: list[list[dict]
         "objects": list(PART_CLASS_NAMES),
         "frames": frames,
     }
-
-

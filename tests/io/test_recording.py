@@ -5,17 +5,26 @@ import pytest
 
 from foonkit.errors import InputError
 from foonkit.geometry import matrix_to_pose
-from foonkit.io.recording import CameraInfo, Recording, RecordingWriter, encode_depth, staged_directory, write_mp4
+from foonkit.io.recording import (
+    CameraInfo,
+    Recording,
+    RecordingWriter,
+    encode_depth,
+    staged_directory,
+    write_mp4,
+)
 
 
 def camera(depth_scale=0.001):
     K = np.array([[50.0, 0, 15.5], [0, 50.0, 11.5], [0, 0, 1]])
-    return CameraInfo(32, 24, K, fps=10.0, depth_scale=depth_scale, T_world_camera=matrix_to_pose(np.eye(4)))
+    return CameraInfo(
+        32, 24, K, fps=10.0, depth_scale=depth_scale, T_world_camera=matrix_to_pose(np.eye(4))
+    )
 
 
 def frames(n=4):
     rng = np.random.default_rng(0)
-    for i in range(n):
+    for _ in range(n):
         rgb = rng.integers(0, 256, (24, 32, 3), dtype=np.uint8)
         depth = rng.uniform(0.3, 3.0, (24, 32))
         depth[0, 0] = 0.0  # no reading
@@ -91,7 +100,9 @@ def test_staged_directory_leaves_nothing_on_failure(tmp_path):
 
 
 def test_mp4_rgb(tmp_path):
-    pytest.importorskip("imageio_ffmpeg", reason="MP4 needs the 'video' extra (imageio, imageio-ffmpeg)")
+    pytest.importorskip(
+        "imageio_ffmpeg", reason="MP4 needs the 'video' extra (imageio, imageio-ffmpeg)"
+    )
     folder = tmp_path / "rec"
     folder.mkdir()
     (folder / "camera.json").write_text(json.dumps(camera().to_json()))

@@ -7,7 +7,13 @@ import json
 import numpy as np
 import pytest
 
-from foonkit.geometry import invert, make_transform, pose_to_matrix, rotation_angle, transform_points
+from foonkit.geometry import (
+    invert,
+    make_transform,
+    pose_to_matrix,
+    rotation_angle,
+    transform_points,
+)
 from foonkit.io.recording import Recording
 from foonkit.schema.common import Pose
 from foonkit.synth.generate import default_scene_path
@@ -70,18 +76,22 @@ def test_depth_back_projects_onto_the_part_surfaces(tiny_recording):
             nearest = np.full(len(pts), np.inf)
             for obj in objs:
                 local = transform_points(invert(_T(obj["pose"])), pts)
-                nearest = np.minimum(nearest, point_to_mesh_distance(furniture.part(obj["id"]).model.mesh, local))
+                nearest = np.minimum(
+                    nearest, point_to_mesh_distance(furniture.part(obj["id"]).model.mesh, local)
+                )
             errors.append(nearest)
     errors = np.concatenate(errors)
     assert len(errors) > 500
-    assert np.median(errors) < 0.002 and np.quantile(errors, 0.95) < 0.005, np.quantile(errors, [0.5, 0.95, 1])
+    assert np.median(errors) < 0.002 and np.quantile(errors, 0.95) < 0.005, np.quantile(
+        errors, [0.5, 0.95, 1]
+    )
 
 
 def test_parts_move_only_while_held(tiny_recording):
     _, _, synth, furniture = _load(tiny_recording[0])
     frames = synth["frames"]
     moved_while_held = set()
-    for prev, cur in zip(frames, frames[1:]):
+    for prev, cur in zip(frames, frames[1:], strict=False):
         for part_id, pose in cur["parts"].items():
             a, b = _T(prev["parts"][part_id]), _T(pose)
             moved = np.linalg.norm(a[:3, 3] - b[:3, 3]) > 1e-6 or rotation_angle(a, b) > 1e-6

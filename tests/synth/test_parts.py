@@ -6,7 +6,6 @@ import numpy as np
 
 from foonkit.synth.parts import LACK_SCALE, load_furniture, write_coffee_table, write_side_table
 from foonkit.synth.scenes import DEFAULT_SCENES, scene_json
-
 from tests.conftest import shared_path
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples" / "ikea"
@@ -33,7 +32,9 @@ def test_coffee_table_from_the_lack_meshes(tmp_path):
     f = load_furniture(tmp_path)
     top = f.models["table_top"].size
     assert np.allclose(top[:2], (0.90, 0.55), atol=0.01)  # LACK coffee table: 90 x 55 cm
-    height = f.parts[0].model.size[2] / 2 - min((p.T_top_part[2, 3] - p.model.size[2]) for p in f.legs)
+    height = f.parts[0].model.size[2] / 2 - min(
+        (p.T_top_part[2, 3] - p.model.size[2]) for p in f.legs
+    )
     assert abs(height - 0.45) < 0.01  # and 45 cm high
     assert abs(LACK_SCALE - 0.5736) < 1e-3
     assert {p.id for p in f.parts} == {"table_top", "shelf", "leg#1", "leg#2", "leg#3", "leg#4"}

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from foonkit.io.plan_json import load_plan_json, plan_to_json, schema_diagnostics
-from foonkit.synth.parts import load_furniture
 from foonkit.synth.generate import default_scene_path
+from foonkit.synth.parts import load_furniture
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples" / "ikea"
 
@@ -22,8 +22,13 @@ def check_plan_continuity(plan) -> list[str]:
     produced = {o.object for u in plan.units for o in u.outputs}
     available = {o.id for o in plan.objects if o.id not in produced}
     pre = {
-        "flip_top": "upright", "pick_up": "free", "align": "in hand", "spin": "aligned",
-        "tighten": "inserted", "attach": "in hand", "flip_table": "upside down",
+        "flip_top": "upright",
+        "pick_up": "free",
+        "align": "in hand",
+        "spin": "aligned",
+        "tighten": "inserted",
+        "attach": "in hand",
+        "flip_table": "upside down",
     }
     objects = {o.id: o for o in plan.objects}
     actions = {a.id: a for a in plan.actions}
@@ -35,7 +40,10 @@ def check_plan_continuity(plan) -> list[str]:
         part = objects[action.roles["part"]]
         if part.states[0].label != pre[action.label]:
             problems.append(f"{unit.id}: {part.name} is {part.states[0].label}")
-        if "base" in action.roles and objects[action.roles["base"]].states[0].label != "upside down":
+        if (
+            "base" in action.roles
+            and objects[action.roles["base"]].states[0].label != "upside down"
+        ):
             problems.append(f"{unit.id}: base not upside down")
         available |= {o.object for o in unit.outputs}
     return problems
@@ -63,7 +71,9 @@ def test_true_plan(tiny_recording):
             assert out.states[0].label == "attached" and out.states[0].related == "table_top"
             assert out.pose.frame == "object:table_top"
             assert action.params["target_pose"] == out.pose.model_dump(mode="json")
-            assert np.allclose(out.pose.position, furniture.part(out.name).T_top_part[:3, 3], atol=1e-6)
+            assert np.allclose(
+                out.pose.position, furniture.part(out.name).T_top_part[:3, 3], atol=1e-6
+            )
     # written canonically
     assert (folder / "plan.json").read_text() == plan_to_json(plan)
 
@@ -79,7 +89,9 @@ def test_coffee_table_has_the_shelf(tiny_coffee):
 
 
 def _files(folder: Path) -> dict[str, bytes]:
-    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+    return {
+        str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()
+    }
 
 
 def test_same_seed_same_bytes(tmp_path, tiny_recording, tiny_options):
@@ -97,21 +109,56 @@ def test_same_seed_same_bytes(tmp_path, tiny_recording, tiny_options):
 
 def test_cli_single_recording(cli, tmp_path):
     out = tmp_path / "rec"
-    res = cli("synth", "-o", out, "--seed", "1", "--size", "48x36", "--fps", "2", "--duration-scale", "0.4")
+    res = cli(
+        "synth",
+        "-o",
+        out,
+        "--seed",
+        "1",
+        "--size",
+        "48x36",
+        "--fps",
+        "2",
+        "--duration-scale",
+        "0.4",
+    )
     assert res.code == 0, res
     assert "frames at 48x36" in res.out
-    assert {p.name for p in out.iterdir()} == {"camera.json", "rgb", "depth", "masks", "annotations.json", "plan.json", "synth.json"}
+    assert {p.name for p in out.iterdir()} == {
+        "camera.json",
+        "rgb",
+        "depth",
+        "masks",
+        "annotations.json",
+        "plan.json",
+        "synth.json",
+    }
     camera = json.loads((out / "camera.json").read_text())
     assert camera["width"] == 48 and camera["depth_scale"] == 0.001 and camera["fps"] == 2.0
 
 
 def test_cli_dataset_is_deterministic(cli, tmp_path):
-    args = ["--count", "3", "--seed", "4", "--size", "32x24", "--fps", "2", "--duration-scale", "0.3"]
+    args = [
+        "--count",
+        "3",
+        "--seed",
+        "4",
+        "--size",
+        "32x24",
+        "--fps",
+        "2",
+        "--duration-scale",
+        "0.3",
+    ]
     assert cli("synth", "-o", tmp_path / "a", *args).code == 0
     res = cli("synth", "-o", tmp_path / "b", *args)
     assert res.code == 0 and "3 recordings" in res.out
     splits = json.loads((tmp_path / "a" / "splits.json").read_text())
-    assert sorted(splits["train"] + splits["val"] + splits["test"]) == ["rec_0000", "rec_0001", "rec_0002"]
+    assert sorted(splits["train"] + splits["val"] + splits["test"]) == [
+        "rec_0000",
+        "rec_0001",
+        "rec_0002",
+    ]
     assert _files(tmp_path / "a") == _files(tmp_path / "b")
     plans = {(tmp_path / "a" / r / "plan.json").read_text() for r in ("rec_0000", "rec_0001")}
     assert len(plans) == 2  # recordings differ from each other
@@ -119,7 +166,9 @@ def test_cli_dataset_is_deterministic(cli, tmp_path):
 
 def test_unknown_furniture_lists_the_known_ones(cli, tmp_path):
     res = cli("synth", "-o", tmp_path / "x", "--furniture", "side_tabel")
-    assert res.code == 2 and "unknown furniture 'side_tabel'" in res.err and "'side_table'" in res.err
+    assert (
+        res.code == 2 and "unknown furniture 'side_tabel'" in res.err and "'side_table'" in res.err
+    )
     res = cli("synth", "-o", tmp_path / "x", "--furniture", "sofa")
     assert res.code == 2 and "'coffee_table'" in res.err and "'side_table'" in res.err
     assert not (tmp_path / "x").exists()

@@ -15,20 +15,38 @@ def test_box_covers_the_pixels_its_projection_covers(offset):
     client = p.connect(p.DIRECT)
     try:
         W, H = 160, 120
-        cam = CameraModel(W, H, 150, 140, (W - 1) / 2 + offset[0], (H - 1) / 2 + offset[1], look_at([0.1, -1, 0.3], [0, 0, 0]))
+        cam = CameraModel(
+            W,
+            H,
+            150,
+            140,
+            (W - 1) / 2 + offset[0],
+            (H - 1) / 2 + offset[1],
+            look_at([0.1, -1, 0.3], [0, 0, 0]),
+        )
         shape = p.createVisualShape(p.GEOM_BOX, halfExtents=[0.03] * 3, physicsClientId=client)
         for centre in ([0, 0, 0], [0.2, 0.1, 0.05], [-0.3, -0.1, 0.1]):
             body = p.createMultiBody(0, -1, shape, basePosition=centre, physicsClientId=client)
-            *_, seg = p.getCameraImage(W, H, cam.view_gl(), cam.projection_gl(), renderer=p.ER_TINY_RENDERER, physicsClientId=client)
+            *_, seg = p.getCameraImage(
+                W,
+                H,
+                cam.view_gl(),
+                cam.projection_gl(),
+                renderer=p.ER_TINY_RENDERER,
+                physicsClientId=client,
+            )
             v, u = np.nonzero(np.asarray(seg).reshape(H, W) == body)
-            corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]) * 0.03 + centre
+            corners = (
+                np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]) * 0.03
+                + centre
+            )
             uvw = transform_points(invert(cam.T_world_camera), corners) @ cam.K.T
             uv = uvw[:, :2] / uvw[:, 2:]
             # the box's silhouette is convex: its pixel extent matches the projected corners
-            assert abs(u.min() - np.ceil(uv[:, 0].min())) <= 0 + (np.ceil(uv[:, 0].min()) - uv[:, 0].min() < 0.1)
-            assert abs(u.max() - np.floor(uv[:, 0].max())) <= 0 + (uv[:, 0].max() - np.floor(uv[:, 0].max()) < 0.1)
-            assert abs(v.min() - np.ceil(uv[:, 1].min())) <= 0 + (np.ceil(uv[:, 1].min()) - uv[:, 1].min() < 0.1)
-            assert abs(v.max() - np.floor(uv[:, 1].max())) <= 0 + (uv[:, 1].max() - np.floor(uv[:, 1].max()) < 0.1)
+            for got_lo, got_hi, axis in ((u.min(), u.max(), 0), (v.min(), v.max(), 1)):
+                lo, hi = uv[:, axis].min(), uv[:, axis].max()
+                assert got_lo == np.ceil(lo) or np.ceil(lo) - lo < 0.1  # ties at a centre
+                assert got_hi == np.floor(hi) or hi - np.floor(hi) < 0.1
             p.removeBody(body, physicsClientId=client)
     finally:
         p.disconnect(client)
