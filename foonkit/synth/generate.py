@@ -212,7 +212,8 @@ def render_recording(
                 on_frame(i + 1, len(demo.frames))
     writer.write_camera()
     write_json(
-        out / "annotations.json", annotations_document(demo, objects_per_frame, IKEA_ASM_ACTIONS)
+        out / "annotations.json",
+        annotations_document(demo, objects_per_frame, IKEA_ASM_ACTIONS, name or out.name),
     )
     extra = {"seed": list(seeds), "furniture": furniture.name, "leg_order": demo.order}
     write_plan_json(

@@ -44,7 +44,7 @@ DOMAIN_ACTIONS = {
     "tighten leg": "tighten",
     "lay down leg": "lay_down",
     "pick up shelf": "pick_up",
-    "attach shelf to table": "attach",
+    "attach shelf to table": "attach_shelf",
     "flip table": "flip_table",
 }
 

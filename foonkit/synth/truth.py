@@ -23,11 +23,11 @@ STATE_CHANGES = {
     "spin": ("aligned", "inserted"),
     "tighten": ("inserted", "attached"),
     "lay_down": ("in hand", "free"),
-    "attach": ("in hand", "attached"),
+    "attach_shelf": ("in hand", "attached"),
     "flip_table": ("upside down", "upright"),
 }
 #: Actions with a ``base`` role (the table top, unchanged).
-WITH_BASE = {"align", "spin", "tighten", "attach"}
+WITH_BASE = {"align", "spin", "tighten", "attach_shelf"}
 #: Post-states related to the table top.
 RELATED_TO_TOP = {"aligned", "inserted", "attached"}
 
@@ -84,7 +84,7 @@ def true_plan(
         before = current[seg.part]
         pose = None
         params = {}
-        if seg.action in {"tighten", "attach"}:
+        if seg.action in {"tighten", "attach_shelf"}:
             pose = matrix_to_pose(part.T_top_part, "object:table_top", 6)
             params["target_pose"] = pose.model_dump(mode="json")
         after = node(seg.part, post, pose)
@@ -127,17 +127,20 @@ def true_plan(
 
 
 def bbox_of(mask: np.ndarray) -> list[int] | None:
-    """``[x1, y1, x2, y2]`` in pixels (x2, y2 exclusive) of a boolean mask, None if empty."""
+    """``[x, y, width, height]`` in pixels of a boolean mask (the detections schema's bbox),
+    None if the mask is empty."""
     ys, xs = np.nonzero(mask)
     if len(xs) == 0:
         return None
-    return [int(xs.min()), int(ys.min()), int(xs.max()) + 1, int(ys.max()) + 1]
+    x, y = int(xs.min()), int(ys.min())
+    return [x, y, int(xs.max()) + 1 - x, int(ys.max()) + 1 - y]
 
 
 def frame_objects(
     demo: Demonstration, index: int, T_world_camera, seg: np.ndarray, body_of: dict[str, int]
 ) -> list[dict]:
-    """The visible parts of one frame: label, id, score 1, bbox and pose in ``demo_camera``."""
+    """The visible parts of one frame: id, label, instance, score 1, bbox and the pose in
+    ``demo_camera``. Parts hidden in this frame are left out, as a detector would."""
     T_camera_world = invert(T_world_camera)
     frame = demo.frames[index]
     out = []
@@ -146,22 +149,22 @@ def frame_objects(
         if box is None:
             continue
         pose = matrix_to_pose(T_camera_world @ frame.T_world[part.id], "demo_camera", 6)
-        out.append(
-            {
-                "id": part.id,
-                "label": part.label,
-                "score": 1.0,
-                "bbox": box,
-                "pose": pose.model_dump(mode="json"),
-            }
-        )
+        obj = {"id": part.id, "label": part.label, "score": 1.0, "bbox": box}
+        if part.instance is not None:
+            obj["instance"] = part.instance
+        obj["pose"] = pose.model_dump(mode="json")
+        out.append(obj)
     return out
 
 
 def annotations_document(
-    demo: Demonstration, objects_per_frame: list[list[dict]], action_classes: list[str]
+    demo: Demonstration,
+    objects_per_frame: list[list[dict]],
+    action_classes: list[str],
+    video: str | None = None,
 ) -> dict:
-    """The detections document of the ground truth (shape of [build]'s detections schema)."""
+    """The ground truth as a detections document (frame form, the [build] detections model):
+    per frame the IKEA ASM action label with score 1 and the visible parts."""
     frames = []
     for i, frame in enumerate(demo.frames):
         frames.append(
@@ -172,11 +175,15 @@ def annotations_document(
                 "objects": objects_per_frame[i],
             }
         )
-    return {
+    doc = {
         "schema_version": "1.0",
         "kind": "detections",
+        "source": "foonkit synth (ground truth)",
         "fps": float(demo.fps),
-        "actions": list(action_classes),
-        "objects": list(PART_CLASS_NAMES),
+        "n_frames": len(frames),
+        "classes": {"actions": list(action_classes), "objects": list(PART_CLASS_NAMES)},
         "frames": frames,
     }
+    if video is not None:
+        doc["video"] = video
+    return doc

@@ -159,20 +159,35 @@ def test_annotation_poses_are_camera_frame_world_poses(tiny_recording):
             assert obj["pose"]["frame"] == "demo_camera" and obj["score"] == 1.0
             T_world = _T(synth["frames"][i]["parts"][obj["id"]])
             assert np.allclose(T_world_camera @ _T(obj["pose"]), T_world, atol=2e-5)
-            x1, y1, x2, y2 = obj["bbox"]
-            assert 0 <= x1 < x2 <= rec.camera.width and 0 <= y1 < y2 <= rec.camera.height
+            x, y, w, h = obj["bbox"]  # [x, y, width, height], the detections schema's form
+            assert 0 <= x and 0 <= y and w > 0 and h > 0
+            assert x + w <= rec.camera.width and y + h <= rec.camera.height
 
 
 def test_annotations_shape(tiny_recording):
     rec, ann, _, _ = _load(tiny_recording[0])
     assert ann["kind"] == "detections" and ann["schema_version"] == "1.0"
-    assert ann["fps"] == rec.camera.fps and len(ann["actions"]) == 33 and ann["actions"][0] == "NA"
-    assert ann["objects"][:3] == ["table_top", "leg", "shelf"]
+    assert ann["fps"] == rec.camera.fps and ann["n_frames"] == len(rec) == len(ann["frames"])
+    classes = ann["classes"]
+    assert len(classes["actions"]) == 33 and classes["actions"][0] == "NA"
+    assert classes["objects"][:3] == ["table_top", "leg", "shelf"]
     for i, frame in enumerate(ann["frames"]):
         assert frame["index"] == i and np.isclose(frame["t"], i / ann["fps"])
-        assert all(a["label"] in ann["actions"] for a in frame["actions"])
-        assert {o["label"] for o in frame["objects"]} <= set(ann["objects"])
-        assert all(o["id"] == "table_top" or o["id"].startswith("leg#") for o in frame["objects"])
+        assert all(a["label"] in classes["actions"] for a in frame["actions"])
+        assert {o["label"] for o in frame["objects"]} <= set(classes["objects"])
+        for o in frame["objects"]:
+            assert o["id"] == "table_top" or o["id"] == f"leg#{o['instance']}"
+
+
+def test_annotations_match_the_detections_schema(tiny_recording):
+    """Checked against the [build] detections schema once it is registered (at the merge)."""
+    from foonkit.io.plan_json import schema_diagnostics
+    from foonkit.schema.registry import SCHEMA_MODELS
+
+    if "detections" not in SCHEMA_MODELS:
+        pytest.skip("the detections schema ([build]) is not registered on this branch yet")
+    ann = json.loads((tiny_recording[0] / "annotations.json").read_text())
+    assert schema_diagnostics(ann, "detections") == []
 
 
 @pytest.mark.parametrize("unused", [None])

@@ -27,7 +27,7 @@ def check_plan_continuity(plan) -> list[str]:
         "align": "in hand",
         "spin": "aligned",
         "tighten": "inserted",
-        "attach": "in hand",
+        "attach_shelf": "in hand",
         "flip_table": "upside down",
     }
     objects = {o.id: o for o in plan.objects}
@@ -49,6 +49,18 @@ def check_plan_continuity(plan) -> list[str]:
     return problems
 
 
+def domain_errors(plan) -> list[str]:
+    """Errors of the [build] domain check once it is on the branch (after the merge); until
+    then ``check_plan_continuity`` stands in and this returns no errors."""
+    try:
+        from foonkit.domains import load_domain
+        from foonkit.domains.check import check_plan_against_domain
+    except ImportError:
+        return []
+    found = check_plan_against_domain(plan, load_domain(plan.metadata.domain))
+    return [d.render() for d in found if d.is_error]
+
+
 def test_true_plan(tiny_recording):
     folder, _ = tiny_recording
     data = json.loads((folder / "plan.json").read_text())
@@ -58,6 +70,7 @@ def test_true_plan(tiny_recording):
     labels = [a.label for a in sorted(plan.actions, key=lambda a: a.span.start)]
     assert labels == ["flip_top"] + ["pick_up", "align", "spin", "tighten"] * 4 + ["flip_table"]
     assert check_plan_continuity(plan) == []
+    assert domain_errors(plan) == []
     furniture = load_furniture(default_scene_path("side_table").parent)
     objects = {o.id: o for o in plan.objects}
     annotations = json.loads((folder / "annotations.json").read_text())
@@ -82,8 +95,9 @@ def test_coffee_table_has_the_shelf(tiny_coffee):
     plan = load_plan_json(tiny_coffee / "plan.json")
     assert plan.metadata.domain == "ikea_lack_coffee_table"
     labels = [a.label for a in sorted(plan.actions, key=lambda a: a.span.start)]
-    assert labels[-3:] == ["pick_up", "attach", "flip_table"]
+    assert labels[-3:] == ["pick_up", "attach_shelf", "flip_table"]
     assert check_plan_continuity(plan) == []
+    assert domain_errors(plan) == []
     masks = json.loads((tiny_coffee / "synth.json").read_text())["mask_classes"]
     assert masks["3"] == "shelf"
 
