@@ -113,6 +113,12 @@ class Randomisation(StrictModel):
     shuffle_leg_order: bool = True
     color_jitter: float = Field(default=0.06, ge=0, description="uniform per RGB channel")
     duration_jitter: float = Field(default=0.25, ge=0, description="relative, per action")
+    lay_down_probability: float = Field(
+        default=0.15,
+        ge=0,
+        le=1,
+        description="chance a picked-up leg is laid down and picked up again",
+    )
 
 
 class Scene(StrictModel):

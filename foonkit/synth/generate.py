@@ -65,6 +65,11 @@ def known_furniture() -> list[str]:
 
 def default_scene_path(furniture: str) -> Path:
     known = known_furniture()
+    if not known:
+        raise InputError(
+            f"no bundled furniture found (expected {examples_dir()}, which a source checkout "
+            "has); pass --scene SCENE.json"
+        )
     if furniture not in known:
         raise UnknownName("furniture", furniture, known)
     return examples_dir() / furniture / "scene.json"
@@ -182,6 +187,7 @@ def render_recording(
         duration_scale,
         scene.randomisation.duration_jitter,
         scene.randomisation.shuffle_leg_order,
+        scene.randomisation.lay_down_probability,
     )
     cam = variant.camera
     info = CameraInfo(

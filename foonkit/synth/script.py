@@ -7,8 +7,9 @@ for the hand moving between actions) and, for labelled segments, the domain acti
 part it acts on. No physics: poses are computed, which makes the ground truth exact.
 
 The sequence (side table): flip table top; then for each leg in a random order: reach (NA),
-pick up leg, align leg screw with table thread, spin leg, tighten leg, let go (NA); then flip
-table. The coffee table adds pick up shelf and attach shelf to table before the final flip.
+pick up leg (now and then: lay down leg and pick it up again), align leg screw with table
+thread, spin leg, tighten leg, let go (NA); then flip table. The coffee table adds pick up
+shelf and attach shelf to table before the final flip.
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ DURATIONS = {
     "align leg screw with table thread": 1.6,
     "spin leg": 2.4,
     "tighten leg": 1.4,
+    "lay down leg": 1.2,
     "pick up shelf": 1.4,
     "attach shelf to table": 2.0,
     "flip table": 3.0,
@@ -93,6 +95,7 @@ class Script:
         rng: np.random.Generator,
         duration_scale: float = 1.0,
         duration_jitter: float = 0.25,
+        lay_down_probability: float = 0.0,
     ) -> None:
         self.furniture = furniture
         self.poses = {k: np.array(v, dtype=float) for k, v in T_world_init.items()}
@@ -100,6 +103,7 @@ class Script:
         self.rest = np.array(T_world_hand_rest, dtype=float)
         self.fps, self.rng = fps, rng
         self.scale, self.jitter = duration_scale, duration_jitter
+        self.lay_down_probability = lay_down_probability
         self.children: dict[str, dict[str, np.ndarray]] = {}  # parent -> child -> T_parent_child
         self.demo = Demonstration(furniture, fps)
 
@@ -238,13 +242,21 @@ class Script:
                 rotation_transform((0, 0, 1), -2 * np.pi * turn),
             )
 
-        self.reach(self.grasp_pose(leg_id))
         hover = on_hole(screw + 0.15, turns)
-        # pick up: lift and turn upright, part of the way towards the top
-        T0 = self.poses[leg_id].copy()
-        mid = interpolate(T0, hover, 0.35)
-        mid[2, 3] = max(T0[2, 3], hover[2, 3] - 0.05)
-        self.carry("pick up leg", "pick up leg", leg_id, self.arc(leg_id, mid, 0.05))
+        while True:
+            self.reach(self.grasp_pose(leg_id))
+            # pick up: lift and turn upright, part of the way towards the top
+            T0 = self.poses[leg_id].copy()
+            mid = interpolate(T0, hover, 0.35)
+            mid[2, 3] = max(T0[2, 3], hover[2, 3] - 0.05)
+            self.carry("pick up leg", "pick up leg", leg_id, self.arc(leg_id, mid, 0.05))
+            if self.rng.random() >= self.lay_down_probability:
+                break
+            # now and then the leg is put back (IKEA ASM has "lay down leg") and picked up again
+            shift = np.append(self.rng.uniform(-0.015, 0.015, 2), 0.0)
+            back = make_transform(shift) @ T0
+            self.carry("lay down leg", "lay down leg", leg_id, self.arc(leg_id, back, 0.04))
+            self.reach(make_transform((0.0, 0.0, 0.12)) @ self.hand)
         self.carry(
             "align leg screw with table thread",
             "align leg screw with table thread",
@@ -310,10 +322,18 @@ def run_script(
     duration_scale: float = 1.0,
     duration_jitter: float = 0.25,
     shuffle: bool = True,
+    lay_down_probability: float = 0.0,
 ) -> Demonstration:
     """The whole demonstration for ``furniture`` from the initial poses."""
     script = Script(
-        furniture, T_world_init, T_world_hand_rest, fps, rng, duration_scale, duration_jitter
+        furniture,
+        T_world_init,
+        T_world_hand_rest,
+        fps,
+        rng,
+        duration_scale,
+        duration_jitter,
+        lay_down_probability,
     )
     top_height = float(T_world_init["table_top"][2, 3])
     legs = [p.id for p in furniture.legs]

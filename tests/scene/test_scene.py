@@ -83,3 +83,20 @@ def test_unreadable_scene(tmp_path):
 def test_schema_file_is_current(cli):
     res = cli("schema", "--check")
     assert res.code == 0, res
+
+
+def test_foonkit_validate_dispatches_scenes(cli, tmp_path):
+    """``foonkit validate`` ([main]) hands documents with kind 'scene' to validate_scene_data."""
+    import shutil
+
+    res = cli("validate", EXAMPLES / "side_table" / "scene.json")
+    if res.code == 2 and ("not available yet" in res.err or "No such command" in res.err):
+        pytest.skip("'foonkit validate' is not on this branch yet (the lead's main brings it)")
+    assert res.code == 0, res
+    folder = tmp_path / "side_table"
+    shutil.copytree(EXAMPLES / "side_table", folder)
+    data = json.loads((folder / "scene.json").read_text())
+    data["parts"][0]["id"] = "tabletop"
+    (folder / "scene.json").write_text(json.dumps(data))
+    res = cli("validate", folder / "scene.json")
+    assert res.code == 1 and "FK502" in res.out + res.err, res

@@ -136,7 +136,11 @@ def test_labels_agree_with_what_the_parts_do(tiny_recording):
         if seg["part"] and seg["part"].startswith("leg"):
             per_leg.setdefault(seg["part"], []).append(seg["label"])
     expected = ["pick up leg", "align leg screw with table thread", "spin leg", "tighten leg"]
-    assert per_leg == {p.id: expected for p in furniture.legs}
+    assert set(per_leg) == {p.id for p in furniture.legs}
+    for labels_of_leg in per_leg.values():
+        while labels_of_leg[:2] == ["pick up leg", "lay down leg"]:  # put back, picked up again
+            labels_of_leg = labels_of_leg[2:]
+        assert labels_of_leg == expected
     assert [s["label"] for s in segments if s["action"]][0] == "flip table top"
     assert [s["label"] for s in segments if s["action"]][-1] == "flip table"
 

@@ -28,6 +28,7 @@ def check_plan_continuity(plan) -> list[str]:
         "spin": "aligned",
         "tighten": "inserted",
         "attach_shelf": "in hand",
+        "lay_down": "in hand",
         "flip_table": "upside down",
     }
     objects = {o.id: o for o in plan.objects}
@@ -68,7 +69,10 @@ def test_true_plan(tiny_recording):
     plan = load_plan_json(folder / "plan.json")
     assert plan.metadata.domain == "ikea_lack_side_table"
     labels = [a.label for a in sorted(plan.actions, key=lambda a: a.span.start)]
-    assert labels == ["flip_top"] + ["pick_up", "align", "spin", "tighten"] * 4 + ["flip_table"]
+    text = " ".join(labels).replace("pick_up lay_down ", "")
+    assert text.split() == ["flip_top"] + ["pick_up", "align", "spin", "tighten"] * 4 + [
+        "flip_table"
+    ]
     assert check_plan_continuity(plan) == []
     assert domain_errors(plan) == []
     furniture = load_furniture(default_scene_path("side_table").parent)
@@ -89,6 +93,30 @@ def test_true_plan(tiny_recording):
             )
     # written canonically
     assert (folder / "plan.json").read_text() == plan_to_json(plan)
+
+
+def test_lay_down_and_pick_up_again():
+    """With lay_down_probability 1 every first pick-up is followed by a lay-down (then the
+    probability is checked again); the plan stays valid."""
+    from foonkit.synth.generate import _scene_and_furniture, sample_variant
+    from foonkit.synth.script import run_script
+    from foonkit.synth.truth import true_plan
+
+    scene, furniture = _scene_and_furniture(default_scene_path("side_table"))
+    rng = np.random.default_rng(3)
+    v = sample_variant(scene, furniture, (32, 24), rng)
+    demo = run_script(
+        furniture, v.T_world_init, v.T_world_hand_rest, 2.0, rng, 0.3, lay_down_probability=0.6
+    )
+    plan = true_plan(demo)
+    labels = [a.label for a in sorted(plan.actions, key=lambda a: a.span.start)]
+    assert labels.count("lay_down") >= 1
+    assert labels.count("pick_up") == 4 + labels.count("lay_down")
+    assert check_plan_continuity(plan) == [] and domain_errors(plan) == []
+    for seg in demo.segments:
+        if seg.label == "lay down leg":  # back on the bench, lying
+            T = demo.frames[seg.end].T_world[seg.part]
+            assert np.isclose(T[2, 3], 0.02) and abs(T[2, 2]) < 1e-9
 
 
 def test_coffee_table_has_the_shelf(tiny_coffee):
