@@ -37,6 +37,9 @@ def synth(
     duration_scale: float = typer.Option(
         1.0, "--duration-scale", help="Scale every action's duration."
     ),
+    min_action_frames: int = typer.Option(
+        10, "--min-action-frames", help="Fewest frames of a labelled action (at low fps)."
+    ),
     overwrite: bool = typer.Option(False, "--overwrite", help="Replace a non-empty output folder."),
 ) -> None:
     """Render a scripted IKEA assembly (RGB, depth, masks, annotations, true plan)."""
@@ -56,6 +59,8 @@ def synth(
         raise InputError(f"expected --fps in (0, 120], found {fps}")
     if not duration_scale > 0:
         raise InputError(f"expected a positive --duration-scale, found {duration_scale}")
+    if min_action_frames < 2:
+        raise InputError(f"expected --min-action-frames of at least 2, found {min_action_frames}")
     if count is not None and count < 1:
         raise InputError(f"expected --count of at least 1, found {count}")
     scene_path = scene if scene is not None else default_scene_path(furniture)
@@ -79,6 +84,7 @@ def synth(
                 duration_scale,
                 overwrite,
                 on_frame=lambda i, n: progress.update(task, completed=i, total=n),
+                min_action_frames=min_action_frames,
             )
             message = (
                 f"wrote {out}: {summary['frames']} frames at {width_height[0]}x{width_height[1]}, "
@@ -99,6 +105,7 @@ def synth(
                 duration_scale,
                 overwrite,
                 on_recording=lambda i, n, s: progress.update(task, completed=i),
+                min_action_frames=min_action_frames,
             )
             splits = summary["splits"]
             message = (

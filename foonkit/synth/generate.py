@@ -39,6 +39,10 @@ from .script import Demonstration, run_script
 from .truth import PART_CLASS_NAMES, annotations_document, frame_objects, true_plan
 from .vocabulary import IKEA_ASM_ACTIONS
 
+#: Fewest frames of a labelled action: the longest ``min_frames`` of the IKEA domains ([build]
+#: decodes with these duration limits), so that low-fps recordings stay decodable.
+MIN_ACTION_FRAMES = 10
+
 #: Wood and lacquer colours of IKEA LACK furniture (RGB in [0, 1]).
 PALETTE = [
     (0.93, 0.92, 0.88),  # white
@@ -172,6 +176,7 @@ def render_recording(
     duration_scale: float = 1.0,
     on_frame: Callable[[int, int], None] | None = None,
     name: str | None = None,
+    min_action_frames: int = MIN_ACTION_FRAMES,
 ) -> dict:
     """Write one recording into the existing empty folder ``out``; returns a summary."""
     scene, furniture = _scene_and_furniture(scene_path)
@@ -188,6 +193,7 @@ def render_recording(
         scene.randomisation.duration_jitter,
         scene.randomisation.shuffle_leg_order,
         scene.randomisation.lay_down_probability,
+        min_action_frames,
     )
     cam = variant.camera
     info = CameraInfo(
@@ -226,7 +232,10 @@ def render_recording(
         true_plan(demo, name=name or out.name, source=name or out.name, extra=extra),
         out / "plan.json",
     )
-    write_json(out / "synth.json", synth_document(demo, scene, seeds, size, duration_scale))
+    write_json(
+        out / "synth.json",
+        synth_document(demo, scene, seeds, size, duration_scale, min_action_frames),
+    )
     return {
         "frames": len(demo.frames),
         "seconds": time.perf_counter() - started,
@@ -239,7 +248,9 @@ def _pose(T) -> dict:
     return matrix_to_pose(T, "world", 6).model_dump(mode="json")
 
 
-def synth_document(demo: Demonstration, scene: Scene, seeds, size, duration_scale) -> dict:
+def synth_document(
+    demo: Demonstration, scene: Scene, seeds, size, duration_scale, min_action_frames
+) -> dict:
     return {
         "kind": "synth_ground_truth",
         "seed": list(seeds),
@@ -249,6 +260,7 @@ def synth_document(demo: Demonstration, scene: Scene, seeds, size, duration_scal
         "size": list(size),
         "fps": float(demo.fps),
         "duration_scale": float(duration_scale),
+        "min_action_frames": int(min_action_frames),
         "mask_classes": {
             "0": "background",
             **{str(i + 1): n for i, n in enumerate(PART_CLASS_NAMES)},
@@ -285,12 +297,21 @@ def synthesize(
     duration_scale: float = 1.0,
     overwrite: bool = False,
     on_frame: Callable[[int, int], None] | None = None,
+    min_action_frames: int = MIN_ACTION_FRAMES,
 ) -> dict:
     """One recording in ``out`` (created atomically)."""
     scene_path = Path(scene_path) if scene_path else default_scene_path(furniture)
     with staged_directory(out, overwrite) as stage:
         return render_recording(
-            scene_path, stage, seed, size, fps, duration_scale, on_frame, name=Path(out).name
+            scene_path,
+            stage,
+            seed,
+            size,
+            fps,
+            duration_scale,
+            on_frame,
+            name=Path(out).name,
+            min_action_frames=min_action_frames,
         )
 
 
@@ -320,6 +341,7 @@ def synthesize_dataset(
     duration_scale: float = 1.0,
     overwrite: bool = False,
     on_recording: Callable[[int, int, dict], None] | None = None,
+    min_action_frames: int = MIN_ACTION_FRAMES,
 ) -> dict:
     """``count`` recordings ``rec_0000`` ... in ``out`` plus ``splits.json``; recording i uses
     the seed sequence ``(seed, i)``."""
@@ -332,7 +354,14 @@ def synthesize_dataset(
         for i, name in enumerate(names):
             (stage / name).mkdir()
             summary = render_recording(
-                scene_path, stage / name, (seed, i), size, fps, duration_scale, name=name
+                scene_path,
+                stage / name,
+                (seed, i),
+                size,
+                fps,
+                duration_scale,
+                name=name,
+                min_action_frames=min_action_frames,
             )
             summaries.append(summary)
             if on_recording:

@@ -96,6 +96,7 @@ class Script:
         duration_scale: float = 1.0,
         duration_jitter: float = 0.25,
         lay_down_probability: float = 0.0,
+        min_action_frames: int = 2,
     ) -> None:
         self.furniture = furniture
         self.poses = {k: np.array(v, dtype=float) for k, v in T_world_init.items()}
@@ -104,14 +105,16 @@ class Script:
         self.fps, self.rng = fps, rng
         self.scale, self.jitter = duration_scale, duration_jitter
         self.lay_down_probability = lay_down_probability
+        self.min_action_frames = min_action_frames
         self.children: dict[str, dict[str, np.ndarray]] = {}  # parent -> child -> T_parent_child
         self.demo = Demonstration(furniture, fps)
 
     # ------------------------------------------------------------------ bookkeeping
 
-    def _count(self, key: str) -> int:
+    def _count(self, key: str, labelled: bool) -> int:
         seconds = DURATIONS[key] * self.scale * self.rng.uniform(1 - self.jitter, 1 + self.jitter)
-        return max(2, int(round(seconds * self.fps)))
+        least = self.min_action_frames if labelled else 2
+        return max(least, int(round(seconds * self.fps)))
 
     def _group(self, part: str) -> list[str]:
         out, todo = [], [part]
@@ -130,7 +133,7 @@ class Script:
     def _segment(
         self, key: str, label: str, part: str | None, motion: Callable[[float], None]
     ) -> None:
-        n = self._count(key)
+        n = self._count(key, label != "NA")
         start = len(self.demo.frames)
         held = tuple(sorted(self._group(part))) if part else ()
         for i in range(n):
@@ -323,6 +326,7 @@ def run_script(
     duration_jitter: float = 0.25,
     shuffle: bool = True,
     lay_down_probability: float = 0.0,
+    min_action_frames: int = 2,
 ) -> Demonstration:
     """The whole demonstration for ``furniture`` from the initial poses."""
     script = Script(
@@ -334,6 +338,7 @@ def run_script(
         duration_scale,
         duration_jitter,
         lay_down_probability,
+        min_action_frames,
     )
     top_height = float(T_world_init["table_top"][2, 3])
     legs = [p.id for p in furniture.legs]

@@ -114,6 +114,7 @@ def test_labels_agree_with_what_the_parts_do(tiny_recording):
             assert held == set()
             continue
         assert seg["part"] in held
+        assert seg["end"] - seg["start"] + 1 >= synth["min_action_frames"] == 10
         T0, T1 = _T(first["parts"][seg["part"]]), _T(last["parts"][seg["part"]])
         T_top = _T(last["parts"]["table_top"])
         if seg["label"] in {"flip table top", "flip table"}:

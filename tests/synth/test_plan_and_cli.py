@@ -237,6 +237,7 @@ def test_unwritable_output(cli, tmp_path):
         (["--count", "0"], "expected --count of at least 1, found 0"),
         (["--size", "320by240"], "expected --size WIDTHxHEIGHT"),
         (["--fps", "0"], "expected --fps"),
+        (["--min-action-frames", "1"], "expected --min-action-frames of at least 2, found 1"),
     ],
 )
 def test_bad_options(cli, tmp_path, args, message):
