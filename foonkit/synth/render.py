@@ -9,16 +9,65 @@ projection matrix built from K (OpenCV convention: pixel centres at integer coor
 
 from __future__ import annotations
 
+import contextlib
+import os
+import sys
 from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import InputError
 from ..geometry import T_GL_CV, invert, matrix_to_quat
 from .parts import Furniture
 from .script import HAND_SIZE
 
 HAND_COLOR = (0.86, 0.66, 0.52, 1.0)
 FLOOR_COLOR = (0.35, 0.33, 0.30, 1.0)
+
+
+@contextlib.contextmanager
+def quiet_c_stdout():
+    """Silence what C code prints on stdout and stderr inside the block: pybullet prints a
+    build banner when it loads and connects, which would end up in the output of
+    ``foonkit synth``. Only wrap calls that report failures by raising."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    try:
+        saved = [os.dup(1), os.dup(2)]
+    except OSError:  # no usable stdout/stderr: nothing to protect
+        yield
+        return
+    try:
+        with open(os.devnull, "w") as devnull:
+            os.dup2(devnull.fileno(), 1)
+            os.dup2(devnull.fileno(), 2)
+            try:
+                yield
+            finally:
+                _flush_c_stdout()  # C keeps the text in its buffer until flushed
+    finally:
+        for fd, copy in ((1, saved[0]), (2, saved[1])):
+            os.dup2(copy, fd)
+            os.close(copy)
+
+
+def _flush_c_stdout() -> None:
+    try:
+        import ctypes
+
+        ctypes.CDLL(None).fflush(None)
+    except (OSError, AttributeError):  # no C runtime reachable: the banner shows, harmless
+        pass
+
+
+def import_pybullet():
+    """``import pybullet``; an ImportError becomes an error that names the extra."""
+    try:
+        with quiet_c_stdout():
+            import pybullet
+    except ImportError:
+        raise InputError("foonkit synth needs pybullet: pip install 'foonkit[sim]'") from None
+    return pybullet
 
 
 @dataclass
@@ -80,10 +129,10 @@ class Renderer:
         bench_size,
         bench_color,
     ) -> None:
-        import pybullet as p
-
+        p = import_pybullet()
         self.p = p
-        self.client = p.connect(p.DIRECT)
+        with quiet_c_stdout():
+            self.client = p.connect(p.DIRECT)
         c = {"physicsClientId": self.client}
         sx, sy, sz = bench_size
         bench = p.createVisualShape(
