@@ -44,3 +44,26 @@ def test_demo_regenerates_byte_for_byte(cli, tmp_path):
     for p in sorted(DEMO.rglob("*")):
         if p.is_file():
             assert (tmp_path / "demo" / p.relative_to(DEMO)).read_bytes() == p.read_bytes(), p
+
+
+def test_build_recovers_the_true_plan_from_the_demo_annotations():
+    """[build] decodes the demo's ground-truth labels back into the true plan (after the merge)."""
+    try:
+        from foonkit.build import build_plan
+        from foonkit.domains import load_domain
+        from foonkit.io.detections import read_any
+    except ImportError:
+        pytest.skip("foonkit build ([build]) is not on this branch yet")
+    true = load_plan_json(DEMO / "plan.json")
+    want = [
+        (a.label, a.span.start, a.span.end)
+        for a in sorted(true.actions, key=lambda a: a.span.start)
+    ]
+    (track,) = read_any(DEMO / "annotations.json").values()
+    for mode in ("viterbi", "none"):
+        plan = build_plan(track, load_domain(true.metadata.domain), decode_mode=mode).plan
+        got = [
+            (a.label, a.span.start, a.span.end)
+            for a in sorted(plan.actions, key=lambda a: a.span.start)
+        ]
+        assert got == want, mode
