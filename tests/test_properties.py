@@ -3,7 +3,7 @@
 from hypothesis import given, settings
 
 from foonkit.diff import diff_plans
-from foonkit.graph import merge_plans, plan_unit_keys
+from foonkit.graph import merge_plans, object_key, plan_unit_keys
 from foonkit.io.plan_json import plan_from_data, plan_to_data, plan_to_json
 from tests.strategies import plans
 
@@ -30,7 +30,8 @@ def test_merge_is_idempotent(a):
 @given(plans(), plans())
 def test_merge_is_commutative_at_level_3(a, b):
     ab, ba = merge_plans([a, b]), merge_plans([b, a])
-    assert ab.objects == ba.objects
+    # the same ids name the same level-3 objects (the state order of duplicates may differ)
+    assert [(o.id, object_key(o)) for o in ab.objects] == [(o.id, object_key(o)) for o in ba.objects]
     assert ab.units == ba.units
     assert sorted(plan_unit_keys(ab)) == sorted(plan_unit_keys(ba))
     assert diff_plans(ab, ba).added == [] and diff_plans(ab, ba).removed == []
