@@ -63,6 +63,10 @@ CODES: dict[str, tuple[Severity, str]] = {
     "FK404": (Severity.ERROR, "precondition not met"),
     "FK405": (Severity.ERROR, "instance count exceeded"),
     "FK406": (Severity.WARNING, "state not declared for the object class"),
+    "FK407": (Severity.ERROR, "output state differs from the domain's effect"),
+    "FK408": (Severity.ERROR, "object starts in a state the domain does not allow initially"),
+    "FK409": (Severity.ERROR, "domain file: a reference to an undeclared class, state or action"),
+    "FK410": (Severity.ERROR, "domain file: a dataset label both mapped and ignored"),
 }
 
 

@@ -10,6 +10,8 @@ import importlib
 
 SCHEMA_MODELS: dict[str, tuple[str, str]] = {
     "plan": ("foonkit.schema.plan:Plan", "a FOON plan or network"),
+    "detections": ("foonkit.schema.detections:Detections", "recognizer output per frame or run"),
+    "domain": ("foonkit.schema.domain:Domain", "object classes, states and action schemas"),
 }
 
 

@@ -1,0 +1,94 @@
+"""The domain model: object classes, states, action schemas and a dataset label mapping.
+
+A domain is the declarative knowledge ``foonkit build`` and ``foonkit validate --domain`` use:
+
+* ``objects``: each class with how many instances exist (``leg``: 4), its states, and the
+  states it may start in (the first is the default).
+* ``actions``: each action schema with its roles (role -> allowed object classes), which roles
+  move, preconditions on unchanged roles (``requires``: the base must be upside down), and
+  ``effects``: for each changed role a map pre-state -> post-state. The first entry of a map is
+  the canonical step; other entries are tolerated irregular steps (a leg spun without being
+  aligned first: real demonstrations skip steps). An effect that maps a state to itself leaves
+  the object unchanged (it is handled, not transformed: rotating the table).
+  ``primitive`` names the executor's primitive template.
+* ``labels``: dataset label -> the action and the object class bound to each role;
+  ``background`` labels (NA, other) never become units; ``foreign`` labels are known labels of
+  the dataset that belong to other furniture (ignored, never an error).
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import Field
+
+from .common import StrictModel
+
+DOMAIN_SCHEMA_VERSION = "1.0"
+
+
+class StateDecl(StrictModel):
+    """One state an object class can be in; ``related`` names the other object's class."""
+
+    label: str = Field(min_length=1)
+    related: str | None = None
+
+
+class ObjectClass(StrictModel):
+    """An object class: instance count, states, allowed initial states (first = default)."""
+
+    count: int = Field(default=1, ge=1, description="how many instances (leg: 4)")
+    states: list[StateDecl] = Field(min_length=1)
+    initial: list[str] = Field(min_length=1, description="allowed initial states, default first")
+    description: str | None = None
+
+
+class ActionSchema(StrictModel):
+    """An action: roles, moving roles, preconditions, effects and the executor primitive."""
+
+    roles: dict[str, list[str]] = Field(
+        min_length=1, description="role -> object classes it may bind"
+    )
+    moving: list[str] = Field(default_factory=list, description="roles whose object is moved")
+    requires: dict[str, list[str]] = Field(
+        default_factory=dict, description="unchanged role -> states it must be in"
+    )
+    effects: dict[str, dict[str, str]] = Field(
+        default_factory=dict,
+        description="changed role -> {pre-state: post-state}; the first entry is canonical",
+    )
+    class_effects: dict[str, dict[str, dict[str, str]]] = Field(
+        default_factory=dict,
+        description="object class -> role -> {pre: post}: replaces effects[role] for that class",
+    )
+    primitive: str = Field(min_length=1, description="executor primitive template name")
+    min_frames: int | None = Field(default=None, ge=1, description="shortest plausible segment")
+    description: str | None = None
+
+
+class LabelMapping(StrictModel):
+    """A dataset label mapped to a domain action and the class bound to each role."""
+
+    action: str = Field(min_length=1)
+    roles: dict[str, str] = Field(min_length=1, description="role -> object class")
+
+
+class Domain(StrictModel):
+    """A domain file (YAML or JSON)."""
+
+    schema_version: Literal["1.0"] = DOMAIN_SCHEMA_VERSION
+    kind: Literal["domain"] = "domain"
+    name: str = Field(min_length=1)
+    description: str | None = None
+    dataset: str | None = Field(default=None, description="dataset whose labels are mapped")
+    furniture: str | None = Field(default=None, description="dataset furniture type")
+    fps: float | None = Field(default=None, gt=0)
+    min_frames: int = Field(default=8, ge=1, description="default shortest plausible segment")
+    anchor: str | None = Field(default=None, description="object class poses are relative to")
+    objects: dict[str, ObjectClass] = Field(min_length=1)
+    actions: dict[str, ActionSchema] = Field(min_length=1)
+    labels: dict[str, LabelMapping] = Field(default_factory=dict)
+    background: list[str] = Field(default_factory=list, description="labels that are no action")
+    foreign: list[str] = Field(
+        default_factory=list, description="dataset labels of other furniture (ignored)"
+    )
