@@ -1,0 +1,1 @@
+"""Metrics: action recognition (IKEA ASM protocol), segmentation, and plan comparison."""
