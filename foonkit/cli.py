@@ -25,7 +25,7 @@ from .errors import FoonkitError
 EXIT_CODES = {0: "success / same", 1: "invalid, different or not found", 2: "usage or input error"}
 
 #: Modules under foonkit.commands that register commands, in --help order.
-COMMAND_MODULES = ["schema"]
+COMMAND_MODULES = ["schema", "build", "eval"]
 
 app = typer.Typer(
     name="foonkit",

@@ -67,6 +67,12 @@ CODES: dict[str, tuple[Severity, str]] = {
     "FK408": (Severity.ERROR, "object starts in a state the domain does not allow initially"),
     "FK409": (Severity.ERROR, "domain file: a reference to an undeclared class, state or action"),
     "FK410": (Severity.ERROR, "domain file: a dataset label both mapped and ignored"),
+    "FK411": (Severity.ERROR, "detections: frames out of order or repeated"),
+    "FK412": (Severity.ERROR, "detections: a score is not finite or negative"),
+    "FK413": (Severity.ERROR, "detections: probabilities do not match the class list"),
+    "FK414": (Severity.ERROR, "detections: segments out of order or overlapping"),
+    "FK415": (Severity.ERROR, "detections: a label not in the class list"),
+    "FK416": (Severity.ERROR, "detections: no frames or segments"),
 }
 
 
