@@ -1,0 +1,78 @@
+"""Detections -> plan: the paper's naive build and the grammar-constrained decoder.
+
+``build_plan(track, domain, decode="viterbi"|"none")`` turns one recording's evidence
+(``Track``) into a FOON ``Plan`` whose units carry the domain's object states, each action node
+its frame span and confidence. See ``naive`` (paper section 3.1), ``viterbi`` (the decoder and
+its parameters) and ``assemble`` (instance tracking).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+from ..errors import InputError, UnknownName
+from ..schema.domain import Domain
+from ..schema.plan import Metadata, Plan
+from .assemble import Assembler, Step
+from .compiled import CompiledDomain, compile_domain
+from .naive import naive_steps
+from .track import Runs, Track
+from .viterbi import DecodeParams, decode
+
+DECODERS = ("viterbi", "none")
+
+__all__ = ["BuildResult", "DecodeParams", "Track", "build_plan", "compile_domain", "DECODERS"]
+
+
+@dataclass
+class BuildResult:
+    plan: Plan
+    steps: list[Step]
+    warnings: list[str]
+    decode: str
+
+
+def build_plan(
+    track: Track,
+    domain: Domain,
+    *,
+    decode_mode: str | None = None,
+    params: DecodeParams = DecodeParams(),
+    min_frames: int | None = None,
+    recognizer: str | None = None,
+) -> BuildResult:
+    """Build one recording's plan. ``decode_mode`` None: viterbi when scores exist, else none."""
+    if decode_mode is None:
+        decode_mode = "viterbi" if track.has_scores else "none"
+    if decode_mode not in DECODERS:
+        raise UnknownName("decoder", decode_mode, DECODERS)
+    if track.frame_count == 0:
+        raise InputError("empty detections: no frames or segments", where=track.video)
+    cd = compile_domain(domain)
+    track.label_columns(cd)  # unknown labels fail here, naming the domain's labels
+    initial = None
+    if decode_mode == "viterbi":
+        if not track.has_scores:
+            raise InputError(
+                "--decode viterbi needs class scores; this input has labels only (use --decode none)",
+                where=track.video,
+            )
+        decoded = decode(track.project(cd), cd, params)
+        steps, initial, strict = decoded.steps, decoded.initial, True
+    else:
+        if min_frames is None:
+            min_frames = domain.min_frames if track.has_scores else 1
+        steps, strict = naive_steps(track, cd, min_frames), False
+    asm = Assembler(cd, strict=strict, initial=initial, poses=track.objects, fps=track.fps)
+    for step in steps:
+        asm.add(step)
+    extra = {"decode": decode_mode, "frames": track.frame_count}
+    if decode_mode == "viterbi":
+        extra["decode_params"] = asdict(params)
+    else:
+        extra["min_frames"] = min_frames
+    if asm.warnings:
+        extra["warnings"] = asm.warnings
+    metadata = Metadata(name=track.video, source=track.source, domain=domain.name,
+                        recognizer=recognizer, extra=extra)
+    return BuildResult(asm.plan(metadata), steps, asm.warnings, decode_mode)

@@ -1,0 +1,282 @@
+"""From a sequence of action steps to a FOON plan: instance tracking and unit assembly.
+
+Each step is one unit: a label class (which action, which object class per role), its frame
+span and confidence. The tracker decides which instance a step acts on (leg#1..leg#4):
+
+1. when detections carry poses with track ids or instances, the track that moved most during
+   the step names the instance (the same track is always the same instance);
+2. otherwise the *focus* instance (the one acted on last) if its state accepts the action -- a
+   leg laid down and picked up again is the same leg, spin segments after an align continue
+   that leg;
+3. otherwise the lowest untouched instance that accepts it, then the most recently touched.
+
+The decoder passes the pre-state it chose for each step (``pre``), so the tracker follows the
+decoder's state exactly and every decoded plan validates. Objects with several allowed initial
+states (a table top already upside down when the video starts) get the one their first use
+needs. In ``strict=False`` mode (the paper's naive build) a step nothing accepts is still
+built: a fresh instance beyond the domain's count (a fifth leg) or a unit whose precondition
+fails; ``foonkit validate --domain`` then reports it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..domains.check import effect_map, related_of, state_labels
+from ..errors import FoonkitError
+from ..schema.common import FrameSpan, Pose
+from ..schema.plan import ActionNode, FunctionalUnit, Metadata, ObjectNode, Plan, State, UnitObject
+from .compiled import CompiledDomain
+
+
+@dataclass
+class Step:
+    cls: int  #: label class index (>= 1)
+    start: int
+    end: int
+    confidence: float | None = None
+    pre: int = -1  #: pre-state index for the multi-instance changed role, -1 = free choice
+
+
+@dataclass
+class _Obj:
+    cls: str
+    k: int
+    state: str
+    node: str | None = None
+    changed: bool = False
+    uses: list[set] = field(default_factory=list)  #: accepted-state sets since the last change
+    last_used: int = -1
+
+
+def fmt_time(frame: int, fps: float | None) -> str | None:
+    if not fps:
+        return None
+    seconds = frame / fps
+    return f"{int(seconds // 60)}:{seconds % 60:05.2f}"
+
+
+class Assembler:
+    def __init__(self, cd: CompiledDomain, *, strict: bool, initial: dict | None = None,
+                 poses: list | None = None, fps: float | None = None) -> None:
+        self.cd, self.domain, self.strict, self.fps = cd, cd.domain, strict, fps
+        self.objs: dict[str, list[_Obj]] = {}
+        for cls, decl in self.domain.objects.items():
+            starts = (initial or {}).get(cls) or [decl.initial[0]] * decl.count
+            self.objs[cls] = [_Obj(cls, k + 1, starts[k]) for k in range(decl.count)]
+        self.focus: dict[str, int | None] = {cls: None for cls in self.domain.objects}
+        self.nodes: list[ObjectNode] = []
+        self.node_state: dict[str, str] = {}
+        self.actions: list[ActionNode] = []
+        self.units: list[FunctionalUnit] = []
+        self.warnings: list[str] = []
+        self.poses = poses or []
+        self.track_of: dict[tuple[str, str], int] = {}
+        self.step_no = 0
+
+    # -- nodes -----------------------------------------------------------------------------
+    def _node(self, obj: _Obj, pose: Pose | None = None) -> str:
+        node_id = f"o{len(self.nodes) + 1}"
+        multi = self.domain.objects[obj.cls].count > 1 or obj.k > self.domain.objects[obj.cls].count
+        rel = related_of(self.domain, obj.cls, obj.state) if obj.cls in self.domain.objects else None
+        self.nodes.append(
+            ObjectNode(id=node_id, label=obj.cls, instance=obj.k if multi else None,
+                       states=[State(label=obj.state, related=rel)], pose=pose)
+        )
+        return node_id
+
+    def _current(self, obj: _Obj) -> str:
+        if obj.node is None:
+            obj.node = self._node(obj)
+        return obj.node
+
+    def _rechoose_initial(self, obj: _Obj, accepted: set) -> bool:
+        """Give an unchanged object another allowed initial state that all its uses accept."""
+        if obj.changed:
+            return False
+        ok = [s for s in self.domain.objects[obj.cls].initial
+              if s in accepted and all(s in use for use in obj.uses)]
+        if not ok:
+            return False
+        obj.state = ok[0]
+        if obj.node is not None:
+            i = int(obj.node[1:]) - 1
+            node = self.nodes[i]
+            self.nodes[i] = node.model_copy(update={"states": [State(label=ok[0], related=related_of(self.domain, obj.cls, ok[0]))]})
+        return True
+
+    # -- instance choice -------------------------------------------------------------------
+    def _pose_track(self, cls: str, start: int, end: int) -> str | None:
+        """The detection track of ``cls`` that moved most during frames [start, end]."""
+        first: dict[str, np.ndarray] = {}
+        last: dict[str, np.ndarray] = {}
+        for frame, det in self.poses:
+            if det.label != cls or det.pose is None or not (start <= frame <= end):
+                continue
+            key = det.id or (str(det.instance) if det.instance is not None else None)
+            if key is None:
+                continue
+            p = np.asarray(det.pose.position, float)
+            first.setdefault(key, p)
+            last[key] = p
+        if not first:
+            return None
+        return max(sorted(first), key=lambda k: float(np.linalg.norm(last[k] - first[k])))
+
+    def _choose(self, cls: str, accepted: set, pre: str | None, span: tuple[int, int],
+                emap: dict | None = None) -> _Obj | None:
+        objs = self.objs[cls]
+        self._emap = emap
+        cands = [o for o in objs if o.state in accepted and (pre is None or o.state == pre)]
+        track = self._pose_track(cls, *span) if self.poses else None
+        if track is not None:
+            bound = self.track_of.get((cls, track))
+            if bound is not None:
+                hit = [o for o in cands if o.k == bound]
+                if hit:
+                    return hit[0]
+            else:
+                free = [o for o in cands if o.k not in self.track_of.values()]
+                if free:
+                    pick = self._rank(cls, free)
+                    self.track_of[(cls, track)] = pick.k
+                    return pick
+        if cands:
+            return self._rank(cls, cands)
+        for o in objs:
+            if self._rechoose_initial(o, accepted if pre is None else {pre}):
+                return o
+        return None
+
+    def _rank(self, cls: str, cands: list[_Obj]) -> _Obj:
+        emap = self._emap
+        if emap:
+            usable = [k for k in emap if k in state_labels(self.domain, cls)]
+            regular = [o for o in cands if o.state == usable[0] or emap[o.state] == o.state]
+            cands = regular or cands
+        focus = self.focus[cls]
+        for o in cands:
+            if o.k == focus:
+                return o
+        untouched = [o for o in cands if o.last_used < 0]
+        if untouched:
+            return min(untouched, key=lambda o: o.k)
+        return max(cands, key=lambda o: o.last_used)
+
+    # -- steps -----------------------------------------------------------------------------
+    def add(self, step: Step) -> None:
+        self.step_no += 1
+        lc = self.cd.labels[step.cls - 1]
+        schema = self.domain.actions[lc.action]
+        chosen: list[tuple[str, _Obj, dict | None, str]] = []
+        for role, cls in lc.roles:
+            emap = effect_map(schema, role, cls)
+            names = state_labels(self.domain, cls)
+            if emap is not None:
+                accepted = {k for k in emap if k in names}
+            else:
+                accepted = set(schema.requires.get(role, names))
+            pre = names[step.pre] if (step.pre >= 0 and emap is not None and self.domain.objects[cls].count > 1) else None
+            obj = self._choose(cls, accepted, pre, (step.start, step.end), emap)
+            if obj is None:
+                if self.strict:
+                    raise FoonkitError(f"internal: decoded step {lc.label!r} at frame {step.start} has no instance")
+                obj = self._violate(cls, lc.label, step.start)
+            chosen.append((role, obj, emap, cls))
+        inputs, outputs, roles = [], [], {}
+        for role, obj, emap, cls in chosen:
+            node_in = self._current(obj)
+            roles[role] = node_in
+            moving = role in schema.moving
+            inputs.append(UnitObject(object=node_in, moving=moving))
+            if emap is None:
+                names = state_labels(self.domain, cls)
+                obj.uses.append(set(schema.requires.get(role, names)))
+                outputs.append(UnitObject(object=node_in, moving=moving))
+            else:
+                post = emap.get(obj.state)
+                if post is None:  # naive build: precondition fails, take the canonical effect
+                    post = next(v for k, v in emap.items() if k in state_labels(self.domain, cls)) if cls in self.domain.objects else obj.state
+                if post == obj.state:
+                    obj.uses.append({k for k, v in emap.items() if k == v})
+                    outputs.append(UnitObject(object=node_in, moving=moving))
+                else:
+                    obj.state, obj.changed, obj.uses = post, True, []
+                    obj.node = self._node(obj)
+                    outputs.append(UnitObject(object=obj.node, moving=moving))
+            obj.last_used = self.step_no
+            self.focus[cls] = obj.k
+        action_id = f"a{len(self.actions) + 1}"
+        params = {"primitive": schema.primitive}
+        target = self._target_pose(chosen, step)
+        if target is not None:
+            params["target_pose"] = target.model_dump(mode="json")
+            out_id = outputs[0].object
+            i = int(out_id[1:]) - 1
+            self.nodes[i] = self.nodes[i].model_copy(update={"pose": target})
+        self.actions.append(ActionNode(
+            id=action_id, label=lc.action, roles=roles,
+            span=FrameSpan(start=int(step.start), end=int(step.end)),
+            start_time=fmt_time(step.start, self.fps), end_time=fmt_time(step.end, self.fps),
+            confidence=None if step.confidence is None else round(float(min(max(step.confidence, 0.0), 1.0)), 6),
+            params=params,
+        ))
+        self.units.append(FunctionalUnit(id=f"u{len(self.units) + 1}", inputs=inputs, action=action_id, outputs=outputs))
+
+    def _violate(self, cls: str, label: str, frame: int) -> _Obj:
+        decl = self.domain.objects[cls]
+        objs = self.objs[cls]
+        if decl.count > 1:
+            obj = _Obj(cls, len(objs) + 1, decl.initial[0])
+            objs.append(obj)
+            self.warnings.append(f"frame {frame}: {label!r} needs a new {cls}: {cls}#{obj.k} exceeds the domain's {decl.count}")
+            return obj
+        self.warnings.append(f"frame {frame}: {label!r}: precondition of {cls} not met")
+        return objs[0]
+
+    def _target_pose(self, chosen, step: Step) -> Pose | None:
+        """Relative pose of the moved part to the anchor at the step's last posed frame."""
+        anchor = self.domain.anchor
+        if not self.poses or anchor is None:
+            return None
+        role, obj, emap, cls = chosen[0]
+        if emap is None or related_of(self.domain, cls, obj.state) != anchor or cls == anchor:
+            return None
+        return relative_pose(self.poses, cls, obj.k, anchor, step.start, step.end,
+                             self.domain.objects[cls].count > 1, self.track_of)
+
+    def plan(self, metadata: Metadata) -> Plan:
+        return Plan(metadata=metadata, objects=self.nodes, actions=self.actions, units=self.units)
+
+
+def relative_pose(poses, cls, k, anchor, start, end, multi, track_of) -> Pose | None:
+    from scipy.spatial.transform import Rotation
+
+    want_track = next((t for (c, t), kk in track_of.items() if c == cls and kk == k), None)
+    best = None
+    for frame, det in poses:
+        if not (start <= frame <= end) or det.pose is None:
+            continue
+        best = frame if best is None or frame > best else best
+    if best is None:
+        return None
+    part = top = None
+    for frame, det in poses:
+        if frame != best or det.pose is None:
+            continue
+        if det.label == anchor:
+            top = det.pose
+        elif det.label == cls:
+            key = det.id or (str(det.instance) if det.instance is not None else None)
+            if not multi or want_track is None or key == want_track or det.instance == k:
+                part = part or det.pose
+    if part is None or top is None:
+        return None
+    r_top = Rotation.from_quat(top.quaternion)
+    r_part = Rotation.from_quat(part.quaternion)
+    pos = r_top.inv().apply(np.subtract(part.position, top.position))
+    q = (r_top.inv() * r_part).as_quat()
+    return Pose(position=tuple(float(v) for v in pos), quaternion=tuple(float(v) for v in q),
+                frame=f"object:{anchor}")

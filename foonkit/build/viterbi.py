@@ -1,0 +1,219 @@
+"""Grammar-constrained decoding of action scores (``foonkit build --decode viterbi``).
+
+Model
+-----
+The input is compressed into runs of constant argmax over the domain's label classes
+(``Track.project``); segment boundaries are restricted to run boundaries. Each run k has a
+length n_k and a score E[k, c] = w * sum over its frames of log p(c) (for the segment form,
+n_k * log of the run's mean probability). Class 0 is background (NA + other); labels of other
+furniture are dropped.
+
+Hidden state at a run boundary: (s, a, phase) with s the domain state (per object class, the
+multiset of its instances' states; see ``compiled``), a the label class of the last unit (or
+none) and phase = inside that unit's segment, or in background after it. Moves, each scored:
+
+* stay in the segment or in background (free);
+* unit -> background, or background -> the same unit again (a continuation: no new unit,
+  the domain state does not change): ``switch_penalty`` each;
+* start a new unit of class c != a: only if the domain allows c in state s (preconditions,
+  requires, effects, instance counts); s becomes the effect's state; cost ``switch_penalty``
+  plus ``irregular_penalty`` per irregular step (a non-canonical pre-state: a leg spun without
+  being aligned). The new unit's first piece spans 1..``max_entry_runs`` runs and at least the
+  action's ``min_frames`` frames (a semi-Markov duration constraint on each new unit).
+
+The start state is any combination of allowed initial states (``irregular_penalty`` for each
+non-default one). Viterbi is exact for this model; each boundary is a handful of numpy array
+operations over all hidden states at once, so a video costs O(K * (S*C*M + S*C*B)) for K runs,
+S domain states, C classes, M = max_entry_runs and B the most predecessors of a state.
+
+Every path the decoder can return is legal in the domain, and the assembler follows its
+pre-state choices, so every decoded plan validates against its domain.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .assemble import Step
+from .compiled import CompiledDomain
+from .track import Runs
+
+NEG = -1e18
+
+
+@dataclass(frozen=True)
+class DecodeParams:
+    switch_penalty: float = 5.0  #: nats per segment boundary
+    irregular_penalty: float = 30.0  #: nats per irregular (non-canonical) step
+    emission_weight: float = 1.0  #: multiplies the summed log-probabilities
+    max_entry_runs: int = 4  #: runs a new unit's first piece may span
+    min_frames_scale: float = 1.0  #: multiplies every action's min_frames
+
+
+@dataclass
+class Decoded:
+    steps: list[Step]
+    initial: dict[str, list[str]]
+    score: float
+    labels: np.ndarray  #: (K,) decoded class per run
+
+
+def decode(runs: Runs, cd: CompiledDomain, params: DecodeParams = DecodeParams()) -> Decoded:
+    K = len(runs.n)
+    S = len(cd.states)
+    C = cd.n_label_classes
+    A = C  # a = 0: no unit yet; a = c >= 1: last unit's class
+    lam, rho, M = params.switch_penalty, params.irregular_penalty, params.max_entry_runs
+    E = params.emission_weight * runs.logp
+    cumE = np.vstack([np.zeros((1, C)), np.cumsum(E, axis=0)])
+    cumN = np.concatenate(([0], np.cumsum(runs.n)))
+    dmin = np.maximum(1, np.round(cd.min_frames() * params.min_frames_scale)).astype(np.int64)
+    pred = cd.pred  # (C, S, B), padding index S
+    cost = -lam - rho * cd.cost  # (C, S, B)
+
+    V = np.full((S, A, 2), NEG)
+    for s0, irr in cd.initial:
+        V[s0, 0, 1] = max(V[s0, 0, 1], -rho * irr)
+    Wv = np.full((K + 1, S, C), NEG)
+    Wa = np.zeros((K + 1, S, C), dtype=np.int32)
+    Wv[0], Wa[0] = _w(V)
+    bp_act = np.zeros((K + 1, S, C - 1), dtype=np.int8)  # 0 stay, 1 continuation, 2 entry
+    bp_L = np.zeros((K + 1, S, C - 1), dtype=np.int16)
+    bp_src = np.zeros((K + 1, S, C - 1), dtype=np.int32)
+    bp_k = np.zeros((K + 1, S, C - 1), dtype=np.int16)
+    bp_bg = np.zeros((K + 1, S, A), dtype=np.int8)  # 0 stay, 1 from the unit
+    cls_idx = np.arange(1, C)
+    gidx = np.ascontiguousarray(np.transpose(pred * C + np.arange(C)[:, None, None], (2, 0, 1)))
+    cost = np.ascontiguousarray(np.transpose(cost, (2, 0, 1)))  # (B, C, S)
+    pred1 = np.transpose(pred[1:], (1, 0, 2))  # (S, C-1, B)
+    for j in range(K):
+        e = E[j]
+        stay = V[:, 1:, 0] + e[1:]
+        cont = V[:, 1:, 1] + e[1:] - lam
+        act = np.maximum(stay, cont)
+        kind = (cont > stay).astype(np.int8)
+        srcL = np.zeros((S, C - 1), dtype=np.int16)
+        srcS = np.zeros((S, C - 1), dtype=np.int32)
+        srcK = np.zeros((S, C - 1), dtype=np.int16)
+        # entries: a new unit whose first piece is runs [j+1-L, j+1), L = 1..M
+        bestW = np.full((S, C), NEG)
+        bestL = np.zeros((S, C), dtype=np.int16)
+        for L in range(1, min(M, j + 1) + 1):
+            i = j + 1 - L
+            ok = (cumN[j + 1] - cumN[i]) >= dmin
+            seg = np.where(ok, cumE[j + 1] - cumE[i], NEG)
+            cand = Wv[i] + seg
+            better = cand > bestW
+            bestW = np.where(better, cand, bestW)
+            bestL[better] = L
+        padded = np.concatenate([bestW.ravel(), np.full(C, NEG)])
+        vals = padded[gidx] + cost  # (B, C, S)
+        entry = vals[0]
+        k = np.zeros(entry.shape, dtype=np.int64)
+        for b in range(1, vals.shape[0]):
+            up = vals[b] > entry
+            entry = np.where(up, vals[b], entry)
+            k[up] = b
+        entry_cs = entry[1:].T  # (S, C-1)
+        better = entry_cs > act
+        if better.any():
+            act = np.where(better, entry_cs, act)
+            kind = np.where(better, 2, kind).astype(np.int8)
+            kk = k[1:].T  # (S, C-1)
+            src = pred1[np.arange(S)[:, None], cls_idx[None, :] - 1, kk]  # (S, C-1)
+            srcS = np.where(better, src, 0)
+            Lsrc = bestL[np.minimum(src, S - 1), cls_idx[None, :]]
+            srcL = np.where(better, Lsrc, 0).astype(np.int16)
+            srcK = np.where(better, kk, 0).astype(np.int16)
+        stay_bg = V[:, :, 1] + e[0]
+        from_act = V[:, :, 0] + e[0] - lam
+        bg = np.maximum(stay_bg, from_act)
+        bp_bg[j + 1] = from_act > stay_bg
+        V = np.empty((S, A, 2))
+        V[:, 0, 0] = NEG
+        V[:, 1:, 0] = act
+        V[:, :, 1] = bg
+        bp_act[j + 1], bp_L[j + 1], bp_src[j + 1], bp_k[j + 1] = kind, srcL, srcS, srcK
+        Wv[j + 1], Wa[j + 1] = _w(V)
+    return _backtrack(runs, cd, V, Wa, bp_act, bp_L, bp_src, bp_k, bp_bg)
+
+
+def _w(V: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """W[s, c] = max over (a != c, phase) of V[s, a, phase], and its argmax as a*2+phase."""
+    S, A, _ = V.shape
+    ph = (V[:, :, 1] > V[:, :, 0]).astype(np.int64)  # (S, A)
+    Va = np.maximum(V[:, :, 0], V[:, :, 1])
+    rows = np.arange(S)
+    b1 = np.argmax(Va, axis=1)
+    v1 = Va[rows, b1]
+    masked = Va.copy()
+    masked[rows, b1] = NEG
+    b2 = np.argmax(masked, axis=1)
+    v2 = masked[rows, b2]
+    is_b1 = b1[:, None] == np.arange(A)[None, :]
+    W = np.where(is_b1, v2[:, None], v1[:, None])
+    best_a = np.where(is_b1, b2[:, None], b1[:, None])
+    arg = (best_a * 2 + ph[rows[:, None], best_a]).astype(np.int32)
+    return W, arg
+
+
+def _backtrack(runs, cd, V, Wa, bp_act, bp_L, bp_src, bp_k, bp_bg) -> Decoded:
+    K = len(runs.n)
+    S, A, _ = V.shape
+    s, a, ph = np.unravel_index(int(np.argmax(V)), V.shape)
+    score = float(V[s, a, ph])
+    labels = np.zeros(K, dtype=np.int64)
+    pieces = []  # (first run, last run, class, kind, pre)
+    j = K
+    while j > 0:
+        if ph == 1:
+            labels[j - 1] = 0
+            if bp_bg[j, s, a]:
+                ph = 0
+            j -= 1
+            continue
+        kind = bp_act[j, s, a - 1]
+        if kind == 0:
+            labels[j - 1] = a
+            pieces.append((j - 1, j - 1, a, "stay", -1))
+            j -= 1
+        elif kind == 1:
+            labels[j - 1] = a
+            pieces.append((j - 1, j - 1, a, "cont", -1))
+            ph = 1
+            j -= 1
+        else:
+            L = int(bp_L[j, s, a - 1])
+            src = int(bp_src[j, s, a - 1])
+            k = int(bp_k[j, s, a - 1])
+            pre = int(cd.pre[a, s, k])
+            labels[j - L:j] = a
+            pieces.append((j - L, j - 1, a, "entry", pre))
+            i = j - L
+            flat = int(Wa[i, src, a])
+            s, a, ph = src, flat // 2, flat % 2
+            j = i
+    s0 = s
+    pieces.reverse()
+    steps: list[Step] = []
+    mass: list[float] = []
+    for first, last, c, kind, pre in pieces:
+        n = runs.n[first:last + 1]
+        p = float(np.sum(runs.meanp[first:last + 1, c] * n))
+        if kind == "entry":
+            steps.append(Step(cls=int(c), start=int(runs.starts[first]), end=int(runs.ends[last]), pre=pre))
+            mass.append(float(np.sum(n)))
+            steps[-1].confidence = p
+        else:
+            steps[-1].end = int(runs.ends[last])
+            steps[-1].confidence += p
+            mass[-1] += float(np.sum(n))
+    for step, m in zip(steps, mass):
+        step.confidence = step.confidence / m if m else None
+    initial = {}
+    for pos, cls in enumerate(cd.classes):
+        names = [st.label for st in cd.domain.objects[cls].states]
+        initial[cls] = [names[v] for v in cd.states[s0][pos]]
+    return Decoded(steps, initial, score, labels)
