@@ -151,19 +151,33 @@ class Assembler:
         return None
 
     def _rank(self, cls: str, cands: list[_Obj]) -> _Obj:
+        """Focus continuing (canonical or unchanged), then a canonical step on another
+        instance, then an irregular change on the focus, then on another, then a no-op."""
         emap = self._emap
-        if emap:
-            usable = [k for k in emap if k in state_labels(self.domain, cls)]
-            regular = [o for o in cands if o.state == usable[0] or emap[o.state] == o.state]
-            cands = regular or cands
         focus = self.focus[cls]
+
+        def order(objs: list[_Obj]) -> _Obj:
+            untouched = [o for o in objs if o.last_used < 0]
+            if untouched:
+                return min(untouched, key=lambda o: o.k)
+            return max(objs, key=lambda o: o.last_used)
+
+        if not emap:
+            hit = [o for o in cands if o.k == focus]
+            return hit[0] if hit else order(cands)
+        canonical = next(k for k in emap if k in state_labels(self.domain, cls))
+        same = [o for o in cands if emap[o.state] == o.state]
+        regular = [o for o in cands if o.state == canonical]
+        change = [o for o in cands if emap[o.state] != o.state]
         for o in cands:
+            if o.k == focus and (o in regular or o in same):
+                return o
+        if regular:
+            return order(regular)
+        for o in change:
             if o.k == focus:
                 return o
-        untouched = [o for o in cands if o.last_used < 0]
-        if untouched:
-            return min(untouched, key=lambda o: o.k)
-        return max(cands, key=lambda o: o.last_used)
+        return order(change or same)
 
     # -- steps -----------------------------------------------------------------------------
     def add(self, step: Step) -> None:
