@@ -45,11 +45,12 @@ NEG = -1e18
 
 @dataclass(frozen=True)
 class DecodeParams:
-    switch_penalty: float = 5.0  #: nats per segment boundary
-    irregular_penalty: float = 30.0  #: nats per irregular (non-canonical) step
+    switch_penalty: float = 3.0  #: nats per segment boundary
+    irregular_penalty: float = 100.0  #: nats per irregular (non-canonical) step
     emission_weight: float = 1.0  #: multiplies the summed log-probabilities
     max_entry_runs: int = 4  #: runs a new unit's first piece may span
     min_frames_scale: float = 1.0  #: multiplies every action's min_frames
+    beam: float | None = None  #: prune states this many nats behind the best (None = exact)
 
 
 @dataclass
@@ -70,8 +71,6 @@ def decode(runs: Runs, cd: CompiledDomain, params: DecodeParams = DecodeParams()
     cumE = np.vstack([np.zeros((1, C)), np.cumsum(E, axis=0)])
     cumN = np.concatenate(([0], np.cumsum(runs.n)))
     dmin = np.maximum(1, np.round(cd.min_frames() * params.min_frames_scale)).astype(np.int64)
-    pred = cd.pred  # (C, S, B), padding index S
-    cost = -lam - rho * cd.cost  # (C, S, B)
 
     V = np.full((S, A, 2), NEG)
     for s0, irr in cd.initial:
@@ -85,59 +84,92 @@ def decode(runs: Runs, cd: CompiledDomain, params: DecodeParams = DecodeParams()
     bp_k = np.zeros((K + 1, S, C - 1), dtype=np.int16)
     bp_bg = np.zeros((K + 1, S, A), dtype=np.int8)  # 0 stay, 1 from the unit
     cls_idx = np.arange(1, C)
-    gidx = np.ascontiguousarray(np.transpose(pred * C + np.arange(C)[:, None, None], (2, 0, 1)))
-    cost = np.ascontiguousarray(np.transpose(cost, (2, 0, 1)))  # (B, C, S)
-    pred1 = np.transpose(pred[1:], (1, 0, 2))  # (S, C-1, B)
+    gidx, costT, pred1, reach = _tables(cd, lam, rho)
+    active = [np.unique([s0 for s0, _ in cd.initial])]
+    beam = params.beam
     for j in range(K):
         e = E[j]
-        stay = V[:, 1:, 0] + e[1:]
-        cont = V[:, 1:, 1] + e[1:] - lam
+        # rows that can be live after this run: live ones, and successors of recent live ones
+        recent = np.unique(np.concatenate(active[max(0, j + 1 - M): j + 1]))
+        R = np.flatnonzero(reach[recent].any(axis=0))
+        R = np.union1d(R, active[j])
+        Vr = V[R]
+        stay = Vr[:, 1:, 0] + e[1:]
+        cont = Vr[:, 1:, 1] + e[1:] - lam
         act = np.maximum(stay, cont)
         kind = (cont > stay).astype(np.int8)
-        srcL = np.zeros((S, C - 1), dtype=np.int16)
-        srcS = np.zeros((S, C - 1), dtype=np.int32)
-        srcK = np.zeros((S, C - 1), dtype=np.int16)
+        srcL = np.zeros(act.shape, dtype=np.int16)
+        srcS = np.zeros(act.shape, dtype=np.int32)
+        srcK = np.zeros(act.shape, dtype=np.int16)
         # entries: a new unit whose first piece is runs [j+1-L, j+1), L = 1..M
         bestW = np.full((S, C), NEG)
         bestL = np.zeros((S, C), dtype=np.int16)
+        sub = np.full((len(recent), C), NEG)
+        subL = np.zeros((len(recent), C), dtype=np.int16)
         for L in range(1, min(M, j + 1) + 1):
             i = j + 1 - L
             ok = (cumN[j + 1] - cumN[i]) >= dmin
             seg = np.where(ok, cumE[j + 1] - cumE[i], NEG)
-            cand = Wv[i] + seg
-            better = cand > bestW
-            bestW = np.where(better, cand, bestW)
-            bestL[better] = L
+            cand = Wv[i][recent] + seg
+            better = cand > sub
+            sub = np.where(better, cand, sub)
+            subL[better] = L
+        bestW[recent], bestL[recent] = sub, subL
         padded = np.concatenate([bestW.ravel(), np.full(C, NEG)])
-        vals = padded[gidx] + cost  # (B, C, S)
+        vals = padded[gidx[:, :, R]] + costT[:, :, R]  # (B, C, |R|)
         entry = vals[0]
         k = np.zeros(entry.shape, dtype=np.int64)
         for b in range(1, vals.shape[0]):
             up = vals[b] > entry
             entry = np.where(up, vals[b], entry)
             k[up] = b
-        entry_cs = entry[1:].T  # (S, C-1)
+        entry_cs = entry[1:].T  # (|R|, C-1)
         better = entry_cs > act
         if better.any():
             act = np.where(better, entry_cs, act)
             kind = np.where(better, 2, kind).astype(np.int8)
-            kk = k[1:].T  # (S, C-1)
-            src = pred1[np.arange(S)[:, None], cls_idx[None, :] - 1, kk]  # (S, C-1)
+            kk = k[1:].T
+            src = pred1[R[:, None], cls_idx[None, :] - 1, kk]
             srcS = np.where(better, src, 0)
             Lsrc = bestL[np.minimum(src, S - 1), cls_idx[None, :]]
             srcL = np.where(better, Lsrc, 0).astype(np.int16)
             srcK = np.where(better, kk, 0).astype(np.int16)
-        stay_bg = V[:, :, 1] + e[0]
-        from_act = V[:, :, 0] + e[0] - lam
+        stay_bg = Vr[:, :, 1] + e[0]
+        from_act = Vr[:, :, 0] + e[0] - lam
         bg = np.maximum(stay_bg, from_act)
-        bp_bg[j + 1] = from_act > stay_bg
-        V = np.empty((S, A, 2))
-        V[:, 0, 0] = NEG
-        V[:, 1:, 0] = act
-        V[:, :, 1] = bg
-        bp_act[j + 1], bp_L[j + 1], bp_src[j + 1], bp_k[j + 1] = kind, srcL, srcS, srcK
-        Wv[j + 1], Wa[j + 1] = _w(V)
+        Vn = np.empty((len(R), A, 2))
+        Vn[:, 0, 0] = NEG
+        Vn[:, 1:, 0] = act
+        Vn[:, :, 1] = bg
+        best = Vn.reshape(len(R), -1).max(axis=1)
+        floor = NEG / 2 if beam is None else max(NEG / 2, best.max() - beam)
+        live = best > floor
+        Vn[~live] = NEG
+        V = np.full((S, A, 2), NEG)
+        V[R] = Vn
+        active.append(R[live])
+        bp_bg[j + 1][R] = from_act > stay_bg
+        bp_act[j + 1][R], bp_L[j + 1][R], bp_src[j + 1][R], bp_k[j + 1][R] = kind, srcL, srcS, srcK
+        Wv[j + 1][R], Wa[j + 1][R] = _w(Vn)
     return _backtrack(runs, cd, V, Wa, bp_act, bp_L, bp_src, bp_k, bp_bg)
+
+
+def _tables(cd: CompiledDomain, lam: float, rho: float):
+    """Gather indices (B, C, S) into a flat (S+1, C) array, entry costs (B, C, S), sources
+    (S, C-1, B) and the reachability matrix reach[s, s'] (s' follows s by some class)."""
+    key = (lam, rho)
+    cache = cd.__dict__.setdefault("_decoder_tables", {})
+    if key not in cache:
+        pred = cd.pred
+        S, C = pred.shape[1], pred.shape[0]
+        gidx = np.ascontiguousarray(np.transpose(pred * C + np.arange(C)[:, None, None], (2, 0, 1)))
+        costT = np.ascontiguousarray(np.transpose(-lam - rho * cd.cost, (2, 0, 1)))
+        pred1 = np.transpose(pred[1:], (1, 0, 2))
+        reach = np.eye(S, dtype=bool)
+        c_idx, dst, b = np.nonzero(pred < S)
+        reach[pred[c_idx, dst, b], dst] = True
+        cache[key] = (gidx, costT, pred1, reach)
+    return cache[key]
 
 
 def _w(V: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
