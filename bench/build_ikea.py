@@ -35,15 +35,23 @@ def per_frame(track: Track) -> Track:
     """The same evidence as per-frame scores: every frame carries its run's mean distribution."""
     n = track.ends - track.starts + 1
     probs = np.repeat(track.probs, n, axis=0)
-    index = np.concatenate([np.arange(s, e + 1) for s, e in zip(track.starts, track.ends)])
-    return Track(video=track.video, labels=track.labels, frame_index=index, frame_probs=probs,
-                 fps=track.fps, source=track.source)
+    index = np.concatenate([np.arange(s, e + 1) for s, e in zip(track.starts, track.ends, strict=False)])
+    return Track(
+        video=track.video,
+        labels=track.labels,
+        frame_index=index,
+        frame_probs=probs,
+        fps=track.fps,
+        source=track.source,
+    )
 
 
 def build_all(tracks, mode, params):
     t0 = time.perf_counter()
-    plans = {v: build_plan(t, load_domain(domain_for_video(v)), decode_mode=mode, params=params).plan
-             for v, t in tracks.items()}
+    plans = {
+        v: build_plan(t, load_domain(domain_for_video(v)), decode_mode=mode, params=params).plan
+        for v, t in tracks.items()
+    }
     return plans, time.perf_counter() - t0
 
 
@@ -70,8 +78,18 @@ def main() -> None:
     gt_frames = sum(t.frame_count for t in gt_tracks.values())
     gt_errors = score(ref, ref)[2]
     gt_segs = segments_from_json(json.loads(gt_path.read_text()), str(gt_path))
-    rows, results = [], {"params": params.__dict__, "ground_truth": {
-        "videos": len(ref), "frames": gt_frames, "domain_errors": gt_errors, "build_s": t_gt}}
+    rows, results = (
+        [],
+        {
+            "params": params.__dict__,
+            "ground_truth": {
+                "videos": len(ref),
+                "frames": gt_frames,
+                "domain_errors": gt_errors,
+                "build_s": t_gt,
+            },
+        },
+    )
     for model in args.models.split(","):
         path = args.data / "predictions" / f"{model}_rgb_top__segments_pred.csv.gz"
         t0 = time.perf_counter()
@@ -87,24 +105,63 @@ def main() -> None:
         n_f1, n_ed, n_err = score(ref, naive)
         d_f1, d_ed, d_err = score(ref, decoded)
         results[model] = {
-            "frames": frames, "parse_s": t_parse,
+            "frames": frames,
+            "parse_s": t_parse,
             "actions": {k: acts[k] for k in ("top1", "top3", "macro_recall", "mAP")},
-            "naive": {"unit_f1": n_f1, "edit_score": n_ed, "domain_errors": n_err,
-                      "fps_segments": frames / t_naive, "fps_frames": frames / t_naive_frames},
-            "decoded": {"unit_f1": d_f1, "edit_score": d_ed, "domain_errors": d_err,
-                        "fps_segments": frames / t_dec, "fps_frames": frames / t_dec_frames},
+            "naive": {
+                "unit_f1": n_f1,
+                "edit_score": n_ed,
+                "domain_errors": n_err,
+                "fps_segments": frames / t_naive,
+                "fps_frames": frames / t_naive_frames,
+            },
+            "decoded": {
+                "unit_f1": d_f1,
+                "edit_score": d_ed,
+                "domain_errors": d_err,
+                "fps_segments": frames / t_dec,
+                "fps_frames": frames / t_dec_frames,
+            },
         }
-        rows.append((model.upper(), "naive (paper)", n_f1, n_ed, n_err, frames / t_naive, frames / t_naive_frames, None))
-        rows.append((model.upper(), "decoded", d_f1, d_ed, d_err, frames / t_dec, frames / t_dec_frames, d_f1 - n_f1))
-    print(f"ground truth: {len(ref)} plans from {gt_frames} frames, {gt_errors} domain errors, built in {t_gt:.2f} s")
-    print(f"{'model':<6}{'build':<15}{'unit F1':>8}{'edit':>7}{'errors':>8}{'frames/s seg':>14}{'frames/s frame':>16}{'F1 - naive':>12}")
+        rows.append(
+            (
+                model.upper(),
+                "naive (paper)",
+                n_f1,
+                n_ed,
+                n_err,
+                frames / t_naive,
+                frames / t_naive_frames,
+                None,
+            )
+        )
+        rows.append(
+            (
+                model.upper(),
+                "decoded",
+                d_f1,
+                d_ed,
+                d_err,
+                frames / t_dec,
+                frames / t_dec_frames,
+                d_f1 - n_f1,
+            )
+        )
+    print(
+        f"ground truth: {len(ref)} plans from {gt_frames} frames, {gt_errors} domain errors, built in {t_gt:.2f} s"
+    )
+    print(
+        f"{'model':<6}{'build':<15}{'unit F1':>8}{'edit':>7}{'errors':>8}{'frames/s seg':>14}{'frames/s frame':>16}{'F1 - naive':>12}"
+    )
     for m, b, f1, ed, err, fs, ff, gain in rows:
         g = "" if gain is None else f"{gain:+.3f}"
         print(f"{m:<6}{b:<15}{f1:>8.3f}{ed:>7.3f}{err:>8d}{fs:>14.3g}{ff:>16.3g}{g:>12}")
     for model in args.models.split(","):
         a = results[model]["actions"]
-        print(f"{model.upper()} action metrics (official protocol): top-1 {a['top1']:.2f}, top-3 {a['top3']:.2f}, "
-              f"macro recall {a['macro_recall']:.2f}, mAP {a['mAP']:.2f}")
+        print(
+            f"{model.upper()} action metrics (official protocol): top-1 {a['top1']:.2f}, top-3 {a['top3']:.2f}, "
+            f"macro recall {a['macro_recall']:.2f}, mAP {a['mAP']:.2f}"
+        )
     if args.json:
         args.json.write_text(json.dumps(results, indent=2, sort_keys=True) + "\n")
 

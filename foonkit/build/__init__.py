@@ -14,9 +14,9 @@ from ..errors import InputError, UnknownName
 from ..schema.domain import Domain
 from ..schema.plan import Metadata, Plan
 from .assemble import Assembler, Step
-from .compiled import CompiledDomain, compile_domain
+from .compiled import compile_domain
 from .naive import naive_steps
-from .track import Runs, Track
+from .track import Track
 from .viterbi import DecodeParams, decode
 
 DECODERS = ("viterbi", "none")
@@ -73,6 +73,11 @@ def build_plan(
         extra["min_frames"] = min_frames
     if asm.warnings:
         extra["warnings"] = asm.warnings
-    metadata = Metadata(name=track.video, source=track.source, domain=domain.name,
-                        recognizer=recognizer, extra=extra)
+    metadata = Metadata(
+        name=track.video,
+        source=track.source,
+        domain=domain.name,
+        recognizer=recognizer,
+        extra=extra,
+    )
     return BuildResult(asm.plan(metadata), steps, asm.warnings, decode_mode)

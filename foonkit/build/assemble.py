@@ -59,8 +59,15 @@ def fmt_time(frame: int, fps: float | None) -> str | None:
 
 
 class Assembler:
-    def __init__(self, cd: CompiledDomain, *, strict: bool, initial: dict | None = None,
-                 poses: list | None = None, fps: float | None = None) -> None:
+    def __init__(
+        self,
+        cd: CompiledDomain,
+        *,
+        strict: bool,
+        initial: dict | None = None,
+        poses: list | None = None,
+        fps: float | None = None,
+    ) -> None:
         self.cd, self.domain, self.strict, self.fps = cd, cd.domain, strict, fps
         self.objs: dict[str, list[_Obj]] = {}
         for cls, decl in self.domain.objects.items():
@@ -80,10 +87,17 @@ class Assembler:
     def _node(self, obj: _Obj, pose: Pose | None = None) -> str:
         node_id = f"o{len(self.nodes) + 1}"
         multi = self.domain.objects[obj.cls].count > 1 or obj.k > self.domain.objects[obj.cls].count
-        rel = related_of(self.domain, obj.cls, obj.state) if obj.cls in self.domain.objects else None
+        rel = (
+            related_of(self.domain, obj.cls, obj.state) if obj.cls in self.domain.objects else None
+        )
         self.nodes.append(
-            ObjectNode(id=node_id, label=obj.cls, instance=obj.k if multi else None,
-                       states=[State(label=obj.state, related=rel)], pose=pose)
+            ObjectNode(
+                id=node_id,
+                label=obj.cls,
+                instance=obj.k if multi else None,
+                states=[State(label=obj.state, related=rel)],
+                pose=pose,
+            )
         )
         return node_id
 
@@ -96,15 +110,22 @@ class Assembler:
         """Give an unchanged object another allowed initial state that all its uses accept."""
         if obj.changed:
             return False
-        ok = [s for s in self.domain.objects[obj.cls].initial
-              if s in accepted and all(s in use for use in obj.uses)]
+        ok = [
+            s
+            for s in self.domain.objects[obj.cls].initial
+            if s in accepted and all(s in use for use in obj.uses)
+        ]
         if not ok:
             return False
         obj.state = ok[0]
         if obj.node is not None:
             i = int(obj.node[1:]) - 1
             node = self.nodes[i]
-            self.nodes[i] = node.model_copy(update={"states": [State(label=ok[0], related=related_of(self.domain, obj.cls, ok[0]))]})
+            self.nodes[i] = node.model_copy(
+                update={
+                    "states": [State(label=ok[0], related=related_of(self.domain, obj.cls, ok[0]))]
+                }
+            )
         return True
 
     # -- instance choice -------------------------------------------------------------------
@@ -125,8 +146,14 @@ class Assembler:
             return None
         return max(sorted(first), key=lambda k: float(np.linalg.norm(last[k] - first[k])))
 
-    def _choose(self, cls: str, accepted: set, pre: str | None, span: tuple[int, int],
-                emap: dict | None = None) -> _Obj | None:
+    def _choose(
+        self,
+        cls: str,
+        accepted: set,
+        pre: str | None,
+        span: tuple[int, int],
+        emap: dict | None = None,
+    ) -> _Obj | None:
         objs = self.objs[cls]
         self._emap = emap
         cands = [o for o in objs if o.state in accepted and (pre is None or o.state == pre)]
@@ -192,11 +219,17 @@ class Assembler:
                 accepted = {k for k in emap if k in names}
             else:
                 accepted = set(schema.requires.get(role, names))
-            pre = names[step.pre] if (step.pre >= 0 and emap is not None and self.domain.objects[cls].count > 1) else None
+            pre = (
+                names[step.pre]
+                if (step.pre >= 0 and emap is not None and self.domain.objects[cls].count > 1)
+                else None
+            )
             obj = self._choose(cls, accepted, pre, (step.start, step.end), emap)
             if obj is None:
                 if self.strict:
-                    raise FoonkitError(f"internal: decoded step {lc.label!r} at frame {step.start} has no instance")
+                    raise FoonkitError(
+                        f"internal: decoded step {lc.label!r} at frame {step.start} has no instance"
+                    )
                 obj = self._violate(cls, lc.label, step.start)
             chosen.append((role, obj, emap, cls))
         inputs, outputs, roles = [], [], {}
@@ -212,7 +245,11 @@ class Assembler:
             else:
                 post = emap.get(obj.state)
                 if post is None:  # naive build: precondition fails, take the canonical effect
-                    post = next(v for k, v in emap.items() if k in state_labels(self.domain, cls)) if cls in self.domain.objects else obj.state
+                    post = (
+                        next(v for k, v in emap.items() if k in state_labels(self.domain, cls))
+                        if cls in self.domain.objects
+                        else obj.state
+                    )
                 if post == obj.state:
                     obj.uses.append({k for k, v in emap.items() if k == v})
                     outputs.append(UnitObject(object=node_in, moving=moving))
@@ -230,14 +267,25 @@ class Assembler:
             out_id = outputs[0].object
             i = int(out_id[1:]) - 1
             self.nodes[i] = self.nodes[i].model_copy(update={"pose": target})
-        self.actions.append(ActionNode(
-            id=action_id, label=lc.action, roles=roles,
-            span=FrameSpan(start=int(step.start), end=int(step.end)),
-            start_time=fmt_time(step.start, self.fps), end_time=fmt_time(step.end, self.fps),
-            confidence=None if step.confidence is None else round(float(min(max(step.confidence, 0.0), 1.0)), 6),
-            params=params,
-        ))
-        self.units.append(FunctionalUnit(id=f"u{len(self.units) + 1}", inputs=inputs, action=action_id, outputs=outputs))
+        self.actions.append(
+            ActionNode(
+                id=action_id,
+                label=lc.action,
+                roles=roles,
+                span=FrameSpan(start=int(step.start), end=int(step.end)),
+                start_time=fmt_time(step.start, self.fps),
+                end_time=fmt_time(step.end, self.fps),
+                confidence=None
+                if step.confidence is None
+                else round(float(min(max(step.confidence, 0.0), 1.0)), 6),
+                params=params,
+            )
+        )
+        self.units.append(
+            FunctionalUnit(
+                id=f"u{len(self.units) + 1}", inputs=inputs, action=action_id, outputs=outputs
+            )
+        )
 
     def _violate(self, cls: str, label: str, frame: int) -> _Obj:
         decl = self.domain.objects[cls]
@@ -245,7 +293,9 @@ class Assembler:
         if decl.count > 1:
             obj = _Obj(cls, len(objs) + 1, decl.initial[0])
             objs.append(obj)
-            self.warnings.append(f"frame {frame}: {label!r} needs a new {cls}: {cls}#{obj.k} exceeds the domain's {decl.count}")
+            self.warnings.append(
+                f"frame {frame}: {label!r} needs a new {cls}: {cls}#{obj.k} exceeds the domain's {decl.count}"
+            )
             return obj
         self.warnings.append(f"frame {frame}: {label!r}: precondition of {cls} not met")
         return objs[0]
@@ -258,8 +308,16 @@ class Assembler:
         role, obj, emap, cls = chosen[0]
         if emap is None or related_of(self.domain, cls, obj.state) != anchor or cls == anchor:
             return None
-        return relative_pose(self.poses, cls, obj.k, anchor, step.start, step.end,
-                             self.domain.objects[cls].count > 1, self.track_of)
+        return relative_pose(
+            self.poses,
+            cls,
+            obj.k,
+            anchor,
+            step.start,
+            step.end,
+            self.domain.objects[cls].count > 1,
+            self.track_of,
+        )
 
     def plan(self, metadata: Metadata) -> Plan:
         return Plan(metadata=metadata, objects=self.nodes, actions=self.actions, units=self.units)
@@ -292,5 +350,8 @@ def relative_pose(poses, cls, k, anchor, start, end, multi, track_of) -> Pose | 
     r_part = Rotation.from_quat(part.quaternion)
     pos = r_top.inv().apply(np.subtract(part.position, top.position))
     q = (r_top.inv() * r_part).as_quat()
-    return Pose(position=tuple(float(v) for v in pos), quaternion=tuple(float(v) for v in q),
-                frame=f"object:{anchor}")
+    return Pose(
+        position=tuple(float(v) for v in pos),
+        quaternion=tuple(float(v) for v in q),
+        frame=f"object:{anchor}",
+    )

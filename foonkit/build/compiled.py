@@ -38,7 +38,9 @@ class CompiledDomain:
     foreign: set[str]
     states: list[tuple] = field(default_factory=list)
     state_index: dict[tuple, int] = field(default_factory=dict)
-    initial: list[tuple[int, float]] = field(default_factory=list)  #: (state index, irregular count)
+    initial: list[tuple[int, float]] = field(
+        default_factory=list
+    )  #: (state index, irregular count)
     # per label class c >= 1: padded predecessor arrays over destination states
     pred: np.ndarray | None = None  #: (C, S, Kmax) source state index (S = padding)
     cost: np.ndarray | None = None  #: (C, S, Kmax) number of irregular steps
@@ -77,7 +79,9 @@ def _compile(domain_json: str) -> CompiledDomain:
     for label, mapping in domain.labels.items():
         schema = domain.actions[mapping.action]
         roles = tuple((role, mapping.roles[role]) for role in schema.roles)
-        labels.append(LabelClass(label, mapping.action, roles, schema.min_frames or domain.min_frames))
+        labels.append(
+            LabelClass(label, mapping.action, roles, schema.min_frames or domain.min_frames)
+        )
         label_index[label] = len(labels)
     cd = CompiledDomain(domain, list(domain.objects), labels, label_index, set(domain.foreign))
     _enumerate(cd)
@@ -144,7 +148,9 @@ def _enumerate(cd: CompiledDomain) -> None:
             cd.states.append(st)
         cd.initial.append((cd.state_index[st], float(sum(c[1] for c in combo))))
         frontier.append(st)
-    edges: dict[int, dict[int, dict[int, tuple[float, int]]]] = {c: {} for c in range(1, len(cd.labels) + 1)}
+    edges: dict[int, dict[int, dict[int, tuple[float, int]]]] = {
+        c: {} for c in range(1, len(cd.labels) + 1)
+    }
     while frontier:
         nxt = []
         for st in frontier:

@@ -72,7 +72,9 @@ class Track:
     def project(self, cd: CompiledDomain) -> Runs:
         """Runs of constant domain argmax with summed log-probabilities (see module doc)."""
         if not self.has_scores:
-            raise InputError("the decoder needs class scores; this input has labels only", where=self.video)
+            raise InputError(
+                "the decoder needs class scores; this input has labels only", where=self.video
+            )
         cols = self.label_columns(cd)
         C = cd.n_label_classes
         mix = np.zeros((len(self.labels), C))

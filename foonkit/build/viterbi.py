@@ -21,8 +21,8 @@ none) and phase = inside that unit's segment, or in background after it. Moves, 
   being aligned). The new unit's first piece spans 1..``max_entry_runs`` runs and at least the
   action's ``min_frames`` frames (a semi-Markov duration constraint on each new unit).
 
-The start state is any combination of allowed initial states (``irregular_penalty`` for each
-non-default one). Viterbi is exact for this model; each boundary is a handful of numpy array
+The start state is any combination of allowed initial states (``initial_penalty`` for each
+non-default one: a table top may already lie upside down when the video starts). Viterbi is exact for this model; each boundary is a handful of numpy array
 operations over all hidden states at once, so a video costs O(K * (S*C*M + S*C*B)) for K runs,
 S domain states, C classes, M = max_entry_runs and B the most predecessors of a state.
 
@@ -50,6 +50,7 @@ class DecodeParams:
     emission_weight: float = 1.0  #: multiplies the summed log-probabilities
     max_entry_runs: int = 4  #: runs a new unit's first piece may span
     min_frames_scale: float = 1.0  #: multiplies every action's min_frames
+    initial_penalty: float = 0.0  #: nats per non-default initial state
     beam: float | None = None  #: prune states this many nats behind the best (None = exact)
 
 
@@ -74,7 +75,7 @@ def decode(runs: Runs, cd: CompiledDomain, params: DecodeParams = DecodeParams()
 
     V = np.full((S, A, 2), NEG)
     for s0, irr in cd.initial:
-        V[s0, 0, 1] = max(V[s0, 0, 1], -rho * irr)
+        V[s0, 0, 1] = max(V[s0, 0, 1], -params.initial_penalty * irr)
     Wv = np.full((K + 1, S, C), NEG)
     Wa = np.zeros((K + 1, S, C), dtype=np.int32)
     Wv[0], Wa[0] = _w(V)
@@ -90,7 +91,7 @@ def decode(runs: Runs, cd: CompiledDomain, params: DecodeParams = DecodeParams()
     for j in range(K):
         e = E[j]
         # rows that can be live after this run: live ones, and successors of recent live ones
-        recent = np.unique(np.concatenate(active[max(0, j + 1 - M): j + 1]))
+        recent = np.unique(np.concatenate(active[max(0, j + 1 - M) : j + 1]))
         R = np.flatnonzero(reach[recent].any(axis=0))
         R = np.union1d(R, active[j])
         Vr = V[R]
@@ -221,7 +222,7 @@ def _backtrack(runs, cd, V, Wa, bp_act, bp_L, bp_src, bp_k, bp_bg) -> Decoded:
             src = int(bp_src[j, s, a - 1])
             k = int(bp_k[j, s, a - 1])
             pre = int(cd.pre[a, s, k])
-            labels[j - L:j] = a
+            labels[j - L : j] = a
             pieces.append((j - L, j - 1, a, "entry", pre))
             i = j - L
             flat = int(Wa[i, src, a])
@@ -232,17 +233,19 @@ def _backtrack(runs, cd, V, Wa, bp_act, bp_L, bp_src, bp_k, bp_bg) -> Decoded:
     steps: list[Step] = []
     mass: list[float] = []
     for first, last, c, kind, pre in pieces:
-        n = runs.n[first:last + 1]
-        p = float(np.sum(runs.meanp[first:last + 1, c] * n))
+        n = runs.n[first : last + 1]
+        p = float(np.sum(runs.meanp[first : last + 1, c] * n))
         if kind == "entry":
-            steps.append(Step(cls=int(c), start=int(runs.starts[first]), end=int(runs.ends[last]), pre=pre))
+            steps.append(
+                Step(cls=int(c), start=int(runs.starts[first]), end=int(runs.ends[last]), pre=pre)
+            )
             mass.append(float(np.sum(n)))
             steps[-1].confidence = p
         else:
             steps[-1].end = int(runs.ends[last])
             steps[-1].confidence += p
             mass[-1] += float(np.sum(n))
-    for step, m in zip(steps, mass):
+    for step, m in zip(steps, mass, strict=False):
         step.confidence = step.confidence / m if m else None
     initial = {}
     for pos, cls in enumerate(cd.classes):

@@ -20,13 +20,29 @@ def plan_file_name(video: str) -> Path:
 
 
 def build(
-    input: Path = typer.Argument(..., help="detections JSON, IKEA ASM segments JSON or predictions CSV(.gz)"),
-    out: Path = typer.Option(..., "--out", "-o", help="plan file, or a folder when the input holds many videos"),
-    domain: str = typer.Option(None, "--domain", help="domain name or file (default: from the video name)"),
-    decode: str = typer.Option(None, "--decode", help="viterbi (default with scores) or none (the paper's method)"),
-    min_frames: int = typer.Option(None, "--min-frames", help="--decode none: drop runs shorter than this"),
-    switch_penalty: float = typer.Option(DecodeParams.switch_penalty, "--switch-penalty", help="viterbi: nats per segment boundary"),
-    irregular_penalty: float = typer.Option(DecodeParams.irregular_penalty, "--irregular-penalty", help="viterbi: nats per irregular step"),
+    input: Path = typer.Argument(
+        ..., help="detections JSON, IKEA ASM segments JSON or predictions CSV(.gz)"
+    ),
+    out: Path = typer.Option(
+        ..., "--out", "-o", help="plan file, or a folder when the input holds many videos"
+    ),
+    domain: str = typer.Option(
+        None, "--domain", help="domain name or file (default: from the video name)"
+    ),
+    decode: str = typer.Option(
+        None, "--decode", help="viterbi (default with scores) or none (the paper's method)"
+    ),
+    min_frames: int = typer.Option(
+        None, "--min-frames", help="--decode none: drop runs shorter than this"
+    ),
+    switch_penalty: float = typer.Option(
+        DecodeParams.switch_penalty, "--switch-penalty", help="viterbi: nats per segment boundary"
+    ),
+    irregular_penalty: float = typer.Option(
+        DecodeParams.irregular_penalty,
+        "--irregular-penalty",
+        help="viterbi: nats per irregular step",
+    ),
 ) -> None:
     """Build FOON plans from per-frame or per-run action scores (see foonkit.build)."""
     from ..io.detections import read_any
@@ -54,13 +70,18 @@ def build(
 
     many = len(tracks) > 1
     if many and out.suffix.lower() == ".json":
-        raise InputError(f"the input holds {len(tracks)} videos: -o must name a folder, not a .json file", where=str(input))
+        raise InputError(
+            f"the input holds {len(tracks)} videos: -o must name a folder, not a .json file",
+            where=str(input),
+        )
     # build everything first: a failure leaves no partial output behind
     results = []
     with Progress(transient=True, disable=not many) as progress:
         task = progress.add_task("building plans", total=len(tracks))
         for video, track in tracks.items():
-            res = build_plan(track, domain_of(video), decode_mode=decode, params=params, min_frames=min_frames)
+            res = build_plan(
+                track, domain_of(video), decode_mode=decode, params=params, min_frames=min_frames
+            )
             results.append((video, res))
             progress.advance(task)
     if many:

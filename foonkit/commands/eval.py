@@ -10,20 +10,27 @@ import typer
 from ..errors import InputError
 from ._common import OutputFormat, print_json
 
-eval_app = typer.Typer(help="Evaluate action recognition or built plans against ground truth.",
-                       no_args_is_help=True)
+eval_app = typer.Typer(
+    help="Evaluate action recognition or built plans against ground truth.", no_args_is_help=True
+)
 
 
 def _segments(track) -> list[tuple[str, int, int]]:
     starts, ends, lab = track.runs()
-    return [(track.labels[int(c)], int(s), int(e)) for s, e, c in zip(starts, ends, lab)]
+    return [(track.labels[int(c)], int(s), int(e)) for s, e, c in zip(starts, ends, lab, strict=False)]
 
 
 @eval_app.command("actions")
 def actions(
     gt: Path = typer.Option(..., "--gt", help="ground truth: IKEA ASM segments JSON or detections"),
-    pred: Path = typer.Option(..., "--pred", help="predictions: IKEA ASM CSV(.gz)/JSON or detections"),
-    official: bool = typer.Option(True, "--official/--plain", help="IKEA ASM's last-frame-NA rasterisation and one-frame-run rule"),
+    pred: Path = typer.Option(
+        ..., "--pred", help="predictions: IKEA ASM CSV(.gz)/JSON or detections"
+    ),
+    official: bool = typer.Option(
+        True,
+        "--official/--plain",
+        help="IKEA ASM's last-frame-NA rasterisation and one-frame-run rule",
+    ),
     fmt: OutputFormat = typer.Option(OutputFormat.text, "--format", help="text or json"),
 ) -> None:
     """Frame top-1/top-3 accuracy, macro recall and mAP (IKEA ASM protocol, percent)."""
@@ -35,14 +42,18 @@ def actions(
     pred_tracks = read_any(pred)
     labels = {lab for t in [*gt_tracks.values(), *pred_tracks.values()] for lab in t.labels}
     classes = ACTION_CLASSES if labels <= set(ACTION_CLASSES) else sorted(labels)
-    result = action_metrics({v: _segments(t) for v, t in gt_tracks.items()}, pred_tracks, classes, official=official)
+    result = action_metrics(
+        {v: _segments(t) for v, t in gt_tracks.items()}, pred_tracks, classes, official=official
+    )
     if fmt is OutputFormat.json:
         print_json(result)
         return
     typer.echo(f"videos        {len(result['videos'])}")
     for key in ("top1", "top3", "macro_recall", "mAP"):
         typer.echo(f"{key:<13} {result[key]:.2f}")
-    typer.echo("rasterisation " + ("official (last frame of each segment = NA)" if official else "plain"))
+    typer.echo(
+        "rasterisation " + ("official (last frame of each segment = NA)" if official else "plain")
+    )
 
 
 def _plan_files(path: Path) -> dict[str, Path]:
@@ -71,7 +82,9 @@ def plans(
     else:
         pairs = [(name, refs[name], preds[name]) for name in refs if name in preds]
     if not pairs:
-        raise InputError(f"no plans matched by name between {ref} ({len(refs)}) and {pred} ({len(preds)})")
+        raise InputError(
+            f"no plans matched by name between {ref} ({len(refs)}) and {pred} ({len(preds)})"
+        )
     rows = []
     for name, rp, pp in pairs:
         row = compare_plans(load_plan_json(rp), load_plan_json(pp), ged_max_nodes=ged_max_nodes)
@@ -94,7 +107,9 @@ def plans(
     typer.echo(f"plans         {len(rows)}")
     for key in ("unit_precision", "unit_recall", "unit_f1", "edit_score"):
         typer.echo(f"{key:<14}{result[key]:.3f}")
-    typer.echo(f"ged           {'n/a' if result['ged'] is None else format(result['ged'], '.3f')} ({len(geds)} plan(s) within the size cutoff)")
+    typer.echo(
+        f"ged           {'n/a' if result['ged'] is None else format(result['ged'], '.3f')} ({len(geds)} plan(s) within the size cutoff)"
+    )
 
 
 def register(app: typer.Typer) -> set[str]:

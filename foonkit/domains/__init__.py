@@ -12,7 +12,6 @@ from functools import lru_cache
 from pathlib import Path
 
 import yaml
-from pydantic import ValidationError
 
 from ..errors import InputError, UnknownName
 from ..schema.domain import Domain

@@ -59,10 +59,16 @@ def _reference_diagnostics(domain: Domain, path: str) -> list[Diagnostic]:
         labels = [s.label for s in decl.states]
         for i, s in enumerate(decl.states):
             if s.related is not None and s.related not in domain.objects:
-                bad(f"/objects/{cls}/states/{i}/related", f"related class {s.related!r} is not declared")
+                bad(
+                    f"/objects/{cls}/states/{i}/related",
+                    f"related class {s.related!r} is not declared",
+                )
         for i, init in enumerate(decl.initial):
             if init not in labels:
-                bad(f"/objects/{cls}/initial/{i}", f"initial state {init!r} is not a state of {cls!r}; states: {labels}")
+                bad(
+                    f"/objects/{cls}/initial/{i}",
+                    f"initial state {init!r} is not a state of {cls!r}; states: {labels}",
+                )
     if domain.anchor is not None and domain.anchor not in domain.objects:
         bad("/anchor", f"anchor class {domain.anchor!r} is not declared")
     for name, schema in domain.actions.items():
@@ -70,7 +76,10 @@ def _reference_diagnostics(domain: Domain, path: str) -> list[Diagnostic]:
         for role, classes in schema.roles.items():
             for cls in classes:
                 if cls not in domain.objects:
-                    bad(f"{at}/roles/{role}", f"class {cls!r} is not declared; classes: {sorted(domain.objects)}")
+                    bad(
+                        f"{at}/roles/{role}",
+                        f"class {cls!r} is not declared; classes: {sorted(domain.objects)}",
+                    )
         for role in [*schema.moving, *schema.requires, *schema.effects]:
             if role not in schema.roles:
                 bad(at, f"role {role!r} is used but not declared in roles {sorted(schema.roles)}")
@@ -80,7 +89,7 @@ def _reference_diagnostics(domain: Domain, path: str) -> list[Diagnostic]:
                     for st in states:
                         if st not in state_labels(domain, cls) and len(schema.roles[role]) == 1:
                             bad(f"{at}/requires/{role}", f"state {st!r} is not a state of {cls!r}")
-        for cls, per_role in schema.class_effects.items():
+        for cls in schema.class_effects:
             if cls not in domain.objects:
                 bad(f"{at}/class_effects/{cls}", f"class {cls!r} is not declared")
         for role in schema.roles:
@@ -93,10 +102,16 @@ def _reference_diagnostics(domain: Domain, path: str) -> list[Diagnostic]:
                 states = state_labels(domain, cls)
                 usable = [pre for pre in emap if pre in states]
                 if not usable:
-                    bad(f"{at}/effects/{role}", f"no pre-state of the effect applies to class {cls!r} (states: {states})")
+                    bad(
+                        f"{at}/effects/{role}",
+                        f"no pre-state of the effect applies to class {cls!r} (states: {states})",
+                    )
                 for pre in usable:
                     if emap[pre] not in states:
-                        bad(f"{at}/effects/{role}", f"post-state {emap[pre]!r} is not a state of {cls!r}")
+                        bad(
+                            f"{at}/effects/{role}",
+                            f"post-state {emap[pre]!r} is not a state of {cls!r}",
+                        )
     for label, mapping in domain.labels.items():
         at = f"/labels/{label}"
         schema = domain.actions.get(mapping.action)
@@ -104,14 +119,31 @@ def _reference_diagnostics(domain: Domain, path: str) -> list[Diagnostic]:
             bad(at, f"action {mapping.action!r} is not declared; actions: {sorted(domain.actions)}")
             continue
         if set(mapping.roles) != set(schema.roles):
-            bad(at, f"roles {sorted(mapping.roles)} differ from the action's roles {sorted(schema.roles)}")
+            bad(
+                at,
+                f"roles {sorted(mapping.roles)} differ from the action's roles {sorted(schema.roles)}",
+            )
         for role, cls in mapping.roles.items():
             if role in schema.roles and cls not in schema.roles[role]:
                 bad(at, f"role {role!r} may bind {schema.roles[role]}, not {cls!r}")
         if label in domain.background or label in domain.foreign:
-            out.append(diag("FK410", f"label {label!r} is mapped and also listed as background or foreign", pointer=at, path=path))
+            out.append(
+                diag(
+                    "FK410",
+                    f"label {label!r} is mapped and also listed as background or foreign",
+                    pointer=at,
+                    path=path,
+                )
+            )
     for label in set(domain.background) & set(domain.foreign):
-        out.append(diag("FK410", f"label {label!r} is both background and foreign", pointer="/foreign", path=path))
+        out.append(
+            diag(
+                "FK410",
+                f"label {label!r} is both background and foreign",
+                pointer="/foreign",
+                path=path,
+            )
+        )
     return out
 
 
@@ -131,13 +163,34 @@ def check_plan_against_domain(plan: Plan, domain: Domain, path: str = "") -> lis
         at = f"/objects/{i}"
         decl = domain.objects.get(node.label)
         if decl is None:
-            out.append(diag("FK402", f"object class {node.label!r} is not in domain {domain.name!r}; classes: {sorted(domain.objects)}", pointer=at, path=path))
+            out.append(
+                diag(
+                    "FK402",
+                    f"object class {node.label!r} is not in domain {domain.name!r}; classes: {sorted(domain.objects)}",
+                    pointer=at,
+                    path=path,
+                )
+            )
             continue
         if node.instance is not None and node.instance > decl.count:
-            out.append(diag("FK405", f"{node.name}: domain {domain.name!r} has {decl.count} {node.label} instance(s)", pointer=f"{at}/instance", path=path))
+            out.append(
+                diag(
+                    "FK405",
+                    f"{node.name}: domain {domain.name!r} has {decl.count} {node.label} instance(s)",
+                    pointer=f"{at}/instance",
+                    path=path,
+                )
+            )
         state = _state(node)
         if state is not None and state not in state_labels(domain, node.label):
-            out.append(diag("FK406", f"{node.name}: state {state!r} is not declared for {node.label!r}; states: {state_labels(domain, node.label)}", pointer=f"{at}/states/0", path=path))
+            out.append(
+                diag(
+                    "FK406",
+                    f"{node.name}: state {state!r} is not declared for {node.label!r}; states: {state_labels(domain, node.label)}",
+                    pointer=f"{at}/states/0",
+                    path=path,
+                )
+            )
 
     for ui, unit in enumerate(plan.units):
         at = f"/units/{ui}"
@@ -146,44 +199,107 @@ def check_plan_against_domain(plan: Plan, domain: Domain, path: str = "") -> lis
             continue  # dangling ids are the structural validator's business
         schema = domain.actions.get(action.label)
         if schema is None:
-            out.append(diag("FK401", f"action {action.label!r} is not in domain {domain.name!r}; actions: {sorted(domain.actions)}", pointer=f"{at}/action", path=path))
+            out.append(
+                diag(
+                    "FK401",
+                    f"action {action.label!r} is not in domain {domain.name!r}; actions: {sorted(domain.actions)}",
+                    pointer=f"{at}/action",
+                    path=path,
+                )
+            )
             continue
         outputs = [objects[r.object] for r in unit.outputs if r.object in objects]
         for role in schema.roles:
             if role not in action.roles:
-                out.append(diag("FK403", f"action {action.label!r} has no {role!r} role (roles: {sorted(schema.roles)})", pointer=f"{at}/action", path=path))
+                out.append(
+                    diag(
+                        "FK403",
+                        f"action {action.label!r} has no {role!r} role (roles: {sorted(schema.roles)})",
+                        pointer=f"{at}/action",
+                        path=path,
+                    )
+                )
         for role, object_id in action.roles.items():
             rat = f"{at}/action/roles/{role}"
             if role not in schema.roles:
-                out.append(diag("FK403", f"action {action.label!r} has no role {role!r}; roles: {sorted(schema.roles)}", pointer=rat, path=path))
+                out.append(
+                    diag(
+                        "FK403",
+                        f"action {action.label!r} has no role {role!r}; roles: {sorted(schema.roles)}",
+                        pointer=rat,
+                        path=path,
+                    )
+                )
                 continue
             node = objects.get(object_id)
             if node is None or node.label not in domain.objects:
                 continue
             if node.label not in schema.roles[role]:
-                out.append(diag("FK403", f"role {role!r} of {action.label!r} binds {node.name}, expected one of {schema.roles[role]}", pointer=rat, path=path))
+                out.append(
+                    diag(
+                        "FK403",
+                        f"role {role!r} of {action.label!r} binds {node.name}, expected one of {schema.roles[role]}",
+                        pointer=rat,
+                        path=path,
+                    )
+                )
                 continue
             pre = _state(node)
             emap = effect_map(schema, role, node.label)
             if object_id not in produced:
                 if pre not in domain.objects[node.label].initial:
-                    out.append(diag("FK408", f"{node.name} starts {pre!r}; domain {domain.name!r} allows {domain.objects[node.label].initial}", pointer=rat, path=path))
+                    out.append(
+                        diag(
+                            "FK408",
+                            f"{node.name} starts {pre!r}; domain {domain.name!r} allows {domain.objects[node.label].initial}",
+                            pointer=rat,
+                            path=path,
+                        )
+                    )
             if emap is None:
                 allowed = schema.requires.get(role)
                 if allowed is not None and pre not in allowed:
-                    out.append(diag("FK404", f"{action.label!r} needs {role} {node.name} in {allowed}, found {pre!r}", pointer=rat, path=path))
+                    out.append(
+                        diag(
+                            "FK404",
+                            f"{action.label!r} needs {role} {node.name} in {allowed}, found {pre!r}",
+                            pointer=rat,
+                            path=path,
+                        )
+                    )
                 continue
             if pre not in emap:
                 applicable = [k for k in emap if k in state_labels(domain, node.label)]
-                out.append(diag("FK404", f"{action.label!r} needs {role} {node.name} in {applicable}, found {pre!r}", pointer=rat, path=path))
+                out.append(
+                    diag(
+                        "FK404",
+                        f"{action.label!r} needs {role} {node.name} in {applicable}, found {pre!r}",
+                        pointer=rat,
+                        path=path,
+                    )
+                )
                 continue
             want = emap[pre]
             if want == pre:
                 continue
             post = [o for o in outputs if o.label == node.label and o.instance == node.instance]
             if not post:
-                out.append(diag("FK407", f"{action.label!r} should turn {node.name} {pre!r} into {want!r}; no output of {node.name} found", pointer=f"{at}/outputs", path=path))
+                out.append(
+                    diag(
+                        "FK407",
+                        f"{action.label!r} should turn {node.name} {pre!r} into {want!r}; no output of {node.name} found",
+                        pointer=f"{at}/outputs",
+                        path=path,
+                    )
+                )
             elif _state(post[0]) != want:
-                out.append(diag("FK407", f"{action.label!r} should turn {node.name} {pre!r} into {want!r}, found {_state(post[0])!r}", pointer=f"{at}/outputs", path=path))
+                out.append(
+                    diag(
+                        "FK407",
+                        f"{action.label!r} should turn {node.name} {pre!r} into {want!r}, found {_state(post[0])!r}",
+                        pointer=f"{at}/outputs",
+                        path=path,
+                    )
+                )
             consumed_changed.add(object_id)
     return out

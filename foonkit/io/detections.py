@@ -38,7 +38,9 @@ def _nan_diagnostics(data, path: str) -> list[Diagnostic]:
             for i, v in enumerate(node):
                 walk(v, f"{where}/{i}")
         elif _bad_number(node):
-            out.append(diag("FK412", f"value {node!r} is not a finite number", pointer=where, path=path))
+            out.append(
+                diag("FK412", f"value {node!r} is not a finite number", pointer=where, path=path)
+            )
 
     walk(data, "")
     return out
@@ -49,41 +51,110 @@ def _recording_diagnostics(rec: Recording, at: str, path: str) -> list[Diagnosti
     classes = rec.classes.actions
     known = set(classes)
     if rec.frames is None and rec.segments is None:
-        return [diag("FK416", "expected 'frames' or 'segments'; found neither", pointer=at, path=path)]
+        return [
+            diag("FK416", "expected 'frames' or 'segments'; found neither", pointer=at, path=path)
+        ]
     if rec.frames is not None and rec.segments is not None:
-        out.append(diag("FK416", "expected 'frames' or 'segments', not both", pointer=at, path=path))
+        out.append(
+            diag("FK416", "expected 'frames' or 'segments', not both", pointer=at, path=path)
+        )
     if rec.frames is not None:
         if not rec.frames:
-            out.append(diag("FK416", "empty detections: 'frames' is empty", pointer=f"{at}/frames", path=path))
+            out.append(
+                diag(
+                    "FK416",
+                    "empty detections: 'frames' is empty",
+                    pointer=f"{at}/frames",
+                    path=path,
+                )
+            )
         last = None
         for i, frame in enumerate(rec.frames):
             fat = f"{at}/frames/{i}"
             if last is not None and frame.index <= last:
-                out.append(diag("FK411", f"frame index {frame.index} after {last}: frames must be in increasing order", pointer=f"{fat}/index", path=path))
+                out.append(
+                    diag(
+                        "FK411",
+                        f"frame index {frame.index} after {last}: frames must be in increasing order",
+                        pointer=f"{fat}/index",
+                        path=path,
+                    )
+                )
             last = frame.index
             for k, score in enumerate(frame.actions):
                 if not math.isfinite(score.score) or score.score < 0:
-                    out.append(diag("FK412", f"score {score.score!r} of {score.label!r} is not a finite non-negative number", pointer=f"{fat}/actions/{k}/score", path=path))
+                    out.append(
+                        diag(
+                            "FK412",
+                            f"score {score.score!r} of {score.label!r} is not a finite non-negative number",
+                            pointer=f"{fat}/actions/{k}/score",
+                            path=path,
+                        )
+                    )
                 if known and score.label not in known:
-                    out.append(diag("FK415", f"label {score.label!r} is not in classes.actions", pointer=f"{fat}/actions/{k}/label", path=path))
+                    out.append(
+                        diag(
+                            "FK415",
+                            f"label {score.label!r} is not in classes.actions",
+                            pointer=f"{fat}/actions/{k}/label",
+                            path=path,
+                        )
+                    )
     if rec.segments is not None:
         if not rec.segments:
-            out.append(diag("FK416", "empty detections: 'segments' is empty", pointer=f"{at}/segments", path=path))
+            out.append(
+                diag(
+                    "FK416",
+                    "empty detections: 'segments' is empty",
+                    pointer=f"{at}/segments",
+                    path=path,
+                )
+            )
         last_end = None
         for i, seg in enumerate(rec.segments):
             sat = f"{at}/segments/{i}"
             if seg.end < seg.start or (last_end is not None and seg.start <= last_end):
-                out.append(diag("FK414", f"segment [{seg.start}, {seg.end}] out of order or overlapping the one before", pointer=sat, path=path))
+                out.append(
+                    diag(
+                        "FK414",
+                        f"segment [{seg.start}, {seg.end}] out of order or overlapping the one before",
+                        pointer=sat,
+                        path=path,
+                    )
+                )
             last_end = seg.end
             if seg.probs is None and seg.label is None:
-                out.append(diag("FK413", "a segment needs 'label' or 'probs'", pointer=sat, path=path))
+                out.append(
+                    diag("FK413", "a segment needs 'label' or 'probs'", pointer=sat, path=path)
+                )
             if seg.probs is not None:
                 if len(seg.probs) != len(classes):
-                    out.append(diag("FK413", f"{len(seg.probs)} probabilities for {len(classes)} classes in classes.actions", pointer=f"{sat}/probs", path=path))
+                    out.append(
+                        diag(
+                            "FK413",
+                            f"{len(seg.probs)} probabilities for {len(classes)} classes in classes.actions",
+                            pointer=f"{sat}/probs",
+                            path=path,
+                        )
+                    )
                 if any(not math.isfinite(p) or p < 0 for p in seg.probs):
-                    out.append(diag("FK412", "probabilities must be finite and non-negative", pointer=f"{sat}/probs", path=path))
+                    out.append(
+                        diag(
+                            "FK412",
+                            "probabilities must be finite and non-negative",
+                            pointer=f"{sat}/probs",
+                            path=path,
+                        )
+                    )
             if seg.label is not None and known and seg.label not in known:
-                out.append(diag("FK415", f"label {seg.label!r} is not in classes.actions", pointer=f"{sat}/label", path=path))
+                out.append(
+                    diag(
+                        "FK415",
+                        f"label {seg.label!r} is not in classes.actions",
+                        pointer=f"{sat}/label",
+                        path=path,
+                    )
+                )
     return out
 
 
@@ -103,7 +174,14 @@ def validate_detections_data(data: object, path: str = "") -> list[Diagnostic]:
         return model_diagnostics(exc, path)
     if doc.recordings is not None:
         if not doc.recordings:
-            return [diag("FK416", "empty detections: 'recordings' is empty", pointer="/recordings", path=path)]
+            return [
+                diag(
+                    "FK416",
+                    "empty detections: 'recordings' is empty",
+                    pointer="/recordings",
+                    path=path,
+                )
+            ]
         out = []
         for i, rec in enumerate(doc.recordings):
             out += _recording_diagnostics(rec, f"/recordings/{i}", path)
@@ -126,8 +204,17 @@ def track_from_recording(rec: Recording, name: str, source: str) -> Track:
             lab = np.argmax(probs, axis=1)
         else:
             lab = np.array([index[s.label] for s in segs], dtype=np.int64)
-        return Track(video=name, labels=classes, starts=starts, ends=ends, label_idx=lab,
-                     probs=probs, fps=rec.fps, n_frames=rec.n_frames, source=source)
+        return Track(
+            video=name,
+            labels=classes,
+            starts=starts,
+            ends=ends,
+            label_idx=lab,
+            probs=probs,
+            fps=rec.fps,
+            n_frames=rec.n_frames,
+            source=source,
+        )
     frames = rec.frames or []
     if not classes:
         seen = {}
@@ -141,8 +228,16 @@ def track_from_recording(rec: Recording, name: str, source: str) -> Track:
         for a in f.actions:
             P[t, index[a.label]] = a.score
     objects = [(f.index, o) for f in frames for o in f.objects if o.pose is not None]
-    return Track(video=name, labels=classes, frame_index=np.array([f.index for f in frames], dtype=np.int64),
-                 frame_probs=P, fps=rec.fps, n_frames=rec.n_frames, source=source, objects=objects)
+    return Track(
+        video=name,
+        labels=classes,
+        frame_index=np.array([f.index for f in frames], dtype=np.int64),
+        frame_probs=P,
+        fps=rec.fps,
+        n_frames=rec.n_frames,
+        source=source,
+        objects=objects,
+    )
 
 
 def tracks_from_data(data: object, path: str) -> dict[str, Track]:
@@ -156,8 +251,10 @@ def tracks_from_data(data: object, path: str) -> dict[str, Track]:
     for suffix in (".gz", ".json", ".detections"):
         stem = stem[: -len(suffix)] if stem.endswith(suffix) else stem
     if doc.recordings is not None:
-        return {rec.video or f"{stem}_{i}": track_from_recording(rec, rec.video or f"{stem}_{i}", path)
-                for i, rec in enumerate(doc.recordings)}
+        return {
+            rec.video or f"{stem}_{i}": track_from_recording(rec, rec.video or f"{stem}_{i}", path)
+            for i, rec in enumerate(doc.recordings)
+        }
     name = doc.video or stem
     return {name: track_from_recording(doc, name, path)}
 
@@ -186,7 +283,9 @@ def read_any(path: str | Path) -> dict[str, Track]:
     try:
         data = json.loads(text)
     except json.JSONDecodeError as exc:
-        raise InputError(f"expected JSON: {exc.msg} (line {exc.lineno}, column {exc.colno})", where=str(path)) from None
+        raise InputError(
+            f"expected JSON: {exc.msg} (line {exc.lineno}, column {exc.colno})", where=str(path)
+        ) from None
     if is_ikea_json(data):
         return read_activitynet(path, data)
     if isinstance(data, dict) and data.get("kind") == "detections":

@@ -29,18 +29,49 @@ FPS = 25.0
 
 #: The 33 IKEA ASM action classes in the official index order (sorted, NA inserted at 0).
 ACTION_CLASSES = [
-    "NA", "align leg screw with table thread", "align side panel holes with front panel dowels",
-    "attach drawer back panel", "attach drawer side panel", "attach shelf to table", "flip shelf",
-    "flip table", "flip table top", "insert drawer pin", "lay down back panel",
-    "lay down bottom panel", "lay down front panel", "lay down leg", "lay down shelf",
-    "lay down side panel", "lay down table top", "other", "pick up back panel",
-    "pick up bottom panel", "pick up front panel", "pick up leg", "pick up pin", "pick up shelf",
-    "pick up side panel", "pick up table top", "position the drawer right side up", "push table",
-    "push table top", "rotate table", "slide bottom of drawer", "spin leg", "tighten leg",
+    "NA",
+    "align leg screw with table thread",
+    "align side panel holes with front panel dowels",
+    "attach drawer back panel",
+    "attach drawer side panel",
+    "attach shelf to table",
+    "flip shelf",
+    "flip table",
+    "flip table top",
+    "insert drawer pin",
+    "lay down back panel",
+    "lay down bottom panel",
+    "lay down front panel",
+    "lay down leg",
+    "lay down shelf",
+    "lay down side panel",
+    "lay down table top",
+    "other",
+    "pick up back panel",
+    "pick up bottom panel",
+    "pick up front panel",
+    "pick up leg",
+    "pick up pin",
+    "pick up shelf",
+    "pick up side panel",
+    "pick up table top",
+    "position the drawer right side up",
+    "push table",
+    "push table top",
+    "rotate table",
+    "slide bottom of drawer",
+    "spin leg",
+    "tighten leg",
 ]
 CLASS_INDEX = {label: i for i, label in enumerate(ACTION_CLASSES)}
 
-PRED_COLUMNS = ("case_name", "start_timestamp", "end_timestamp", "pred_label_name", "avg_probs_json")
+PRED_COLUMNS = (
+    "case_name",
+    "start_timestamp",
+    "end_timestamp",
+    "pred_label_name",
+    "avg_probs_json",
+)
 FRAME_COLUMNS = ("case_name", "frame", "label")
 
 
@@ -54,7 +85,9 @@ def _label_index(label: str, where: str) -> int:
 
 
 def is_ikea_json(data: object) -> bool:
-    return isinstance(data, dict) and ("database" in data or "results" in data) and "kind" not in data
+    return (
+        isinstance(data, dict) and ("database" in data or "results" in data) and "kind" not in data
+    )
 
 
 def read_text_maybe_gz(path: Path) -> str:
@@ -75,7 +108,9 @@ def read_text_maybe_gz(path: Path) -> str:
         raise InputError("expected UTF-8 text", where=str(path)) from None
 
 
-def segments_from_json(data: dict, path: str) -> dict[str, list[tuple[str, int, int, float | None]]]:
+def segments_from_json(
+    data: dict, path: str
+) -> dict[str, list[tuple[str, int, int, float | None]]]:
     """{video: [(label, start, end inclusive, score or None)]} from ground truth or results."""
     if "database" in data:
         body = data["database"]
@@ -100,16 +135,24 @@ def segments_from_json(data: dict, path: str) -> dict[str, list[tuple[str, int, 
                 score = seg.get("score")
             except (KeyError, TypeError, IndexError, ValueError):
                 raise InputError(
-                    f"video {video!r} segment {i}: expected {{'label', 'segment': [start, end]}}, found {seg!r}"[:300],
+                    f"video {video!r} segment {i}: expected {{'label', 'segment': [start, end]}}, found {seg!r}"[
+                        :300
+                    ],
                     where=path,
                 ) from None
             if end < start or start < 0:
-                raise InputError(f"video {video!r} segment {i}: segment [{start}, {end}] out of order", where=path)
+                raise InputError(
+                    f"video {video!r} segment {i}: segment [{start}, {end}] out of order",
+                    where=path,
+                )
             rows.append((label, start, end, None if score is None else float(score)))
         rows.sort(key=lambda r: r[1])
-        for a, b in zip(rows, rows[1:]):
+        for a, b in zip(rows, rows[1:], strict=False):
             if b[1] <= a[2] and "database" in data:
-                raise InputError(f"video {video!r}: segments [{a[1]}, {a[2]}] and [{b[1]}, {b[2]}] overlap", where=path)
+                raise InputError(
+                    f"video {video!r}: segments [{a[1]}, {a[2]}] and [{b[1]}, {b[2]}] overlap",
+                    where=path,
+                )
         out[video] = rows
     return out
 
@@ -121,14 +164,23 @@ def read_activitynet(path: str | Path, data: dict | None = None) -> dict[str, Tr
         try:
             data = json.loads(read_text_maybe_gz(path))
         except json.JSONDecodeError as exc:
-            raise InputError(f"expected JSON: {exc.msg} (line {exc.lineno})", where=str(path)) from None
+            raise InputError(
+                f"expected JSON: {exc.msg} (line {exc.lineno})", where=str(path)
+            ) from None
     tracks = {}
     for video, rows in segments_from_json(data, str(path)).items():
         starts = np.array([r[1] for r in rows], dtype=np.int64)
         ends = np.array([r[2] for r in rows], dtype=np.int64)
         lab = np.array([_label_index(r[0], f"{path}: {video}") for r in rows], dtype=np.int64)
-        tracks[video] = Track(video=video, labels=ACTION_CLASSES, starts=starts, ends=ends,
-                              label_idx=lab, fps=FPS, source=str(path))
+        tracks[video] = Track(
+            video=video,
+            labels=ACTION_CLASSES,
+            starts=starts,
+            ends=ends,
+            label_idx=lab,
+            fps=FPS,
+            source=str(path),
+        )
     return tracks
 
 
@@ -172,21 +224,29 @@ def read_predictions_csv(path: str | Path) -> dict[str, Track]:
             vec[_label_index(name, where)] = float(p)
         if end < start:
             raise InputError(f"run [{start}, {end}] out of order", where=where)
-        per_video.setdefault(video, []).append((start, end, _label_index(label, where), vec, lineno))
+        per_video.setdefault(video, []).append(
+            (start, end, _label_index(label, where), vec, lineno)
+        )
     tracks = {}
     for video, rows in per_video.items():
         rows.sort(key=lambda r: r[0])
-        for a, b in zip(rows, rows[1:]):
+        for a, b in zip(rows, rows[1:], strict=False):
             if b[0] <= a[1]:
-                raise InputError(f"video {video!r}: runs [{a[0]}, {a[1]}] and [{b[0]}, {b[1]}] overlap", where=f"{path}:{b[4]}")
+                raise InputError(
+                    f"video {video!r}: runs [{a[0]}, {a[1]}] and [{b[0]}, {b[1]}] overlap",
+                    where=f"{path}:{b[4]}",
+                )
         probs = np.array([r[3] for r in rows])
         check_probs(probs, f"{path}: {video}")
         tracks[video] = Track(
-            video=video, labels=ACTION_CLASSES,
+            video=video,
+            labels=ACTION_CLASSES,
             starts=np.array([r[0] for r in rows], dtype=np.int64),
             ends=np.array([r[1] for r in rows], dtype=np.int64),
             label_idx=np.array([r[2] for r in rows], dtype=np.int64),
-            probs=probs, fps=FPS, source=str(path),
+            probs=probs,
+            fps=FPS,
+            source=str(path),
         )
     return tracks
 
@@ -214,7 +274,10 @@ def read_frames_csv(path: str | Path) -> dict[str, Track]:
                 vec[_label_index(name, where)] = float(p)
         rows = per_video.setdefault(video, [])
         if rows and frame <= rows[-1][0]:
-            raise InputError(f"video {video!r}: frame {frame} after frame {rows[-1][0]}: frames out of order", where=where)
+            raise InputError(
+                f"video {video!r}: frame {frame} after frame {rows[-1][0]}: frames out of order",
+                where=where,
+            )
         rows.append((frame, _label_index(label, where), vec))
     tracks = {}
     for video, rows in per_video.items():
@@ -222,15 +285,28 @@ def read_frames_csv(path: str | Path) -> dict[str, Track]:
         if with_probs:
             probs = np.array([r[2] for r in rows])
             check_probs(probs, f"{path}: {video}")
-            tracks[video] = Track(video=video, labels=ACTION_CLASSES, frame_index=idx,
-                                  frame_probs=probs, fps=FPS, source=str(path))
+            tracks[video] = Track(
+                video=video,
+                labels=ACTION_CLASSES,
+                frame_index=idx,
+                frame_probs=probs,
+                fps=FPS,
+                source=str(path),
+            )
         else:
             lab = np.array([r[1] for r in rows], dtype=np.int64)
             cut = np.flatnonzero(np.diff(lab) != 0) + 1
             first = np.concatenate(([0], cut))
             last = np.concatenate((cut - 1, [len(lab) - 1]))
-            tracks[video] = Track(video=video, labels=ACTION_CLASSES, starts=idx[first], ends=idx[last],
-                                  label_idx=lab[first], fps=FPS, source=str(path))
+            tracks[video] = Track(
+                video=video,
+                labels=ACTION_CLASSES,
+                starts=idx[first],
+                ends=idx[last],
+                label_idx=lab[first],
+                fps=FPS,
+                source=str(path),
+            )
     return tracks
 
 

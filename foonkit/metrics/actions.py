@@ -46,7 +46,9 @@ class FramePrediction:
     segments: list[tuple[int, float]]  #: (class index, score) of each predicted segment
 
 
-def frame_prediction(track: Track, index: dict[str, int], n_frames: int, official: bool) -> FramePrediction:
+def frame_prediction(
+    track: Track, index: dict[str, int], n_frames: int, official: bool
+) -> FramePrediction:
     """Rasterise a track's predictions onto ``n_frames`` frames in the metric's class order."""
     remap = np.array([index.get(label, -1) for label in track.labels])
     top1 = np.full(n_frames, -1, dtype=np.int64)
@@ -63,22 +65,22 @@ def frame_prediction(track: Track, index: dict[str, int], n_frames: int, officia
         cut = np.flatnonzero(np.diff(arg)) + 1
         first = np.concatenate(([0], cut))
         last = np.concatenate((cut - 1, [len(arg) - 1]))
-        for a, b in zip(first, last):
+        for a, b in zip(first, last, strict=False):
             if official and b == a:
                 continue
             stop = b if official else b + 1
             segments.append((int(remap[arg[a]]), float(np.mean(P[a:stop, arg[a]]))))
         return FramePrediction(top1, top3, segments)
     starts, ends, lab = track.runs()
-    for r, (s, e, c) in enumerate(zip(starts, ends, lab)):
+    for r, (s, e, c) in enumerate(zip(starts, ends, lab, strict=False)):
         s, e = int(s), int(min(e, n_frames - 1))
         if s <= e:
-            top1[s:e + 1] = remap[c]
+            top1[s : e + 1] = remap[c]
             if track.probs is not None:
                 order = np.argsort(-track.probs[r], kind="stable")[:3]
-                top3[s:e + 1, : len(order)] = remap[order]
+                top3[s : e + 1, : len(order)] = remap[order]
             else:
-                top3[s:e + 1, 0] = remap[c]
+                top3[s : e + 1, 0] = remap[c]
         if official and ends[r] == starts[r]:
             continue
         score = float(track.probs[r, c]) if track.probs is not None else 1.0
@@ -95,7 +97,9 @@ def interpolated_ap(prec: np.ndarray, rec: np.ndarray) -> float:
     return float(np.sum((mrec[idx] - mrec[idx - 1]) * mprec[idx]))
 
 
-def classification_map(gt_pairs: dict[str, set[int]], preds: dict[str, list[tuple[int, float]]]) -> tuple[float, dict[int, float]]:
+def classification_map(
+    gt_pairs: dict[str, set[int]], preds: dict[str, list[tuple[int, float]]]
+) -> tuple[float, dict[int, float]]:
     """ActivityNet untrimmed classification mAP (fraction) and AP per class."""
     classes = sorted({c for labels in gt_pairs.values() for c in labels})
     aps = {}
@@ -143,7 +147,9 @@ def action_metrics(
     for video, segs in gt.items():
         for label, *_ in segs:
             if label not in index:
-                raise InputError(f"video {video!r}: ground-truth label {label!r} is not a known class")
+                raise InputError(
+                    f"video {video!r}: ground-truth label {label!r} is not a known class"
+                )
     rows = []
     gt_pairs: dict[str, set[int]] = {}
     pred_segs: dict[str, list] = {}
@@ -162,8 +168,15 @@ def action_metrics(
         present = np.unique(truth)
         recalls = [float(np.mean(fp.top1[truth == c] == c)) for c in present]
         macro = float(np.mean(recalls))
-        rows.append({"video": video, "frames": int(T), "top1": 100 * acc1, "top3": 100 * acc3,
-                     "macro_recall": 100 * macro})
+        rows.append(
+            {
+                "video": video,
+                "frames": int(T),
+                "top1": 100 * acc1,
+                "top3": 100 * acc3,
+                "macro_recall": 100 * macro,
+            }
+        )
         gt_pairs[video] = {index[s[0]] for s in segs if not (official and s[1] == s[2])}
         pred_segs[video] = [(c, sc) for c, sc in fp.segments if c >= 0]
     mean_ap, _ = classification_map(gt_pairs, pred_segs)

@@ -29,10 +29,16 @@ def unit_keys(plan: Plan) -> list[tuple]:
         action = actions.get(unit.action)
         if action is None:
             continue
-        roles = tuple(sorted(
-            (role, objects[oid].label if oid in objects else "?", objects[oid].instance if oid in objects else None)
-            for role, oid in action.roles.items()
-        ))
+        roles = tuple(
+            sorted(
+                (
+                    role,
+                    objects[oid].label if oid in objects else "?",
+                    objects[oid].instance if oid in objects else None,
+                )
+                for role, oid in action.roles.items()
+            )
+        )
         keys.append((action.label, roles))
     return keys
 
@@ -56,8 +62,14 @@ def unit_prf(ref: Plan, pred: Plan) -> dict:
     precision = tp / n_pred if n_pred else (1.0 if not n_ref else 0.0)
     recall = tp / n_ref if n_ref else (1.0 if not n_pred else 0.0)
     f1 = 2 * precision * recall / (precision + recall) if precision + recall else 0.0
-    return {"unit_precision": precision, "unit_recall": recall, "unit_f1": f1,
-            "units_ref": n_ref, "units_pred": n_pred, "units_matched": tp}
+    return {
+        "unit_precision": precision,
+        "unit_recall": recall,
+        "unit_f1": f1,
+        "units_ref": n_ref,
+        "units_pred": n_pred,
+        "units_matched": tp,
+    }
 
 
 def levenshtein(a: list, b: list) -> int:
@@ -93,18 +105,24 @@ def plan_graph(plan: Plan) -> nx.DiGraph:
     return g
 
 
-def normalised_ged(ref: Plan, pred: Plan, *, max_nodes: int = 30, timeout: float = 2.0) -> float | None:
+def normalised_ged(
+    ref: Plan, pred: Plan, *, max_nodes: int = 30, timeout: float = 2.0
+) -> float | None:
     g1, g2 = plan_graph(ref), plan_graph(pred)
     if g1.number_of_nodes() > max_nodes or g2.number_of_nodes() > max_nodes:
         return None
     size = g1.number_of_nodes() + g1.number_of_edges() + g2.number_of_nodes() + g2.number_of_edges()
     if size == 0:
         return 0.0
-    d = nx.graph_edit_distance(g1, g2, node_match=lambda x, y: x["key"] == y["key"], timeout=timeout)
+    d = nx.graph_edit_distance(
+        g1, g2, node_match=lambda x, y: x["key"] == y["key"], timeout=timeout
+    )
     return None if d is None else float(d) / size
 
 
-def compare_plans(ref: Plan, pred: Plan, *, ged_max_nodes: int = 30, ged_timeout: float = 2.0) -> dict:
+def compare_plans(
+    ref: Plan, pred: Plan, *, ged_max_nodes: int = 30, ged_timeout: float = 2.0
+) -> dict:
     row = unit_prf(ref, pred)
     row["edit_score"] = edit_score(unit_sequence(ref), unit_sequence(pred))
     row["ged"] = normalised_ged(ref, pred, max_nodes=ged_max_nodes, timeout=ged_timeout)

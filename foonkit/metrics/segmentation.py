@@ -18,7 +18,9 @@ def confusion_matrix(truth: np.ndarray, pred: np.ndarray, n_classes: int) -> np.
     if truth.shape != pred.shape:
         raise InputError(f"truth has {truth.size} labels, prediction {pred.size}")
     ok = (truth >= 0) & (truth < n_classes) & (pred >= 0) & (pred < n_classes)
-    return np.bincount(truth[ok] * n_classes + pred[ok], minlength=n_classes * n_classes).reshape(n_classes, n_classes)
+    return np.bincount(truth[ok] * n_classes + pred[ok], minlength=n_classes * n_classes).reshape(
+        n_classes, n_classes
+    )
 
 
 def segmentation_scores(cm: np.ndarray) -> dict:

@@ -8,27 +8,73 @@ from conftest import shared_path
 
 
 def detections(tmp_path, labels):
-    classes = ["NA", "pick up leg", "align leg screw with table thread", "spin leg", "flip table top"]
+    classes = [
+        "NA",
+        "pick up leg",
+        "align leg screw with table thread",
+        "spin leg",
+        "flip table top",
+    ]
     frames, i = [], 0
     for label, n in labels:
         for _ in range(n):
-            frames.append({"index": i, "actions": [{"label": c, "score": 0.8 if c == label else 0.05} for c in classes]})
+            frames.append(
+                {
+                    "index": i,
+                    "actions": [
+                        {"label": c, "score": 0.8 if c == label else 0.05} for c in classes
+                    ],
+                }
+            )
             i += 1
     path = tmp_path / "demo.json"
-    path.write_text(json.dumps({"schema_version": "1.0", "kind": "detections", "video": "demo", "fps": 25,
-                                "classes": {"actions": classes}, "frames": frames}))
+    path.write_text(
+        json.dumps(
+            {
+                "schema_version": "1.0",
+                "kind": "detections",
+                "video": "demo",
+                "fps": 25,
+                "classes": {"actions": classes},
+                "frames": frames,
+            }
+        )
+    )
     return path
 
 
 def test_build_one_recording(cli, tmp_path):
-    path = detections(tmp_path, [("NA", 5), ("flip table top", 20), ("pick up leg", 20), ("align leg screw with table thread", 20), ("spin leg", 30)])
+    path = detections(
+        tmp_path,
+        [
+            ("NA", 5),
+            ("flip table top", 20),
+            ("pick up leg", 20),
+            ("align leg screw with table thread", 20),
+            ("spin leg", 30),
+        ],
+    )
     out = tmp_path / "plan.json"
     res = cli("build", path, "-o", out, "--domain", "ikea_lack_side_table")
     assert res.code == 0, res
     plan = json.loads(out.read_text())
-    assert [a["label"] for a in sorted(plan["actions"], key=lambda a: a["span"]["start"])] == ["flip_top", "pick_up", "align", "spin"]
+    assert [a["label"] for a in sorted(plan["actions"], key=lambda a: a["span"]["start"])] == [
+        "flip_top",
+        "pick_up",
+        "align",
+        "spin",
+    ]
     assert plan["metadata"]["domain"] == "ikea_lack_side_table"
-    res = cli("build", path, "-o", tmp_path / "naive.json", "--domain", "ikea_lack_side_table", "--decode", "none")
+    res = cli(
+        "build",
+        path,
+        "-o",
+        tmp_path / "naive.json",
+        "--domain",
+        "ikea_lack_side_table",
+        "--decode",
+        "none",
+    )
     assert res.code == 0, res
 
 
@@ -40,16 +86,33 @@ def test_build_errors(cli, tmp_path):
     assert res.code == 2 and "--domain" in res.err
     res = cli("build", tmp_path / "missing.json", "-o", tmp_path / "p.json")
     assert res.code == 2 and "no such file" in res.err
-    res = cli("build", path, "-o", tmp_path / "p.json", "--domain", "ikea_lack_side_table", "--decode", "beam")
+    res = cli(
+        "build",
+        path,
+        "-o",
+        tmp_path / "p.json",
+        "--domain",
+        "ikea_lack_side_table",
+        "--decode",
+        "beam",
+    )
     assert res.code == 2 and "viterbi" in res.err
     assert not (tmp_path / "p.json").exists()
 
 
 def test_unknown_label_names_the_domain_labels(cli, tmp_path):
     path = tmp_path / "d.json"
-    path.write_text(json.dumps({"schema_version": "1.0", "kind": "detections", "video": "v",
-                                "classes": {"actions": ["NA", "dance"]},
-                                "frames": [{"index": 0, "actions": [{"label": "dance", "score": 1.0}]}]}))
+    path.write_text(
+        json.dumps(
+            {
+                "schema_version": "1.0",
+                "kind": "detections",
+                "video": "v",
+                "classes": {"actions": ["NA", "dance"]},
+                "frames": [{"index": 0, "actions": [{"label": "dance", "score": 1.0}]}],
+            }
+        )
+    )
     res = cli("build", path, "-o", tmp_path / "p.json", "--domain", "ikea_lack_side_table")
     assert res.code == 2
     assert "'dance'" in res.err and "'pick up leg'" in res.err and "ikea_lack_side_table" in res.err
@@ -63,7 +126,9 @@ def test_build_ground_truth_folder_and_eval_plans(cli, tmp_path):
     files = sorted(out.rglob("*.json"))
     assert len(files) == 117
     assert (out / "Lack_Side_Table").is_dir()
-    res = cli("eval", "plans", "--ref", out, "--pred", out, "--format", "json", "--ged-max-nodes", "0")
+    res = cli(
+        "eval", "plans", "--ref", out, "--pred", out, "--format", "json", "--ged-max-nodes", "0"
+    )
     assert res.code == 0, res
     data = json.loads(res.out)
     assert data["unit_f1"] == 1.0 and data["edit_score"] == 1.0 and len(data["plans"]) == 117
@@ -78,7 +143,9 @@ def test_eval_actions_json(cli):
     data = json.loads(res.out)
     assert {"top1", "top3", "macro_recall", "mAP", "videos"} <= set(data)
     assert abs(data["top1"] - 45.73) < 0.5  # published C3D top-1
-    plain = json.loads(cli("eval", "actions", "--gt", gt, "--pred", pred, "--format", "json", "--plain").out)
+    plain = json.loads(
+        cli("eval", "actions", "--gt", gt, "--pred", pred, "--format", "json", "--plain").out
+    )
     assert plain["official"] is False and plain["top1"] != data["top1"]
 
 

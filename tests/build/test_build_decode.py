@@ -25,7 +25,13 @@ def scores(spec, floor=0.01):
         row[IDX["NA"]] = max(floor, 1.0 - sum(probs.values()))
         rows += [row / row.sum()] * n
     P = np.array(rows)
-    return Track(video="synthetic", labels=ACTION_CLASSES, frame_index=np.arange(len(P)), frame_probs=P, fps=25.0)
+    return Track(
+        video="synthetic",
+        labels=ACTION_CLASSES,
+        frame_index=np.arange(len(P)),
+        frame_probs=P,
+        fps=25.0,
+    )
 
 
 def units(plan):
@@ -42,33 +48,78 @@ FTT, FT = "flip table top", "flip table"
 
 
 def test_flicker_is_smoothed_by_the_decoder():
-    track = scores([(10, {}), (30, {PU: 0.8}), (30, {AL: 0.8}), (40, {SP: 0.8}),
-                    (10, {TI: 0.45, SP: 0.40}), (40, {SP: 0.8}), (10, {})])
+    track = scores(
+        [
+            (10, {}),
+            (30, {PU: 0.8}),
+            (30, {AL: 0.8}),
+            (40, {SP: 0.8}),
+            (10, {TI: 0.45, SP: 0.40}),
+            (40, {SP: 0.8}),
+            (10, {}),
+        ]
+    )
     naive = build_plan(track, load_domain(SIDE), decode_mode="none").plan
     decoded = build_plan(track, load_domain(SIDE), decode_mode="viterbi").plan
-    assert units(naive) == ["pick_up(leg#1)", "align(leg#1)", "spin(leg#1)", "tighten(leg#1)", "spin(leg#1)"]
+    assert units(naive) == [
+        "pick_up(leg#1)",
+        "align(leg#1)",
+        "spin(leg#1)",
+        "tighten(leg#1)",
+        "spin(leg#1)",
+    ]
     assert units(decoded) == ["pick_up(leg#1)", "align(leg#1)", "spin(leg#1)"]
     assert errors(decoded) == []
 
 
 def test_missed_action_is_recovered_from_the_grammar():
     # align is never the argmax (spin edges it out) but skipping it is an irregular step
-    track = scores([(10, {}), (30, {FTT: 0.8}), (30, {PU: 0.8}), (25, {SP: 0.45, AL: 0.40}), (60, {SP: 0.8}), (10, {})])
+    track = scores(
+        [
+            (10, {}),
+            (30, {FTT: 0.8}),
+            (30, {PU: 0.8}),
+            (25, {SP: 0.45, AL: 0.40}),
+            (60, {SP: 0.8}),
+            (10, {}),
+        ]
+    )
     naive = build_plan(track, load_domain(SIDE), decode_mode="none").plan
     decoded = build_plan(track, load_domain(SIDE), decode_mode="viterbi").plan
     assert units(naive) == ["flip_top(table_top)", "pick_up(leg#1)", "spin(leg#1)"]
-    assert units(decoded) == ["flip_top(table_top)", "pick_up(leg#1)", "align(leg#1)", "spin(leg#1)"]
+    assert units(decoded) == [
+        "flip_top(table_top)",
+        "pick_up(leg#1)",
+        "align(leg#1)",
+        "spin(leg#1)",
+    ]
     assert (decoded.actions[2].span.start, decoded.actions[2].span.end) == (70, 94)
 
 
 def test_out_of_order_action_is_dropped_by_the_decoder():
-    track = scores([(10, {}), (30, {FTT: 0.8}), (20, {PU: 0.8}), (20, {AL: 0.8}), (40, {SP: 0.8}),
-                    (30, {FT: 0.8}), (12, {AL: 0.6}), (20, {})])
+    track = scores(
+        [
+            (10, {}),
+            (30, {FTT: 0.8}),
+            (20, {PU: 0.8}),
+            (20, {AL: 0.8}),
+            (40, {SP: 0.8}),
+            (30, {FT: 0.8}),
+            (12, {AL: 0.6}),
+            (20, {}),
+        ]
+    )
     naive = build_plan(track, load_domain(SIDE), decode_mode="none").plan
     decoded = build_plan(track, load_domain(SIDE), decode_mode="viterbi").plan
     assert units(naive)[-1] == "align(leg#1)"
     assert {d.code for d in errors(naive)} == {"FK404"}  # the top is upright again
-    assert units(decoded) == ["flip_top(table_top)", "pick_up(leg#1)", "align(leg#1)", "spin(leg#1)", "flip_table(table_top)"]
+    assert units(decoded) == [
+        "flip_top(table_top)",
+        "pick_up(leg#1)",
+        "align(leg#1)",
+        "spin(leg#1)",
+        "flip_table(table_top)",
+    ]
     assert errors(decoded) == []
 
 
@@ -100,11 +151,30 @@ def test_decoded_units_keep_span_and_confidence():
 
 
 def test_segment_form_decodes_like_frames():
-    track = scores([(10, {}), (30, {PU: 0.8}), (25, {SP: 0.45, AL: 0.40}), (60, {SP: 0.8}), (10, {})])
-    starts, ends, lab = track.runs()
-    pos = np.searchsorted(track.frame_index, starts)
-    probs = np.add.reduceat(track.frame_probs, pos, axis=0) / (ends - starts + 1)[:, None]
-    seg = Track(video="s", labels=ACTION_CLASSES, starts=starts, ends=ends, label_idx=lab, probs=probs)
+    spec = [
+        (10, {}),
+        (30, {FTT: 0.8}),
+        (30, {PU: 0.8}),
+        (25, {SP: 0.45, AL: 0.40}),
+        (60, {SP: 0.8}),
+        (10, {}),
+    ]
+    track = scores(spec)
+    ends = np.cumsum([n for n, _ in spec]) - 1
+    starts = np.concatenate(([0], ends[:-1] + 1))
+    probs = track.frame_probs[starts]  # constant within each block: the block mean
+    seg = Track(
+        video="s",
+        labels=ACTION_CLASSES,
+        starts=starts,
+        ends=ends,
+        label_idx=probs.argmax(axis=1),
+        probs=probs,
+    )
     a = build_plan(track, load_domain(SIDE)).plan
     b = build_plan(seg, load_domain(SIDE)).plan
-    assert units(a) == units(b)
+    assert (
+        units(a)
+        == units(b)
+        == ["flip_top(table_top)", "pick_up(leg#1)", "align(leg#1)", "spin(leg#1)"]
+    )

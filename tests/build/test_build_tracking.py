@@ -28,8 +28,13 @@ def labels_track(seq, gap=3):
             ends.append(t + gap - 1)
             lab.append(0)
             t += gap
-    return Track(video="seq", labels=ACTION_CLASSES, starts=np.array(starts), ends=np.array(ends),
-                 label_idx=np.array(lab))
+    return Track(
+        video="seq",
+        labels=ACTION_CLASSES,
+        starts=np.array(starts),
+        ends=np.array(ends),
+        label_idx=np.array(lab),
+    )
 
 
 def names(plan):
@@ -38,36 +43,94 @@ def names(plan):
 
 
 def test_leg_picked_up_again_after_lay_down_is_the_same_leg():
-    plan = build_plan(labels_track(["pick up leg", "lay down leg", "pick up leg", "align leg screw with table thread", "spin leg"]), SIDE).plan
-    assert names(plan) == ["pick_up(leg#1)", "lay_down(leg#1)", "pick_up(leg#1)", "align(leg#1)", "spin(leg#1)"]
+    plan = build_plan(
+        labels_track(
+            [
+                "pick up leg",
+                "lay down leg",
+                "pick up leg",
+                "align leg screw with table thread",
+                "spin leg",
+            ]
+        ),
+        SIDE,
+    ).plan
+    assert names(plan) == [
+        "pick_up(leg#1)",
+        "lay_down(leg#1)",
+        "pick_up(leg#1)",
+        "align(leg#1)",
+        "spin(leg#1)",
+    ]
     assert [d for d in check_plan_against_domain(plan, SIDE) if d.is_error] == []
 
 
 def test_repeated_segments_merge_and_new_legs_get_new_instances():
-    seq = ["pick up leg", "align leg screw with table thread", "spin leg", "spin leg", "tighten leg",
-           "pick up leg", "spin leg", "rotate table", "spin leg"]
+    seq = [
+        "pick up leg",
+        "align leg screw with table thread",
+        "spin leg",
+        "spin leg",
+        "tighten leg",
+        "pick up leg",
+        "spin leg",
+        "rotate table",
+        "spin leg",
+    ]
     plan = build_plan(labels_track(seq), SIDE).plan
-    assert names(plan) == ["pick_up(leg#1)", "align(leg#1)", "spin(leg#1)", "tighten(leg#1)",
-                           "pick_up(leg#2)", "spin(leg#2)", "rotate(table_top)", "spin(leg#2)"]
+    assert names(plan) == [
+        "pick_up(leg#1)",
+        "align(leg#1)",
+        "spin(leg#1)",
+        "tighten(leg#1)",
+        "pick_up(leg#2)",
+        "spin(leg#2)",
+        "rotate(table_top)",
+        "spin(leg#2)",
+    ]
     # the merged spin spans both segments (and the NA gap between them)
     assert (plan.actions[2].span.start, plan.actions[2].span.end) == (46, 88)
 
 
 def test_spin_after_align_without_pick_up_takes_a_fresh_leg_and_top_starts_upside_down():
-    seq = ["align leg screw with table thread", "spin leg", "pick up leg", "align leg screw with table thread", "spin leg", "flip table"]
+    seq = [
+        "align leg screw with table thread",
+        "spin leg",
+        "pick up leg",
+        "align leg screw with table thread",
+        "spin leg",
+        "flip table",
+    ]
     plan = build_plan(labels_track(seq), SIDE).plan
-    assert names(plan) == ["align(leg#1)", "spin(leg#1)", "pick_up(leg#2)", "align(leg#2)", "spin(leg#2)", "flip_table(table_top)"]
+    assert names(plan) == [
+        "align(leg#1)",
+        "spin(leg#1)",
+        "pick_up(leg#2)",
+        "align(leg#2)",
+        "spin(leg#2)",
+        "flip_table(table_top)",
+    ]
     top = [o for o in plan.objects if o.label == "table_top"]
     assert [o.states[0].label for o in top] == ["upside down", "upright"]
     assert [d for d in check_plan_against_domain(plan, SIDE) if d.is_error] == []
 
 
 def test_units_carry_states_roles_and_moving_flags():
-    plan = build_plan(labels_track(["flip table top", "pick up leg", "align leg screw with table thread"]), SIDE).plan
+    plan = build_plan(
+        labels_track(["flip table top", "pick up leg", "align leg screw with table thread"]), SIDE
+    ).plan
     objects = {o.id: o for o in plan.objects}
     align = plan.units[2]
-    ins = {objects[r.object].name: (objects[r.object].states[0].label, r.moving) for r in align.inputs}
-    outs = {objects[r.object].name: (objects[r.object].states[0].label, objects[r.object].states[0].related) for r in align.outputs}
+    ins = {
+        objects[r.object].name: (objects[r.object].states[0].label, r.moving) for r in align.inputs
+    }
+    outs = {
+        objects[r.object].name: (
+            objects[r.object].states[0].label,
+            objects[r.object].states[0].related,
+        )
+        for r in align.outputs
+    }
     assert ins == {"leg#1": ("in hand", True), "table_top": ("upside down", False)}
     assert outs == {"leg#1": ("aligned", "table_top"), "table_top": ("upside down", None)}
     base_in = [r.object for r in align.inputs if objects[r.object].label == "table_top"]
@@ -77,17 +140,47 @@ def test_units_carry_states_roles_and_moving_flags():
 def posed_track(moving_track_per_step, seq):
     """Frames with two leg tracks A and B and the top; the named track moves during each step."""
     P, dets, t = [], [], 0
-    for label, mover in zip(seq, moving_track_per_step):
+    for label, mover in zip(seq, moving_track_per_step, strict=False):
         for k in range(20):
             row = np.full(len(ACTION_CLASSES), 0.01)
             row[CLASS_INDEX[label]] = 0.9
             P.append(row / row.sum())
             for tid, x in (("A", 0.0), ("B", 1.0)):
                 dx = 0.02 * k if tid == mover else 0.0
-                dets.append((t, ObjectDetection(id=tid, label="leg", pose=Pose(position=(x + dx, 0.0, 0.0), quaternion=(0, 0, 0, 1), frame="demo_camera"))))
-            dets.append((t, ObjectDetection(id="top", label="table_top", pose=Pose(position=(0.5, 0.5, 0.0), quaternion=(0, 0, 0, 1), frame="demo_camera"))))
+                dets.append(
+                    (
+                        t,
+                        ObjectDetection(
+                            id=tid,
+                            label="leg",
+                            pose=Pose(
+                                position=(x + dx, 0.0, 0.0),
+                                quaternion=(0, 0, 0, 1),
+                                frame="demo_camera",
+                            ),
+                        ),
+                    )
+                )
+            dets.append(
+                (
+                    t,
+                    ObjectDetection(
+                        id="top",
+                        label="table_top",
+                        pose=Pose(
+                            position=(0.5, 0.5, 0.0), quaternion=(0, 0, 0, 1), frame="demo_camera"
+                        ),
+                    ),
+                )
+            )
             t += 1
-    return Track(video="posed", labels=ACTION_CLASSES, frame_index=np.arange(len(P)), frame_probs=np.array(P), objects=dets)
+    return Track(
+        video="posed",
+        labels=ACTION_CLASSES,
+        frame_index=np.arange(len(P)),
+        frame_probs=np.array(P),
+        objects=dets,
+    )
 
 
 def test_poses_name_the_leg_acted_on():
@@ -100,7 +193,13 @@ def test_poses_name_the_leg_acted_on():
 
 
 def test_tighten_output_carries_the_pose_relative_to_the_top():
-    seq = ["flip table top", "pick up leg", "align leg screw with table thread", "spin leg", "tighten leg"]
+    seq = [
+        "flip table top",
+        "pick up leg",
+        "align leg screw with table thread",
+        "spin leg",
+        "tighten leg",
+    ]
     plan = build_plan(posed_track([None, "A", "A", "A", "A"], seq), SIDE, decode_mode="none").plan
     tighten = plan.actions[-1]
     pose = tighten.params["target_pose"]

@@ -5,15 +5,20 @@ from __future__ import annotations
 import json
 
 import pytest
-
 from conftest import shared_path
+
 from foonkit.build import build_plan
 from foonkit.domains import domain_for_video, load_domain, shipped_domains
 from foonkit.domains.check import check_plan_against_domain, validate_domain_data
 from foonkit.errors import InputError, UnknownName
 from foonkit.io.ikea_asm import ACTION_CLASSES
 
-NAMES = ["ikea_kallax_drawer", "ikea_lack_coffee_table", "ikea_lack_side_table", "ikea_lack_tv_bench"]
+NAMES = [
+    "ikea_kallax_drawer",
+    "ikea_lack_coffee_table",
+    "ikea_lack_side_table",
+    "ikea_lack_tv_bench",
+]
 
 
 def test_four_domains_ship_and_each_knows_all_33_labels():
@@ -63,16 +68,32 @@ def test_plan_check_reports_unknown_action_class_and_precondition():
     plan = Plan(
         objects=[
             ObjectNode(id="o1", label="leg", instance=1, states=[State(label="free")]),
-            ObjectNode(id="o2", label="leg", instance=1, states=[State(label="aligned", related="table_top")]),
+            ObjectNode(
+                id="o2",
+                label="leg",
+                instance=1,
+                states=[State(label="aligned", related="table_top")],
+            ),
             ObjectNode(id="o3", label="table_top", states=[State(label="upright")]),
             ObjectNode(id="o4", label="bolt", states=[State(label="free")]),
         ],
-        actions=[ActionNode(id="a1", label="align", roles={"part": "o1", "base": "o3"}),
-                 ActionNode(id="a2", label="dance", roles={"part": "o4"})],
+        actions=[
+            ActionNode(id="a1", label="align", roles={"part": "o1", "base": "o3"}),
+            ActionNode(id="a2", label="dance", roles={"part": "o4"}),
+        ],
         units=[
-            FunctionalUnit(id="u1", inputs=[UnitObject(object="o1"), UnitObject(object="o3")], action="a1",
-                           outputs=[UnitObject(object="o2"), UnitObject(object="o3")]),
-            FunctionalUnit(id="u2", inputs=[UnitObject(object="o4")], action="a2", outputs=[UnitObject(object="o4")]),
+            FunctionalUnit(
+                id="u1",
+                inputs=[UnitObject(object="o1"), UnitObject(object="o3")],
+                action="a1",
+                outputs=[UnitObject(object="o2"), UnitObject(object="o3")],
+            ),
+            FunctionalUnit(
+                id="u2",
+                inputs=[UnitObject(object="o4")],
+                action="a2",
+                outputs=[UnitObject(object="o4")],
+            ),
         ],
     )
     codes = sorted(d.code for d in check_plan_against_domain(plan, d))

@@ -13,14 +13,23 @@ CLASSES = ["NA", "pick up leg", "spin leg"]
 
 
 def frames_doc(rows):
-    return {"schema_version": "1.0", "kind": "detections", "video": "demo", "fps": 25,
-            "classes": {"actions": CLASSES, "objects": ["leg"]},
-            "frames": [{"index": i, "t": i / 25, "actions": [{"label": l, "score": s} for l, s in acts]}
-                       for i, acts in rows]}
+    return {
+        "schema_version": "1.0",
+        "kind": "detections",
+        "video": "demo",
+        "fps": 25,
+        "classes": {"actions": CLASSES, "objects": ["leg"]},
+        "frames": [
+            {"index": i, "t": i / 25, "actions": [{"label": lab, "score": s} for lab, s in acts]}
+            for i, acts in rows
+        ],
+    }
 
 
 def test_frame_form_reads_into_a_track(tmp_path):
-    doc = frames_doc([(0, [("NA", 0.9), ("pick up leg", 0.1)]), (1, [("pick up leg", 0.8), ("NA", 0.2)])])
+    doc = frames_doc(
+        [(0, [("NA", 0.9), ("pick up leg", 0.1)]), (1, [("pick up leg", 0.8), ("NA", 0.2)])]
+    )
     path = tmp_path / "d.json"
     path.write_text(json.dumps(doc))
     (track,) = read_detections(path).values()
@@ -29,8 +38,16 @@ def test_frame_form_reads_into_a_track(tmp_path):
 
 
 def test_segment_form(tmp_path):
-    doc = {"schema_version": "1.0", "kind": "detections", "video": "s", "classes": {"actions": CLASSES},
-           "segments": [{"start": 0, "end": 9, "probs": [0.8, 0.1, 0.1]}, {"start": 10, "end": 19, "probs": [0.1, 0.8, 0.1]}]}
+    doc = {
+        "schema_version": "1.0",
+        "kind": "detections",
+        "video": "s",
+        "classes": {"actions": CLASSES},
+        "segments": [
+            {"start": 0, "end": 9, "probs": [0.8, 0.1, 0.1]},
+            {"start": 10, "end": 19, "probs": [0.1, 0.8, 0.1]},
+        ],
+    }
     path = tmp_path / "s.json"
     path.write_text(json.dumps(doc))
     (track,) = read_detections(path).values()
@@ -57,7 +74,14 @@ def test_bad_detections(tmp_path, mutate, code):
 
 
 def test_segments_out_of_order_and_probs_length():
-    doc = {"schema_version": "1.0", "kind": "detections", "classes": {"actions": CLASSES},
-           "segments": [{"start": 5, "end": 9, "probs": [1, 0, 0]}, {"start": 0, "end": 3, "probs": [1, 0]}]}
+    doc = {
+        "schema_version": "1.0",
+        "kind": "detections",
+        "classes": {"actions": CLASSES},
+        "segments": [
+            {"start": 5, "end": 9, "probs": [1, 0, 0]},
+            {"start": 0, "end": 3, "probs": [1, 0]},
+        ],
+    }
     codes = {d.code for d in validate_detections_data(doc)}
     assert codes == {"FK414", "FK413"}

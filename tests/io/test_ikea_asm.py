@@ -7,10 +7,16 @@ import json
 
 import numpy as np
 import pytest
-
 from conftest import shared_path
+
 from foonkit.errors import InputError
-from foonkit.io.ikea_asm import ACTION_CLASSES, read_activitynet, read_frames_csv, read_ikea, read_predictions_csv
+from foonkit.io.ikea_asm import (
+    ACTION_CLASSES,
+    read_activitynet,
+    read_frames_csv,
+    read_ikea,
+    read_predictions_csv,
+)
 
 
 def test_action_classes_match_the_shared_list():
@@ -46,20 +52,28 @@ def write(path, text, gz=False):
 
 
 def test_csv_with_missing_columns_names_them(tmp_path):
-    bad = write(tmp_path / "p.csv.gz", "case_name,start_timestamp,pred_label_name\nx,0,NA\n", gz=True)
+    bad = write(
+        tmp_path / "p.csv.gz", "case_name,start_timestamp,pred_label_name\nx,0,NA\n", gz=True
+    )
     with pytest.raises(InputError, match="end_timestamp, avg_probs_json"):
         read_predictions_csv(bad)
 
 
 def test_csv_with_nan_scores_is_refused(tmp_path):
     probs = json.dumps({"NA": float("nan")})
-    text = "case_name,start_timestamp,end_timestamp,pred_label_name,avg_probs_json\n" + f'v,0,9,NA,"{probs.replace(chr(34), chr(34) * 2)}"\n'
+    text = (
+        "case_name,start_timestamp,end_timestamp,pred_label_name,avg_probs_json\n"
+        + f'v,0,9,NA,"{probs.replace(chr(34), chr(34) * 2)}"\n'
+    )
     with pytest.raises(InputError, match="finite"):
         read_predictions_csv(write(tmp_path / "p.csv", text))
 
 
 def test_per_frame_csv_and_frames_out_of_order(tmp_path):
-    ok = write(tmp_path / "f.csv", "case_name,frame,label\nv,0,NA\nv,1,pick up leg\nv,2,pick up leg\nv,3,NA\n")
+    ok = write(
+        tmp_path / "f.csv",
+        "case_name,frame,label\nv,0,NA\nv,1,pick up leg\nv,2,pick up leg\nv,3,NA\n",
+    )
     t = read_frames_csv(ok)["v"]
     assert t.starts.tolist() == [0, 1, 3] and t.ends.tolist() == [0, 2, 3]
     bad = write(tmp_path / "g.csv", "case_name,frame,label\nv,0,NA\nv,2,NA\nv,1,NA\n")
@@ -68,10 +82,26 @@ def test_per_frame_csv_and_frames_out_of_order(tmp_path):
 
 
 def test_unknown_label_and_overlapping_segments(tmp_path):
-    bad = write(tmp_path / "gt.json", json.dumps({"database": {"v": {"annotation": [{"label": "dance", "segment": [0, 5]}]}}}))
+    bad = write(
+        tmp_path / "gt.json",
+        json.dumps({"database": {"v": {"annotation": [{"label": "dance", "segment": [0, 5]}]}}}),
+    )
     with pytest.raises(InputError, match="unknown IKEA ASM label 'dance'"):
         read_activitynet(bad)
-    over = write(tmp_path / "o.json", json.dumps({"database": {"v": {"annotation": [
-        {"label": "NA", "segment": [0, 5]}, {"label": "NA", "segment": [5, 9]}]}}}))
+    over = write(
+        tmp_path / "o.json",
+        json.dumps(
+            {
+                "database": {
+                    "v": {
+                        "annotation": [
+                            {"label": "NA", "segment": [0, 5]},
+                            {"label": "NA", "segment": [5, 9]},
+                        ]
+                    }
+                }
+            }
+        ),
+    )
     with pytest.raises(InputError, match="overlap"):
         read_activitynet(over)

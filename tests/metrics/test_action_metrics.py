@@ -6,19 +6,24 @@ import json
 
 import numpy as np
 import pytest
+from conftest import shared_path
 
 from foonkit.build.track import Track
 from foonkit.metrics.actions import action_metrics, classification_map, interpolated_ap, rasterise
-from conftest import shared_path
 
 CLASSES = ["NA", "a", "b", "c"]
 
 
 def run_track(video, runs, probs=None):
     """runs = [(label index, start, end)]."""
-    return Track(video=video, labels=CLASSES, starts=np.array([r[1] for r in runs]),
-                 ends=np.array([r[2] for r in runs]), label_idx=np.array([r[0] for r in runs]),
-                 probs=None if probs is None else np.array(probs, dtype=float))
+    return Track(
+        video=video,
+        labels=CLASSES,
+        starts=np.array([r[1] for r in runs]),
+        ends=np.array([r[2] for r in runs]),
+        label_idx=np.array([r[0] for r in runs]),
+        probs=None if probs is None else np.array(probs, dtype=float),
+    )
 
 
 def test_rasterise_official_drops_the_last_frame():
@@ -30,7 +35,10 @@ def test_rasterise_official_drops_the_last_frame():
 
 def test_top1_top3_macro_recall_hand_computed():
     gt = {"v": [("a", 0, 4), ("b", 5, 9)]}  # plain: a a a a a b b b b b
-    probs = [[0.1, 0.6, 0.2, 0.1], [0.1, 0.2, 0.3, 0.4]]  # run 1 says a, run 2 says c (b second? no: NA < b < c)
+    probs = [
+        [0.1, 0.6, 0.2, 0.1],
+        [0.1, 0.2, 0.3, 0.4],
+    ]  # run 1 says a, run 2 says c (b second? no: NA < b < c)
     pred = {"v": run_track("v", [(1, 0, 6), (3, 7, 9)], probs)}
     r = action_metrics(gt, pred, CLASSES, official=False)
     # top-1: frames 0-4 right (a), 5-6 wrong (a), 7-9 wrong (c): 5/10
@@ -60,7 +68,13 @@ def test_interpolated_ap_and_classification_map_hand_computed():
 
 def test_one_frame_runs_are_no_segments_officially():
     gt = {"v": [("a", 0, 9)]}
-    pred = {"v": run_track("v", [(1, 0, 4), (2, 5, 5), (1, 6, 9)], [[0, .9, .1, 0], [0, .1, .9, 0], [0, .8, .2, 0]])}
+    pred = {
+        "v": run_track(
+            "v",
+            [(1, 0, 4), (2, 5, 5), (1, 6, 9)],
+            [[0, 0.9, 0.1, 0], [0, 0.1, 0.9, 0], [0, 0.8, 0.2, 0]],
+        )
+    }
     off = action_metrics(gt, pred, CLASSES, official=True)
     plain = action_metrics(gt, pred, CLASSES, official=False)
     assert off["mAP"] == pytest.approx(100.0)  # the 1-frame 'b' run is no false positive

@@ -36,11 +36,19 @@ def plan(steps):
     objects, actions, units = [], [], []
     for i, (label, k) in enumerate(steps):
         a = ObjectNode(id=f"o{2 * i + 1}", label="leg", instance=k, states=[State(label=f"s{i}")])
-        b = ObjectNode(id=f"o{2 * i + 2}", label="leg", instance=k, states=[State(label=f"s{i + 1}")])
+        b = ObjectNode(
+            id=f"o{2 * i + 2}", label="leg", instance=k, states=[State(label=f"s{i + 1}")]
+        )
         objects += [a, b]
         actions.append(ActionNode(id=f"a{i + 1}", label=label, roles={"part": a.id}))
-        units.append(FunctionalUnit(id=f"u{i + 1}", inputs=[UnitObject(object=a.id, moving=True)],
-                                    action=f"a{i + 1}", outputs=[UnitObject(object=b.id, moving=True)]))
+        units.append(
+            FunctionalUnit(
+                id=f"u{i + 1}",
+                inputs=[UnitObject(object=a.id, moving=True)],
+                action=f"a{i + 1}",
+                outputs=[UnitObject(object=b.id, moving=True)],
+            )
+        )
     return Plan(objects=objects, actions=actions, units=units)
 
 
