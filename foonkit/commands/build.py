@@ -43,18 +43,25 @@ def build(
         "--irregular-penalty",
         help="viterbi: nats per irregular step",
     ),
+    beam: float = typer.Option(
+        None, "--beam", help="viterbi: prune states this many nats behind the best (default: exact)"
+    ),
 ) -> None:
     """Build FOON plans from per-frame or per-run action scores (see foonkit.build)."""
     from ..io.detections import read_any
 
     if decode is not None and decode not in DECODERS:
         raise UnknownName("decoder", decode, DECODERS)
+    if beam is not None and not beam > 0:
+        raise InputError(f"--beam must be positive, found {beam}")
     if min_frames is not None and min_frames < 1:
         raise InputError(f"--min-frames must be at least 1, found {min_frames}")
     tracks = read_any(input)
     if not tracks:
         raise InputError("empty detections: the input holds no recordings", where=str(input))
-    params = DecodeParams(switch_penalty=switch_penalty, irregular_penalty=irregular_penalty)
+    params = DecodeParams(
+        switch_penalty=switch_penalty, irregular_penalty=irregular_penalty, beam=beam
+    )
     fixed = load_domain(domain) if domain else None
 
     def domain_of(video: str):

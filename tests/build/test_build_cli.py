@@ -156,3 +156,62 @@ def test_eval_errors(cli, tmp_path):
     (tmp_path / "b").mkdir()
     res = cli("eval", "plans", "--ref", tmp_path / "a", "--pred", tmp_path / "b")
     assert res.code == 2 and "no plans matched" in res.err
+
+
+def test_eval_actions_on_detections_files(cli, tmp_path):
+    classes = ["NA", "pick up leg", "spin leg"]
+
+    def seg_file(name, segs):
+        path = tmp_path / name
+        path.write_text(
+            json.dumps(
+                {
+                    "schema_version": "1.0",
+                    "kind": "detections",
+                    "video": "v",
+                    "classes": {"actions": classes},
+                    "segments": segs,
+                }
+            )
+        )
+        return path
+
+    gt = seg_file(
+        "gt.json",
+        [
+            {"start": 0, "end": 9, "label": "pick up leg"},
+            {"start": 10, "end": 19, "label": "spin leg"},
+        ],
+    )
+    pred = seg_file(
+        "pred.json",
+        [
+            {"start": 0, "end": 14, "probs": [0.1, 0.8, 0.1]},
+            {"start": 15, "end": 19, "probs": [0.1, 0.2, 0.7]},
+        ],
+    )
+    data = json.loads(
+        cli("eval", "actions", "--gt", gt, "--pred", pred, "--format", "json", "--plain").out
+    )
+    assert data["top1"] == 75.0  # frames 10-14 wrong
+    assert data["macro_recall"] == 75.0  # pick up 10/10, spin 5/10
+    assert data["top3"] == 100.0
+
+
+def test_beam_option(cli, tmp_path):
+    path = detections(tmp_path, [("NA", 5), ("pick up leg", 20)])
+    res = cli(
+        "build", path, "-o", tmp_path / "p.json", "--domain", "ikea_lack_side_table", "--beam", "0"
+    )
+    assert res.code == 2 and "--beam" in res.err
+    res = cli(
+        "build",
+        path,
+        "-o",
+        tmp_path / "p.json",
+        "--domain",
+        "ikea_lack_side_table",
+        "--beam",
+        "400",
+    )
+    assert res.code == 0, res
