@@ -87,14 +87,23 @@ def decode(runs: Runs, cd: CompiledDomain, params: DecodeParams = DecodeParams()
     cls_idx = np.arange(1, C)
     gidx, costT, pred1, reach = _tables(cd, lam, rho)
     active = [np.unique([s0 for s0, _ in cd.initial])]
+    all_states = np.arange(S)
+    padded = np.full(S * C + C, NEG)  # best entry source scores (S, C) flattened + a padding row
+    padded_view = padded[: S * C].reshape(S, C)
     beam = params.beam
     for j in range(K):
         e = E[j]
         # rows that can be live after this run: live ones, and successors of recent live ones
-        recent = np.unique(np.concatenate(active[max(0, j + 1 - M) : j + 1]))
-        R = np.flatnonzero(reach[recent].any(axis=0))
-        R = np.union1d(R, active[j])
-        Vr = V[R]
+        live_mask = np.zeros(S, dtype=bool)
+        for idx in active[max(0, j + 1 - M) : j + 1]:
+            live_mask[idx] = True
+        recent = np.flatnonzero(live_mask)
+        if len(recent) * 8 > S:  # most states live: work on all rows (views, no copies)
+            R, sel = all_states, slice(None)
+        else:
+            R = np.union1d(np.flatnonzero(reach[recent].any(axis=0)), active[j])
+            sel = R
+        Vr = V[sel]
         stay = Vr[:, 1:, 0] + e[1:]
         cont = Vr[:, 1:, 1] + e[1:] - lam
         act = np.maximum(stay, cont)
@@ -103,21 +112,28 @@ def decode(runs: Runs, cd: CompiledDomain, params: DecodeParams = DecodeParams()
         srcS = np.zeros(act.shape, dtype=np.int32)
         srcK = np.zeros(act.shape, dtype=np.int16)
         # entries: a new unit whose first piece is runs [j+1-L, j+1), L = 1..M
-        bestW = np.full((S, C), NEG)
-        bestL = np.zeros((S, C), dtype=np.int16)
-        sub = np.full((len(recent), C), NEG)
-        subL = np.zeros((len(recent), C), dtype=np.int16)
+        rsel = slice(None) if sel is not R or len(recent) == S else recent
+        if rsel is recent:
+            sub = np.full((len(recent), C), NEG)
+        else:
+            sub = padded_view
+            sub.fill(NEG)
+        subL = np.zeros(sub.shape, dtype=np.int16)
         for L in range(1, min(M, j + 1) + 1):
             i = j + 1 - L
             ok = (cumN[j + 1] - cumN[i]) >= dmin
             seg = np.where(ok, cumE[j + 1] - cumE[i], NEG)
-            cand = Wv[i][recent] + seg
+            cand = Wv[i][rsel] + seg
             better = cand > sub
-            sub = np.where(better, cand, sub)
+            np.maximum(sub, cand, out=sub)
             subL[better] = L
-        bestW[recent], bestL[recent] = sub, subL
-        padded = np.concatenate([bestW.ravel(), np.full(C, NEG)])
-        vals = padded[gidx[:, :, R]] + costT[:, :, R]  # (B, C, |R|)
+        if rsel is recent:
+            bestL = np.zeros((S, C), dtype=np.int16)
+            padded_view.fill(NEG)
+            padded_view[recent], bestL[recent] = sub, subL
+        else:
+            bestL = subL
+        vals = padded[gidx[:, :, sel]] + costT[:, :, sel]  # (B, C, |R|)
         entry = vals[0]
         k = np.zeros(entry.shape, dtype=np.int64)
         for b in range(1, vals.shape[0]):
@@ -147,11 +163,16 @@ def decode(runs: Runs, cd: CompiledDomain, params: DecodeParams = DecodeParams()
         live = best > floor
         Vn[~live] = NEG
         V = np.full((S, A, 2), NEG)
-        V[R] = Vn
+        V[sel] = Vn
         active.append(R[live])
-        bp_bg[j + 1][R] = from_act > stay_bg
-        bp_act[j + 1][R], bp_L[j + 1][R], bp_src[j + 1][R], bp_k[j + 1][R] = kind, srcL, srcS, srcK
-        Wv[j + 1][R], Wa[j + 1][R] = _w(Vn)
+        bp_bg[j + 1][sel] = from_act > stay_bg
+        bp_act[j + 1][sel], bp_L[j + 1][sel], bp_src[j + 1][sel], bp_k[j + 1][sel] = (
+            kind,
+            srcL,
+            srcS,
+            srcK,
+        )
+        Wv[j + 1][sel], Wa[j + 1][sel] = _w(Vn)
     return _backtrack(runs, cd, V, Wa, bp_act, bp_L, bp_src, bp_k, bp_bg)
 
 
