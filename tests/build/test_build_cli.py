@@ -215,3 +215,51 @@ def test_beam_option(cli, tmp_path):
         "400",
     )
     assert res.code == 0, res
+
+
+def test_bad_detections_leave_no_output(cli, tmp_path):
+    out = tmp_path / "p.json"
+    empty = tmp_path / "empty.json"
+    empty.write_text(json.dumps({"schema_version": "1.0", "kind": "detections", "frames": []}))
+    res = cli("build", empty, "-o", out, "--domain", "ikea_lack_side_table")
+    assert res.code == 2 and "FK416" in res.err and "empty" in res.err
+    disorder = tmp_path / "disorder.json"
+    disorder.write_text(
+        json.dumps(
+            {
+                "schema_version": "1.0",
+                "kind": "detections",
+                "classes": {"actions": ["NA"]},
+                "frames": [{"index": 3, "actions": []}, {"index": 1, "actions": []}],
+            }
+        )
+    )
+    res = cli("build", disorder, "-o", out, "--domain", "ikea_lack_side_table")
+    assert res.code == 2 and "FK411" in res.err
+    assert not out.exists()
+
+
+def test_many_recordings_write_a_folder(cli, tmp_path):
+    classes = ["NA", "pick up leg"]
+    rec = lambda name: {
+        "video": f"Lack_Side_Table/{name}",
+        "classes": {"actions": classes},  # noqa: E731
+        "segments": [
+            {"start": 0, "end": 9, "probs": [0.9, 0.1]},
+            {"start": 10, "end": 39, "probs": [0.1, 0.9]},
+        ],
+    }
+    path = tmp_path / "many.json"
+    path.write_text(
+        json.dumps(
+            {"schema_version": "1.0", "kind": "detections", "recordings": [rec("a"), rec("b")]}
+        )
+    )
+    res = cli("build", path, "-o", tmp_path / "out")
+    assert res.code == 0, res
+    assert sorted(p.name for p in (tmp_path / "out" / "Lack_Side_Table").iterdir()) == [
+        "a.json",
+        "b.json",
+    ]
+    res = cli("build", path, "-o", tmp_path / "x.json")
+    assert res.code == 2 and "folder" in res.err

@@ -115,3 +115,18 @@ def test_all_117_ground_truth_plans_validate_against_their_domains():
             empty.append(video)
     assert bad == {}
     assert empty == ["Lack_Coffee_Table/0014_black_floor_08_04_2019_08_28_11_07"]  # all NA
+
+
+def test_shipped_domain_files_validate_clean_and_json_form_loads(tmp_path):
+    import yaml
+
+    from foonkit.domains import DOMAIN_DIR
+
+    for name in NAMES:
+        path = DOMAIN_DIR / f"{name}.yaml"
+        data = yaml.safe_load(path.read_text())
+        assert data["kind"] == "domain" and data["schema_version"] == "1.0"
+        assert validate_domain_data(data, str(path)) == []
+    as_json = tmp_path / "side.json"
+    as_json.write_text(json.dumps(load_domain("ikea_lack_side_table").model_dump(mode="json")))
+    assert load_domain(as_json).name == "ikea_lack_side_table"
