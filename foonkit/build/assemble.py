@@ -5,10 +5,15 @@ span and confidence. The tracker decides which instance a step acts on (leg#1..l
 
 1. when detections carry poses with track ids or instances, the track that moved most during
    the step names the instance (the same track is always the same instance);
-2. otherwise the *focus* instance (the one acted on last) if its state accepts the action -- a
-   leg laid down and picked up again is the same leg, spin segments after an align continue
-   that leg;
-3. otherwise the lowest untouched instance that accepts it, then the most recently touched.
+2. otherwise, among the instances whose state the action accepts: the *focus* (the instance
+   acted on last) when the step is canonical for it or leaves it unchanged -- a leg laid down
+   and picked up again is the same leg, spin segments after an align continue that leg; then
+   an instance in the canonical pre-state (lowest untouched first, then most recent); then an
+   irregular change of the focus, then of another instance; a no-op on another instance last.
+
+When poses are present, the step that leaves a part in its assembled state (its class's last
+declared state: a leg ``attached``) stores the part's pose relative to the anchor (the table
+top) on the output node and as the action's ``params["target_pose"]``.
 
 The decoder passes the pre-state it chose for each step (``pre``), so the tracker follows the
 decoder's state exactly and every decoded plan validates. Objects with several allowed initial
@@ -301,12 +306,13 @@ class Assembler:
         return objs[0]
 
     def _target_pose(self, chosen, step: Step) -> Pose | None:
-        """Relative pose of the moved part to the anchor at the step's last posed frame."""
+        """Relative pose of the moved part to the anchor when the step leaves the part in its
+        assembled state (the class's last declared state, e.g. leg ``attached``)."""
         anchor = self.domain.anchor
         if not self.poses or anchor is None:
             return None
         role, obj, emap, cls = chosen[0]
-        if emap is None or related_of(self.domain, cls, obj.state) != anchor or cls == anchor:
+        if emap is None or cls == anchor or obj.state != state_labels(self.domain, cls)[-1]:
             return None
         return relative_pose(
             self.poses,

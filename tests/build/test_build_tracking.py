@@ -207,3 +207,4 @@ def test_tighten_output_carries_the_pose_relative_to_the_top():
     np.testing.assert_allclose(pose["position"], [0.02 * 19 - 0.5, -0.5, 0.0], atol=1e-9)
     out = {o.id: o for o in plan.objects}[plan.units[-1].outputs[0].object]
     assert out.states[0].label == "attached" and out.pose is not None
+    assert all("target_pose" not in a.params for a in plan.actions[:-1])
