@@ -16,21 +16,30 @@ def validate(
     paths: list[Path] = typer.Argument(..., help="Files or folders to check."),
     output: OutputFormat = typer.Option(OutputFormat.text, "--format", help="text or json."),
     domain: str = typer.Option(None, "--domain", help="Also check plans against this domain "
-                                                      "(a shipped name or a file)."),
+                               "(a shipped name or a file); 'auto': the domain each plan names."),
 ) -> None:
     """Check files; exit 0 when no errors (warnings allowed), 1 on errors, 2 when a file
     cannot be read or parsed at all."""
-    domain_model = None
-    if domain:
-        from ..domains import load_domain
+    domains: dict[str, object] = {}
 
-        domain_model = load_domain(domain)
+    def domain_for(plan):
+        name = plan.metadata.domain if domain == "auto" else domain
+        if not name:
+            return None
+        if name not in domains:
+            from ..domains import load_domain
+
+            domains[name] = load_domain(name)
+        return domains[name]
+
+    if domain and domain != "auto":
+        domain_for(None)  # an unknown domain fails before any file is read
     results = []
     for path in expand_paths(paths):
         doc = read_document(path)
         diagnostics = list(doc.diagnostics)
         if doc.plan is not None:
-            diagnostics += validate_plan(doc.plan, path=str(path), domain=domain_model)
+            diagnostics += validate_plan(doc.plan, path=str(path), domain=domain_for(doc.plan))
         results.append((doc, diagnostics))
     unreadable = any(doc.unreadable for doc, _ in results)
     errors = sum(d.is_error for _, ds in results for d in ds)
