@@ -78,6 +78,12 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         typer.echo("error: interrupted", err=True)
         return 2
+    except Exception as exc:  # a bug, not bad input: still one line unless --debug
+        if _state["debug"]:
+            raise
+        typer.echo(f"error: internal error ({type(exc).__name__}: {exc}); please report it, "
+                   "with the traceback from 'foonkit --debug ...'", err=True)
+        return 2
     return 0
 
 if __name__ == "__main__":  # pragma: no cover

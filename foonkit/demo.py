@@ -1,9 +1,14 @@
-"""The main job on the bundled example, end to end (``foonkit demo``, ``scripts/demo.sh``).
+"""The main job on the bundled examples, end to end (``foonkit demo``, ``scripts/demo.sh``).
 
-For now it runs the FOON part of the pipeline on the bundled FOON example
-(``examples/foon/subgraphs``, 111 recipe subgraphs, MIT): read every file, merge them into one
-network, validate it, then retrieve from the network the task tree that makes a recipe's goal
-from what that recipe's video starts with (its kitchen), and render it as Mermaid and DOT.
+1. IKEA: the bundled synthetic side-table demonstration (``examples/ikea/demo``, rendered by
+   ``foonkit synth``): build its plan from the per-frame action annotations with the domain
+   grammar, validate it against the side-table domain, and compare it with the true plan the
+   simulator wrote (unit F1, edit score, diff). The recognizer step (video -> detections) is
+   not in foonkit yet: the demo starts from the recording's annotations.
+2. FOON: the bundled FOON example (``examples/foon/subgraphs``, 111 recipe subgraphs, MIT):
+   read every file, merge them into one network, validate it, then retrieve from the network
+   the task tree that makes a recipe's goal from what that recipe's video starts with (its
+   kitchen), and render it as Mermaid, DOT and a rerun recording.
 """
 
 from __future__ import annotations
@@ -28,6 +33,52 @@ from .io.plan_json import plan_to_json
 from .validate import validate_plan
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+
+def run_ikea_demo(out: Path, console: Console | None = None) -> dict:
+    """Build, validate and score the plan of the bundled synthetic side-table demonstration."""
+    from .build import build_plan
+    from .diff import diff_plans
+    from .domains import load_domain
+    from .io.detections import read_detections
+    from .io.plan_json import load_plan_json
+    from .metrics.plans import compare_plans
+
+    console = console or Console(stderr=True)
+    demo = EXAMPLES / "ikea" / "demo"
+    if not (demo / "annotations.json").is_file():
+        raise InputError("expected the bundled IKEA demonstration here, found no annotations.json",
+                         where=str(demo))
+    out.mkdir(parents=True, exist_ok=True)
+    truth = load_plan_json(demo / "plan.json")
+    domain = load_domain(truth.metadata.domain)
+    (video, track), = read_detections(demo / "annotations.json").items()
+    start = time.perf_counter()
+    built = build_plan(track, domain, recognizer="annotations (ground truth)").plan
+    elapsed = time.perf_counter() - start
+    problems = validate_plan(built, path=str(out / "plan.json"), domain=domain)
+    errors = sum(d.is_error for d in problems)
+    scores = compare_plans(truth, built)
+    changes = diff_plans(truth, built)
+    write_text_atomic(out / "plan.json", plan_to_json(built))
+    write_text_atomic(out / "plan.mmd", to_mermaid(built))
+    write_plan(built, out / "plan.rrd")
+    console.print(
+        f"[bold]IKEA[/] {video}: {track.frame_count} frames -> plan of {len(built.units)} units "
+        f"in {elapsed * 1000:.0f} ms; {errors} error(s) against {domain.name}; against the true "
+        f"plan: unit F1 {scores['unit_f1']:.3f}, edit score {scores['edit_score']:.3f}; "
+        f"diff: {changes.summary()}"
+    )
+    actions = {a.id: a for a in built.actions}
+    names = {n.id: n.name for n in built.objects}
+    for i, unit in enumerate(built.units, 1):
+        action = actions[unit.action]
+        roles = ", ".join(f"{r}={names[o]}" for r, o in action.roles.items())
+        console.print(f"  {i:2d}. {action.label}({roles}) frames "
+                      f"{action.span.start}-{action.span.end}")
+    console.print(f"[bold]wrote[/] {out}/plan.(json|mmd|rrd)")
+    return {"units": len(built.units), "errors": errors, "f1": scores["unit_f1"],
+            "edit_score": scores["edit_score"], "same": changes.same}
 
 
 def run_foon_demo(

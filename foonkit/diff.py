@@ -3,7 +3,8 @@
 Units are matched by their identity key at a FOON level (``graph.identity``); when a key occurs
 several times, occurrences pair up in plan order. A matched pair is *changed* when anything
 beyond the key differs: the full level-3 objects, motion flags, the action's span, times,
-confidence, success rate, roles or params, or the objects' poses.
+confidence, success rate, roles or params, or the objects' poses. Numbers are compared within
+``TOLERANCE`` (a pose read back from a recording is not bit-identical).
 """
 
 from __future__ import annotations
@@ -14,6 +15,9 @@ from .graph.identity import check_level, object_key, object_name
 from .schema import FunctionalUnit, Plan
 
 FORMAT_VERSION = 1
+#: Numbers (poses, confidences, params) closer than this count as equal; q and -q are one
+#: rotation. 1e-4 is 0.1 mm in position: below what a recogniser or a JSON round trip changes.
+TOLERANCE = 1e-4
 ACTION_FIELDS = ("span", "start_time", "end_time", "confidence", "success_rate", "entity",
                  "composite", "params")
 
@@ -136,8 +140,36 @@ class _Side:
         return out
 
 
-def diff_plans(a: Plan, b: Plan, level: int = 3) -> PlanDiff:
-    """What changes from plan ``a`` to plan ``b`` at identity ``level``."""
+def same_value(a, b, tol: float = TOLERANCE) -> bool:
+    """Equality with numbers compared within ``tol`` and quaternions up to sign."""
+    if hasattr(a, "model_dump"):
+        a = a.model_dump(mode="json")
+    if hasattr(b, "model_dump"):
+        b = b.model_dump(mode="json")
+    if isinstance(a, bool) or isinstance(b, bool):
+        return type(a) is type(b) and a == b
+    if isinstance(a, (int, float)) and isinstance(b, (int, float)):
+        return abs(a - b) <= tol
+    if isinstance(a, dict) and isinstance(b, dict):
+        if a.keys() != b.keys():
+            return False
+        if "quaternion" in a and _numbers(a["quaternion"]) and _numbers(b["quaternion"]):
+            flipped = {**b, "quaternion": [-q for q in b["quaternion"]]}
+            return all(same_value(a[k], b[k], tol) for k in a) or all(
+                same_value(a[k], flipped[k], tol) for k in a)
+        return all(same_value(a[k], b[k], tol) for k in a)
+    if isinstance(a, (list, tuple)) and isinstance(b, (list, tuple)):
+        return len(a) == len(b) and all(same_value(x, y, tol) for x, y in zip(a, b, strict=True))
+    return a == b
+
+
+def _numbers(values) -> bool:
+    return isinstance(values, (list, tuple)) and all(isinstance(v, (int, float)) for v in values)
+
+
+def diff_plans(a: Plan, b: Plan, level: int = 3, tolerance: float = TOLERANCE) -> PlanDiff:
+    """What changes from plan ``a`` to plan ``b`` at identity ``level``; numbers within
+    ``tolerance`` are the same."""
     check_level(level)
     side_a, side_b = _Side(a, level), _Side(b, level)
     pending: dict[tuple, list[FunctionalUnit]] = {}
@@ -152,7 +184,7 @@ def diff_plans(a: Plan, b: Plan, level: int = 3) -> PlanDiff:
         other = matches.pop(0)
         old, new = side_a.detail(unit), side_b.detail(other)
         changes = [(k, old.get(k), new.get(k)) for k in sorted(old.keys() | new.keys())
-                   if old.get(k) != new.get(k)]
+                   if not same_value(old.get(k), new.get(k), tolerance)]
         if changes:
             result.changed.append(UnitChange(unit.id, other.id, side_a.text(unit), changes))
     for units in pending.values():

@@ -235,3 +235,34 @@ def test_convert_to_a_rerun_recording(cli, tmp_path):
     data = out.read_bytes()
     assert data[:4] == b"RRF2" and len(data) > 1000
     assert oct(out.stat().st_mode & 0o777) != oct(0o600)
+
+
+def test_diff_compares_numbers_within_a_tolerance(tmp_path):
+    from foonkit.diff import diff_plans, same_value
+    from foonkit.schema import Pose
+
+    assert same_value(Pose(position=(0, 0, 0), quaternion=(0, 0, 0, 1)),
+                      Pose(position=(0, 0, 5e-5), quaternion=(0, 0, 0, -1)))
+    assert not same_value(Pose(position=(0, 0, 0), quaternion=(0, 0, 0, 1)),
+                          Pose(position=(0, 0, 2e-4), quaternion=(0, 0, 0, 1)))
+    assert not same_value({"a": 1}, {"a": 1, "b": 2}) and not same_value(True, 1)
+    a = salad()
+    b = salad()
+    b.actions[0].confidence = 0.90001
+    a.actions[0].confidence = 0.9
+    assert diff_plans(a, b).same
+    assert not diff_plans(a, b, tolerance=0).same
+
+
+def test_validate_domain_auto_uses_the_domain_each_plan_names(cli, tmp_path):
+    demo = Path(__file__).resolve().parents[1] / "examples" / "ikea" / "demo" / "plan.json"
+    data = json.loads(demo.read_text())
+    data["actions"][1]["label"] = "hammer"
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps(data))
+    assert cli("validate", bad).code == 0
+    res = cli("validate", "--domain", "auto", bad, demo)
+    assert res.code == 1 and "FK401" in res.out and "bad.json" in res.out, res
+    assert str(demo) not in res.out
+    res = cli("validate", "--domain", "ikea_lack_coffee_tabel", demo)
+    assert res.code == 2 and "'ikea_lack_coffee_table'" in res.err

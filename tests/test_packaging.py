@@ -29,9 +29,12 @@ def test_built_wheel_holds_and_imports_the_backends(tmp_path):
     assert "foonkit/recognizers/__init__.py" in names
     assert "foonkit/executors/__init__.py" in names
     assert not any(n.startswith(("recognizers/", "executors/")) for n in names)
+    shipped = {n for n in names if n.startswith("foonkit/domains/") and n.endswith(".yaml")}
+    assert len(shipped) == 4, shipped
     code = (
         "import sys; sys.path.insert(0, sys.argv[1]);"
         "import foonkit, foonkit.recognizers, foonkit.executors, foonkit.cli;"
+        "from foonkit.domains import load_domain; load_domain('ikea_lack_side_table');"
         "assert foonkit.recognizers.__file__.startswith(sys.argv[1]), foonkit.recognizers.__file__;"
         "print('ok')"
     )

@@ -4,7 +4,8 @@ Each step is one unit: a label class (which action, which object class per role)
 span and confidence. The tracker decides which instance a step acts on (leg#1..leg#4):
 
 1. when detections carry poses with track ids or instances, the track that moved most during
-   the step names the instance (the same track is always the same instance);
+   the step names the instance (the same track is always the same instance; a track the
+   detections number, ``leg#3``, keeps that number when it is free);
 2. otherwise, among the instances whose state the action accepts: the *focus* (the instance
    acted on last) when the step is canonical for it or leaves it unchanged -- a leg laid down
    and picked up again is the same leg, spin segments after an align continue that leg; then
@@ -32,7 +33,7 @@ import numpy as np
 from ..domains.check import effect_map, related_of, state_labels
 from ..errors import FoonkitError
 from ..schema.common import FrameSpan, Pose
-from ..schema.plan import ActionNode, FunctionalUnit, Metadata, ObjectNode, Plan, State, UnitObject
+from ..schema.plan import ActionNode, FunctionalUnit, Metadata, ObjectNode, Plan, State, UnitObject, frame_time
 from .compiled import CompiledDomain
 
 
@@ -54,13 +55,6 @@ class _Obj:
     changed: bool = False
     uses: list[set] = field(default_factory=list)  #: accepted-state sets since the last change
     last_used: int = -1
-
-
-def fmt_time(frame: int, fps: float | None) -> str | None:
-    if not fps:
-        return None
-    seconds = frame / fps
-    return f"{int(seconds // 60)}:{seconds % 60:05.2f}"
 
 
 class Assembler:
@@ -134,10 +128,12 @@ class Assembler:
         return True
 
     # -- instance choice -------------------------------------------------------------------
-    def _pose_track(self, cls: str, start: int, end: int) -> str | None:
-        """The detection track of ``cls`` that moved most during frames [start, end]."""
+    def _pose_track(self, cls: str, start: int, end: int) -> tuple[str, int | None] | None:
+        """The detection track of ``cls`` that moved most during frames [start, end], and the
+        instance number the detections give it (None when they give none)."""
         first: dict[str, np.ndarray] = {}
         last: dict[str, np.ndarray] = {}
+        instance: dict[str, int | None] = {}
         for frame, det in self.poses:
             if det.label != cls or det.pose is None or not (start <= frame <= end):
                 continue
@@ -147,9 +143,11 @@ class Assembler:
             p = np.asarray(det.pose.position, float)
             first.setdefault(key, p)
             last[key] = p
+            instance.setdefault(key, det.instance)
         if not first:
             return None
-        return max(sorted(first), key=lambda k: float(np.linalg.norm(last[k] - first[k])))
+        key = max(sorted(first), key=lambda k: float(np.linalg.norm(last[k] - first[k])))
+        return key, instance[key]
 
     def _choose(
         self,
@@ -162,8 +160,9 @@ class Assembler:
         objs = self.objs[cls]
         self._emap = emap
         cands = [o for o in objs if o.state in accepted and (pre is None or o.state == pre)]
-        track = self._pose_track(cls, *span) if self.poses else None
-        if track is not None:
+        found = self._pose_track(cls, *span) if self.poses else None
+        if found is not None:
+            track, numbered = found
             bound = self.track_of.get((cls, track))
             if bound is not None:
                 hit = [o for o in cands if o.k == bound]
@@ -171,8 +170,10 @@ class Assembler:
                     return hit[0]
             else:
                 free = [o for o in cands if o.k not in self.track_of.values()]
-                if free:
-                    pick = self._rank(cls, free)
+                # a track the detections number (leg#3) keeps its number when it is free
+                same = [o for o in free if o.k == numbered]
+                if same or free:
+                    pick = same[0] if same else self._rank(cls, free)
                     self.track_of[(cls, track)] = pick.k
                     return pick
         if cands:
@@ -278,8 +279,8 @@ class Assembler:
                 label=lc.action,
                 roles=roles,
                 span=FrameSpan(start=int(step.start), end=int(step.end)),
-                start_time=fmt_time(step.start, self.fps),
-                end_time=fmt_time(step.end, self.fps),
+                start_time=frame_time(step.start, self.fps),
+                end_time=frame_time(step.end, self.fps),
                 confidence=None
                 if step.confidence is None
                 else round(float(min(max(step.confidence, 0.0), 1.0)), 6),

@@ -6,15 +6,16 @@ from pathlib import Path
 
 import typer
 
-from ..demo import run_foon_demo
+from ..demo import run_foon_demo, run_ikea_demo
 
 
 def demo(
     out: Path = typer.Option(Path("out/demo"), "--out", "-o", help="Folder for the results."),
     goal: str = typer.Option("whipped cream", "--goal", help="Goal of the task-tree search."),
 ) -> None:
-    """Run the main job end to end on the bundled example."""
-    run_foon_demo(out, goal)
+    """Run the main job end to end on the bundled examples (IKEA demonstration, FOON)."""
+    run_ikea_demo(out / "ikea")
+    run_foon_demo(out / "foon", goal)
 
 
 def register(app: typer.Typer) -> set[str]:

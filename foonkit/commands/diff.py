@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from ..diff import diff_plans
+from ..diff import TOLERANCE, diff_plans
 from ..graph.identity import check_level
 from ..graph.merge import merge_plans
 from ._common import OutputFormat, print_json
@@ -23,10 +23,12 @@ def diff(
     b: Path = typer.Argument(..., help="The new plan (a file or folder)."),
     level: int = typer.Option(3, "--level", help="Identity level units are matched at."),
     output: OutputFormat = typer.Option(OutputFormat.text, "--format", help="text or json."),
+    tolerance: float = typer.Option(TOLERANCE, "--tolerance", help="Numbers (poses, "
+                                    "confidences) closer than this are the same."),
 ) -> None:
     """List added (+), removed (-) and changed (~) units; exit 0 same, 1 different, 2 error."""
     check_level(level)
-    result = diff_plans(_one(a, level), _one(b, level), level=level)
+    result = diff_plans(_one(a, level), _one(b, level), level=level, tolerance=tolerance)
     if output is OutputFormat.json:
         print_json(result.to_json())
     else:

@@ -18,6 +18,14 @@ from .common import FrameSpan, Pose, StrictModel
 SCHEMA_VERSION = "1.0"
 
 
+def frame_time(frame: int, fps: float | None) -> str | None:
+    """A frame index as a FOON time ``m:ss.cc`` (None without a frame rate)."""
+    if not fps:
+        return None
+    seconds = frame / fps
+    return f"{int(seconds // 60)}:{seconds % 60:05.2f}"
+
+
 class State(StrictModel):
     """One state of an object: ``in [bowl]`` has related object ``bowl``; ``contains {salt,
     pepper}`` has contents."""

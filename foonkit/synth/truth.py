@@ -2,7 +2,8 @@
 
 The plan uses the fixed IKEA vocabulary (domain ``ikea_lack_side_table`` /
 ``ikea_lack_coffee_table``): one functional unit per labelled segment, with the frame span it
-was performed in, confidence 1.0, and on ``tighten`` (and ``attach`` for the shelf) the
+was performed in (frames and FOON times), confidence 1.0, the domain's executor primitive in
+``params["primitive"]``, and on ``tighten`` (and ``attach`` for the shelf) the
 assembled pose relative to the table top. The annotations document is a detections file
 (per-frame action labels in the IKEA ASM vocabulary, objects with bbox and camera-frame pose).
 """
@@ -11,8 +12,18 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..domains import load_domain
 from ..geometry import invert, matrix_to_pose
-from ..schema.plan import ActionNode, FunctionalUnit, Metadata, ObjectNode, Plan, State, UnitObject
+from ..schema.plan import (
+    ActionNode,
+    FunctionalUnit,
+    Metadata,
+    ObjectNode,
+    Plan,
+    State,
+    UnitObject,
+    frame_time,
+)
 from .script import Demonstration
 
 #: (pre-state, post-state) of the moved part per domain action; None: the state is unchanged.
@@ -52,6 +63,7 @@ def true_plan(
     demo: Demonstration, name: str | None = None, source: str | None = None, extra=None
 ) -> Plan:
     """The plan the script performed, as :class:`foonkit.schema.plan.Plan`."""
+    domain = load_domain(demo.furniture.domain)
     objects: list[ObjectNode] = []
     actions: list[ActionNode] = []
     units: list[FunctionalUnit] = []
@@ -83,7 +95,7 @@ def true_plan(
         part = demo.furniture.part(seg.part)
         before = current[seg.part]
         pose = None
-        params = {}
+        params = {"primitive": domain.actions[seg.action].primitive}
         if seg.action in {"tighten", "attach_shelf"}:
             pose = matrix_to_pose(part.T_top_part, "object:table_top", 6)
             params["target_pose"] = pose.model_dump(mode="json")
@@ -103,6 +115,8 @@ def true_plan(
                 label=seg.action,
                 roles=roles,
                 span={"start": seg.start, "end": seg.end},
+                start_time=frame_time(seg.start, demo.fps),
+                end_time=frame_time(seg.end, demo.fps),
                 confidence=1.0,
                 params=params,
             )
