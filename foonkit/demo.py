@@ -27,8 +27,8 @@ from .graph.identity import object_key
 from .graph.merge import merge_plans
 from .graph.retrieve import default_kitchen, goal_nodes, parse_goal, retrieve_task_tree
 from .io.atomic import write_text_atomic
-from .io.formats import write_plan
 from .io.foon_text import read_foon_text
+from .io.formats import write_plan
 from .io.plan_json import plan_to_json
 from .validate import validate_plan
 

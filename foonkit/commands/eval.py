@@ -108,7 +108,8 @@ def plans(
     for key in ("unit_precision", "unit_recall", "unit_f1", "edit_score"):
         typer.echo(f"{key:<14}{result[key]:.3f}")
     typer.echo(
-        f"ged           {'n/a' if result['ged'] is None else format(result['ged'], '.3f')} ({len(geds)} plan(s) within the size cutoff)"
+        f"ged           {'n/a' if result['ged'] is None else format(result['ged'], '.3f')} "
+        f"({len(geds)} plan(s) within the size cutoff)"
     )
 
 

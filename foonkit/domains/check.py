@@ -186,7 +186,8 @@ def check_plan_against_domain(plan: Plan, domain: Domain, path: str = "") -> lis
             out.append(
                 diag(
                     "FK406",
-                    f"{node.name}: state {state!r} is not declared for {node.label!r}; states: {state_labels(domain, node.label)}",
+                    f"{node.name}: state {state!r} is not declared for {node.label!r}; "
+                    f"states: {state_labels(domain, node.label)}",
                     pointer=f"{at}/states/0",
                     path=path,
                 )
@@ -251,7 +252,8 @@ def check_plan_against_domain(plan: Plan, domain: Domain, path: str = "") -> lis
                     out.append(
                         diag(
                             "FK408",
-                            f"{node.name} starts {pre!r}; domain {domain.name!r} allows {domain.objects[node.label].initial}",
+                            f"{node.name} starts {pre!r}; domain {domain.name!r} allows "
+                            f"{domain.objects[node.label].initial}",
                             pointer=rat,
                             path=path,
                         )
@@ -287,7 +289,8 @@ def check_plan_against_domain(plan: Plan, domain: Domain, path: str = "") -> lis
                 out.append(
                     diag(
                         "FK407",
-                        f"{action.label!r} should turn {node.name} {pre!r} into {want!r}; no output of {node.name} found",
+                        f"{action.label!r} should turn {node.name} {pre!r} into {want!r}; "
+                        f"no output of {node.name} found",
                         pointer=f"{at}/outputs",
                         path=path,
                     )

@@ -241,9 +241,9 @@ def test_bad_detections_leave_no_output(cli, tmp_path):
 
 def test_many_recordings_write_a_folder(cli, tmp_path):
     classes = ["NA", "pick up leg"]
-    rec = lambda name: {
+    rec = lambda name: {  # noqa: E731
         "video": f"Lack_Side_Table/{name}",
-        "classes": {"actions": classes},  # noqa: E731
+        "classes": {"actions": classes},
         "segments": [
             {"start": 0, "end": 9, "probs": [0.9, 0.1]},
             {"start": 10, "end": 39, "probs": [0.1, 0.9]},
