@@ -29,6 +29,7 @@ from ..geometry import (
     quat_to_matrix,
     rotation_transform,
 )
+from ..io.ikea_asm import ACTION_CLASSES as IKEA_ASM_ACTIONS
 from ..io.plan_json import write_plan_json
 from ..io.recording import CameraInfo, RecordingWriter, staged_directory, write_json
 from ..scene import load_scene
@@ -37,7 +38,6 @@ from .parts import Furniture, load_furniture
 from .render import CameraModel, Light, Renderer
 from .script import Demonstration, run_script
 from .truth import PART_CLASS_NAMES, annotations_document, frame_objects, true_plan
-from .vocabulary import IKEA_ASM_ACTIONS
 
 #: Fewest frames of a labelled action: the longest ``min_frames`` of the IKEA domains ([build]
 #: decodes with these duration limits), so that low-fps recordings stay decodable.
