@@ -69,3 +69,12 @@ def test_demo_runs_on_the_bundled_example(tmp_path):
     tree = load_plan_json(tmp_path / "whipped_cream_tree.json")
     assert [d for d in validate_plan(tree) if d.is_error] == []
     assert (tmp_path / "whipped_cream_tree.mmd").read_text().startswith("flowchart LR")
+
+
+def test_demo_without_the_bundled_examples_fails_cleanly(cli, tmp_path, monkeypatch):
+    import foonkit.demo
+
+    monkeypatch.setattr(foonkit.demo, "EXAMPLES", tmp_path / "nowhere")
+    res = cli("demo", "-o", tmp_path / "out")
+    assert res.code == 2 and "expected the bundled IKEA demonstration" in res.err, res
+    assert "Traceback" not in res.err
