@@ -19,7 +19,6 @@ Structure (JSON Schema and the pydantic model) is checked when a file is read
 from __future__ import annotations
 
 import math
-from collections import Counter
 
 import networkx as nx
 
@@ -84,7 +83,7 @@ def _check_units(plan: Plan, where) -> list[Diagnostic]:
                 out.append(diag(code, f"unit {unit.id!r} has no {side}; a functional unit needs "
                                       f"at least one input and one output",
                                 pointer=f"{base}/{side}", **where))
-            counts = Counter(r.object for r in refs)
+            seen_here: set[str] = set()
             for j, ref in enumerate(refs):
                 pointer = f"{base}/{side}/{j}"
                 used_objects.add(ref.object)
@@ -96,9 +95,10 @@ def _check_units(plan: Plan, where) -> list[Diagnostic]:
                     else:
                         out.append(diag("FK102", f"{side[:-1]} {ref.object!r} names no object node",
                                         pointer=pointer, **where))
-                elif counts[ref.object] > 1 and refs.index(ref) != j:
+                elif ref.object in seen_here:
                     out.append(diag("FK111", f"object {ref.object!r} is listed twice in {side}",
                                     pointer=pointer, **where))
+                seen_here.add(ref.object)
         if unit.action not in actions:
             code = "FK103" if unit.action in objects else "FK102"
             out.append(diag(code, f"action {unit.action!r} names no action node",

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator
+from pydantic import BaseModel, ConfigDict, Field
 
 
 class StrictModel(BaseModel):
@@ -40,8 +40,3 @@ class FrameSpan(StrictModel):
 
     start: int = Field(description="first frame index (inclusive)")
     end: int = Field(description="last frame index (inclusive)")
-
-    @field_validator("start", "end")
-    @classmethod
-    def _not_bool(cls, value: int) -> int:
-        return value
