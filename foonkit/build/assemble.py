@@ -169,7 +169,8 @@ class Assembler:
                 if hit:
                     return hit[0]
             else:
-                free = [o for o in cands if o.k not in self.track_of.values()]
+                taken = {k for (c, _), k in self.track_of.items() if c == cls}
+                free = [o for o in cands if o.k not in taken]
                 # a track the detections number (leg#3) keeps its number when it is free
                 same = [o for o in free if o.k == numbered]
                 if same or free:

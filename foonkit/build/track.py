@@ -36,6 +36,7 @@ class Track:
     n_frames: int | None = None
     source: str | None = None
     objects: list = field(default_factory=list)  #: (frame, ObjectDetection) pairs with poses
+    domain: str | None = None  #: the domain the recording names, if it names one
 
     @property
     def has_scores(self) -> bool:

@@ -64,13 +64,15 @@ def build(
     )
     fixed = load_domain(domain) if domain else None
 
-    def domain_of(video: str):
+    def domain_of(video: str, named: str | None = None):
+        """--domain, else the domain the detections name, else one inferred from the video."""
         if fixed is not None:
             return fixed
-        name = domain_for_video(video)
+        name = named or domain_for_video(video)
         if name is None:
             raise InputError(
-                f"cannot infer the domain from the video name {video!r}; pass --domain NAME|PATH",
+                f"cannot infer the domain from the video name {video!r} and the detections name "
+                "none; pass --domain NAME|PATH",
                 where=str(input),
             )
         return load_domain(name)
@@ -87,7 +89,11 @@ def build(
         task = progress.add_task("building plans", total=len(tracks))
         for video, track in tracks.items():
             res = build_plan(
-                track, domain_of(video), decode_mode=decode, params=params, min_frames=min_frames
+                track,
+                domain_of(video, track.domain),
+                decode_mode=decode,
+                params=params,
+                min_frames=min_frames,
             )
             results.append((video, res))
             progress.advance(task)

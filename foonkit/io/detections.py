@@ -214,6 +214,7 @@ def track_from_recording(rec: Recording, name: str, source: str) -> Track:
             fps=rec.fps,
             n_frames=rec.n_frames,
             source=source,
+            domain=rec.domain,
         )
     frames = rec.frames or []
     if not classes:
@@ -237,6 +238,7 @@ def track_from_recording(rec: Recording, name: str, source: str) -> Track:
         n_frames=rec.n_frames,
         source=source,
         objects=objects,
+        domain=rec.domain,
     )
 
 

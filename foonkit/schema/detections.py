@@ -73,6 +73,9 @@ class Recording(StrictModel):
     """One recording's detections (frame form or segment form)."""
 
     video: str | None = None
+    domain: str | None = Field(
+        default=None, description="domain the recording shows (e.g. ikea_lack_side_table), if known"
+    )
     fps: float | None = Field(default=None, gt=0)
     n_frames: int | None = Field(default=None, ge=0)
     classes: Classes = Field(default_factory=Classes)

@@ -193,6 +193,7 @@ def annotations_document(
         "schema_version": "1.0",
         "kind": "detections",
         "source": "foonkit synth (ground truth)",
+        "domain": demo.furniture.domain,
         "fps": float(demo.fps),
         "n_frames": len(frames),
         "classes": {"actions": list(action_classes), "objects": list(PART_CLASS_NAMES)},
