@@ -1,9 +1,10 @@
 """Plan diff: which units one plan adds, removes or changes relative to another.
 
 Units are matched by their identity key at a FOON level (``graph.identity``); when a key occurs
-several times, occurrences pair up in plan order. A matched pair is *changed* when anything
-beyond the key differs: the full level-3 objects, motion flags, the action's span, times,
-confidence, success rate, roles or params, or the objects' poses. Numbers are compared within
+several times, a unit pairs with the one of the same id, else with the first left in plan order.
+A matched pair is *changed* when anything beyond the key differs: the full level-3 objects,
+motion flags, goal marks, categories, poses and attrs of the objects, or the action's span,
+times, confidence, success rate, roles or params. Numbers are compared within
 ``TOLERANCE`` (a pose read back from a recording is not bit-identical).
 """
 
@@ -100,9 +101,9 @@ class _Side:
     def unit_key(self, unit: FunctionalUnit) -> tuple:
         action = self.actions.get(unit.action)
         return (
-            tuple(sorted(self.ref_key(r.object, self.keys) for r in unit.inputs)),
+            tuple(sorted({self.ref_key(r.object, self.keys) for r in unit.inputs})),
             action.label if action else "?",
-            tuple(sorted(self.ref_key(r.object, self.keys) for r in unit.outputs)),
+            tuple(sorted({self.ref_key(r.object, self.keys) for r in unit.outputs})),
         )
 
     def text(self, unit: FunctionalUnit) -> str:
@@ -116,7 +117,8 @@ class _Side:
         return f"{action.label if action else unit.action}: {names(unit.inputs)} -> {names(unit.outputs)}"
 
     def detail(self, unit: FunctionalUnit) -> dict[str, object]:
-        """Everything compared beyond the key."""
+        """Everything compared beyond the key: per side, each object's full (level-3) name,
+        motion flag, goal mark, category, pose and attrs; and the action's attributes."""
         action = self.actions.get(unit.action)
         out: dict[str, object] = {}
         for side in ("inputs", "outputs"):
@@ -128,8 +130,13 @@ class _Side:
             )
             for r in refs:
                 node = self.objects.get(r.object)
-                if node is not None and node.pose is not None:
-                    out[f"pose of {node.name}"] = node.pose
+                if node is None:
+                    continue
+                extra = {"goal": node.goal or None, "category": node.category,
+                         "pose": node.pose, "attrs": node.attrs or None}
+                for name, value in extra.items():
+                    if value is not None:
+                        out[f"{side[:-1]} {object_name(node)}: {name}"] = value
         if action is not None:
             for name in ACTION_FIELDS:
                 out[name] = getattr(action, name)
@@ -181,7 +188,9 @@ def diff_plans(a: Plan, b: Plan, level: int = 3, tolerance: float = TOLERANCE) -
         if not matches:
             result.removed.append((unit.id, side_a.text(unit)))
             continue
-        other = matches.pop(0)
+        # a repeated unit pairs with its namesake first (units reordered are not changed)
+        same_id = next((i for i, m in enumerate(matches) if m.id == unit.id), 0)
+        other = matches.pop(same_id)
         old, new = side_a.detail(unit), side_b.detail(other)
         changes = [(k, old.get(k), new.get(k)) for k in sorted(old.keys() | new.keys())
                    if not same_value(old.get(k), new.get(k), tolerance)]

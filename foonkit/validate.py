@@ -228,19 +228,39 @@ def _check_continuity(plan: Plan, where) -> list[Diagnostic]:
     return out
 
 
+def _unit_quaternion(pose: Pose) -> Pose:
+    """``pose`` scaled to a unit quaternion when within tolerance, else unchanged."""
+    if not pose.is_finite():
+        return pose
+    norm = math.sqrt(sum(q * q for q in pose.quaternion))
+    if QUATERNION_EXACT < abs(norm - 1) <= QUATERNION_TOLERANCE:
+        return pose.model_copy(update={"quaternion": tuple(q / norm for q in pose.quaternion)})
+    return pose
+
+
+def _normalised_params(value):
+    if isinstance(value, dict):
+        if "position" in value and "quaternion" in value:
+            try:
+                pose = Pose.model_validate(value)
+            except Exception:  # noqa: BLE001 - malformed: left for validation to report
+                return value
+            return _unit_quaternion(pose).model_dump(mode="json")
+        return {k: _normalised_params(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_normalised_params(v) for v in value]
+    return value
+
+
 def normalised(plan: Plan) -> Plan:
-    """``plan`` with object-pose quaternions scaled to unit length (those within tolerance)."""
-    objects = []
-    changed = False
-    for node in plan.objects:
-        pose = node.pose
-        if pose is not None and pose.is_finite():
-            norm = math.sqrt(sum(q * q for q in pose.quaternion))
-            if QUATERNION_EXACT < abs(norm - 1) <= QUATERNION_TOLERANCE:
-                pose = pose.model_copy(
-                    update={"quaternion": tuple(q / norm for q in pose.quaternion)}
-                )
-                node = node.model_copy(update={"pose": pose})
-                changed = True
-        objects.append(node)
-    return plan.model_copy(update={"objects": objects}) if changed else plan
+    """``plan`` with quaternions within tolerance of unit length scaled to it, in object poses
+    and in action params alike (the FK202 warning says "normalised")."""
+    objects = [
+        n.model_copy(update={"pose": _unit_quaternion(n.pose)}) if n.pose is not None else n
+        for n in plan.objects
+    ]
+    actions = [
+        a.model_copy(update={"params": _normalised_params(a.params)}) if a.params else a
+        for a in plan.actions
+    ]
+    return plan.model_copy(update={"objects": objects, "actions": actions})

@@ -32,6 +32,9 @@ def retrieve(
     rates = read_weights(weights) if weights else None
     tree = retrieve_task_tree(plan, goals, kitchen=available, weights=rates)
     write_plan(tree, out)
+    if not tree.units:
+        typer.echo(f"note: {goal!r} is already available in the kitchen: the tree is empty",
+                   err=True)
     typer.echo(f"wrote {out}: task tree of {len(tree.units)} units for {goal!r}")
 
 

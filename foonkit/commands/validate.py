@@ -7,7 +7,7 @@ from pathlib import Path
 import typer
 
 from ..diagnostics import Severity
-from ..io.load import expand_paths, read_document
+from ..io.load import FOON_TEXT_SUFFIXES, expand_paths, is_foreign, looks_like_foon_text, read_document
 from ..validate import validate_plan
 from ._common import OutputFormat, print_json
 
@@ -34,9 +34,15 @@ def validate(
 
     if domain and domain != "auto":
         domain_for(None)  # an unknown domain fails before any file is read
-    results = []
-    for path in expand_paths(paths):
+    results, skipped = [], []
+    for path, in_folder in expand_paths(paths):
+        if in_folder and path.suffix.lower() in FOON_TEXT_SUFFIXES and not looks_like_foon_text(path):
+            skipped.append(str(path))
+            continue
         doc = read_document(path)
+        if in_folder and is_foreign(doc):
+            skipped.append(str(path))
+            continue
         diagnostics = list(doc.diagnostics)
         if doc.plan is not None:
             diagnostics += validate_plan(doc.plan, path=str(path), domain=domain_for(doc.plan))
@@ -56,6 +62,10 @@ def validate(
         for _, diagnostics in results:
             for d in diagnostics:
                 typer.echo(d.render())
+        if skipped:
+            typer.echo(f"note: skipped {len(skipped)} file(s) in the folders that are neither "
+                       "foonkit documents nor FOON graphs: " + ", ".join(skipped[:3])
+                       + (", ..." if len(skipped) > 3 else ""), err=True)
         files = len(results)
         typer.echo(f"{files} file{'s' if files != 1 else ''} checked: {errors} error(s), "
                    f"{warnings} warning(s).", err=bool(errors))

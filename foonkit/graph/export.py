@@ -62,8 +62,12 @@ def to_mermaid(plan: Plan) -> str:
     def q(text: str) -> str:
         return '"' + text.replace('"', "#quot;") + '"'
 
+    # Mermaid ids allow few characters: number the nodes (o1 -> n0, ...) so no two collide
+    numbered = {node_id: f"n{i}" for i, node_id in
+                enumerate([n.id for n in plan.objects] + [a.id for a in plan.actions])}
+
     def mid(node_id: str) -> str:
-        return "n_" + "".join(c if c.isalnum() or c == "_" else f"_{ord(c):x}_" for c in node_id)
+        return numbered.get(node_id) or f"n_missing_{len(numbered)}"
 
     lines = ["flowchart LR"]
     for node in plan.objects:
@@ -88,17 +92,20 @@ def to_mermaid(plan: Plan) -> str:
 
 def to_graphml(plan: Plan) -> str:
     """GraphML text (for Gephi, yEd, Cytoscape) with kind, label and states as attributes."""
-    graph = nx.DiGraph(name=plan.metadata.name or "plan")
+    def clean(text: str) -> str:  # XML 1.0 forbids most control characters
+        return "".join(c if c in "\t\n\r" or ord(c) >= 0x20 else f"\\x{ord(c):02x}" for c in text)
+
+    graph = nx.DiGraph(name=clean(plan.metadata.name or "plan"))
     for node in plan.objects:
         graph.add_node(
             node.id,
             kind="object",
-            label=node.name,
-            states=states_text(node),
+            label=clean(node.name),
+            states=clean(states_text(node)),
             goal=node.goal,
         )
     for action in plan.actions:
-        graph.add_node(action.id, kind="action", label=action.label)
+        graph.add_node(action.id, kind="action", label=clean(action.label))
     for unit in plan.units:
         for ref in unit.inputs:
             graph.add_edge(ref.object, unit.action, unit=unit.id, moving=ref.moving)

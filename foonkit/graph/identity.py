@@ -1,8 +1,9 @@
 """FOON identity levels: when two object nodes or two units are "the same".
 
 Level 1: object label (and instance). Level 2: + states (label and related object).
-Level 3: + contents / ingredients. A unit's key is the multiset of its input keys, the action
-label and the multiset of its output keys (motion flags and times are not identity).
+Level 3: + contents / ingredients. A unit's key is the set of its input keys, the action label
+and the set of its output keys (motion flags and times are not identity; two inputs that are
+the same object at a level count once, since an object cannot take part twice).
 Keys are plain tuples, so dedupe and merge are hash lookups, linear in the input size.
 """
 
@@ -37,8 +38,8 @@ def object_key(node: ObjectNode, level: int = 3) -> tuple:
 
 def unit_key(unit: FunctionalUnit, action_label: str, object_keys: dict[str, tuple]) -> tuple:
     """Hashable identity of a unit given the keys of its objects (by node id)."""
-    inputs = tuple(sorted(object_keys[ref.object] for ref in unit.inputs))
-    outputs = tuple(sorted(object_keys[ref.object] for ref in unit.outputs))
+    inputs = tuple(sorted({object_keys[ref.object] for ref in unit.inputs}))
+    outputs = tuple(sorted({object_keys[ref.object] for ref in unit.outputs}))
     return (inputs, action_label, outputs)
 
 
@@ -56,9 +57,9 @@ def plan_unit_keys(plan: Plan, level: int = 3) -> list[tuple]:
 
     return [
         (
-            tuple(sorted(key_of(r.object) for r in unit.inputs)),
+            tuple(sorted({key_of(r.object) for r in unit.inputs})),
             labels.get(unit.action, "?" + unit.action),
-            tuple(sorted(key_of(r.object) for r in unit.outputs)),
+            tuple(sorted({key_of(r.object) for r in unit.outputs})),
         )
         for unit in plan.units
     ]

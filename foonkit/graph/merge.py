@@ -22,9 +22,11 @@ _UNITS = TypeAdapter(list[FunctionalUnit])
 
 
 def merge_plans(plans: Sequence[Plan], level: int = 3, name: str | None = None) -> Plan:
-    """One plan holding every distinct unit (at ``level``) of ``plans``.
+    """One network holding every distinct unit (at ``level``) of ``plans``.
 
-    The result is a ``network`` when more than one plan goes in or any input is a network.
+    The result is always a ``network``: units are listed by identity, not in execution order,
+    and a state that a plan revisits (a table top upright at the start and at the end) becomes
+    one node, which is a cycle.
     """
     check_level(level)
     objects: dict[tuple, ObjectNode] = {}
@@ -49,15 +51,15 @@ def merge_plans(plans: Sequence[Plan], level: int = 3, name: str | None = None) 
             outs = _side(unit.outputs, key_of)
             if ins is None or outs is None:
                 continue
-            key = (tuple(k for k, _ in ins), action.label, tuple(k for k, _ in outs))
+            key = (tuple(sorted(ins)), action.label, tuple(sorted(outs)))
             if key not in units:
                 role_keys = {r: key_of[o] for r, o in action.roles.items() if o in key_of}
                 units[key] = (action, role_keys, ins, outs)
             else:
                 _, _, known_ins, known_outs = units[key]
                 for side, known in ((ins, known_ins), (outs, known_outs)):
-                    for item, (_, moving) in zip(known, side, strict=True):
-                        item[1] = item[1] or moving
+                    for k, moving in side.items():
+                        known[k] = known[k] or moving
     object_keys = sorted(objects)
     new_object_id = {key: f"o{i}" for i, key in enumerate(object_keys, 1)}
     merged_objects = [
@@ -70,13 +72,12 @@ def merge_plans(plans: Sequence[Plan], level: int = 3, name: str | None = None) 
         merged_actions.append(action.model_copy(update={"id": f"a{i}", "roles": roles}))
         unit_data.append({
             "id": f"u{i}",
-            "inputs": [{"object": new_object_id[k], "moving": m} for k, m in ins],
+            "inputs": [{"object": new_object_id[k], "moving": ins[k]} for k in sorted(ins)],
             "action": f"a{i}",
-            "outputs": [{"object": new_object_id[k], "moving": m} for k, m in outs],
+            "outputs": [{"object": new_object_id[k], "moving": outs[k]} for k in sorted(outs)],
         })
     # one validation pass over plain data is much faster than constructing each model
     merged_units = _UNITS.validate_python(unit_data)
-    kind = "network" if len(plans) != 1 or any(p.kind == "network" for p in plans) else plans[0].kind
     first = plans[0].metadata if plans else Metadata()
     metadata = Metadata(
         name=name or (first.name if len(plans) == 1 else "merged"),
@@ -86,20 +87,20 @@ def merge_plans(plans: Sequence[Plan], level: int = 3, name: str | None = None) 
         provenance=[p for p in provenance if p],
         extra={"merge_level": level},
     )
-    return Plan(kind=kind, metadata=metadata).model_copy(
+    return Plan(kind="network", metadata=metadata).model_copy(
         update={"objects": merged_objects, "actions": merged_actions, "units": merged_units}
     )
 
 
-def _side(refs: list[UnitObject], key_of: dict[str, tuple]) -> list[list] | None:
-    """[key, moving] per reference, sorted by key (so equal units line up element-wise)."""
-    side = []
+def _side(refs: list[UnitObject], key_of: dict[str, tuple]) -> dict[tuple, bool] | None:
+    """Key -> moving for one side of a unit; objects that are the same at this level count once
+    (moving if any of them moves)."""
+    side: dict[tuple, bool] = {}
     for ref in refs:
         key = key_of.get(ref.object)
         if key is None:
             return None
-        side.append([key, ref.moving])
-    side.sort(key=lambda item: item[0])
+        side[key] = side.get(key, False) or ref.moving
     return side
 
 
@@ -109,5 +110,5 @@ def _common(values) -> str | None:
 
 
 def dedupe_plan(plan: Plan, level: int = 3) -> Plan:
-    """``plan`` with duplicate units (at ``level``) removed."""
+    """``plan``'s distinct units (at ``level``), as a network."""
     return merge_plans([plan], level=level)

@@ -6,22 +6,29 @@ and the unit's inputs become needed in turn, until everything needed is in the "
 available items). The weighted variant prefers units whose motion has the higher success rate.
 
 Plain greedy can walk into dead ends (a producer whose inputs cannot be made) and cycles (a
-merged FOON holds units that undo each other). foonkit first chains forwards from the kitchen to
-find, for every object, the earliest round at which it can exist, and lets the backward search
-choose only producers whose inputs all exist in earlier rounds. Among those the choice is
-FOON's greedy one (inputs already at hand first; then the higher success rate; then plan order),
-and the search always succeeds when a tree exists.
+merged FOON holds units that undo each other). foonkit first computes, forwards from the
+kitchen, the cheapest way to make every object (Knuth's generalisation of Dijkstra to AND/OR
+graphs: a unit costs one step plus its inputs; in the weighted variant a step costs
+-log(success rate), so the likelier path wins), then walks back from the goal along those
+choices. Each choice uses only cheaper objects, so the walk never loops, never dead-ends, and
+finds a tree whenever one exists; units whose inputs are all at hand cost least, as in FOON's
+greedy rule.
+
+The tree is a ``plan`` in execution order (found by running it forwards from the kitchen). A
+network merges revisited states into one node (a cup empty before and after a pour), which in a
+plan would be a cycle; the tree gives each later occurrence its own node (``o7.2``), so it
+validates as a plan.
 """
 
 from __future__ import annotations
 
+import heapq
 import math
 from collections import deque
 from collections.abc import Iterable
 
 from ..errors import NotFound, UnknownName
-from ..schema import Metadata, Plan
-from .order import unit_order
+from ..schema import Plan
 
 Goal = tuple[str, tuple[str, ...]]
 
@@ -114,37 +121,33 @@ def retrieve_task_tree(
             return action.success_rate
         return (weights or {}).get(action.label, 1.0 if not weights else 0.0)
 
-    level = _forward_levels(plan, kitchen, inputs)
+    weighted = bool(weights) or any(a.success_rate is not None for a in plan.actions)
+
+    def step_cost(unit_id: str) -> float:
+        if not weighted:
+            return 1.0
+        r = rate(unit_id)
+        return STEP + (-math.log(r) if r > 0 else IMPOSSIBLE)
+
+    cost, best = _best_producers(plan, kitchen, inputs, step_cost, position)
     # a goal that is already available gives an empty tree: try the ones to be made first
-    for goal in sorted(goals, key=lambda g: g in kitchen):
-        if goal not in level:
+    for goal in sorted(goals, key=lambda g: (g in kitchen, cost.get(g, math.inf))):
+        if goal not in cost:
             continue
         chosen: list[str] = []
         needed = deque([goal])
         requested = {goal}
         while needed:
             item = needed.popleft()
-            if level[item] == 0:
+            if item in kitchen:
                 continue
-            candidates = [
-                u for u in producers.get(item, ())
-                if all(i in level and level[i] < level[item] for i in inputs[u])
-            ]
-            best = min(
-                candidates,
-                key=lambda u: (
-                    sum(level[i] > 0 for i in inputs[u]),
-                    -rate(u),
-                    max((level[i] for i in inputs[u]), default=0),
-                    position[u],
-                ),
-            )
-            chosen.append(best)
-            for i in sorted(inputs[best], key=lambda o: level[o]):
+            unit = best[item]
+            chosen.append(unit)
+            for i in sorted(inputs[unit], key=lambda o: (cost[o], o)):
                 if i not in requested:
                     requested.add(i)
                     needed.append(i)
-        return _sub_plan(plan, chosen, goal, kitchen, rate)
+        return _sub_plan(plan, list(dict.fromkeys(chosen)), goal, kitchen, rate)
     labels = {n.id: n.label for n in plan.objects}
     names = ", ".join(sorted({labels.get(g, g) for g in goals}))
     raise NotFound(
@@ -153,43 +156,125 @@ def retrieve_task_tree(
     )
 
 
-def _forward_levels(plan: Plan, kitchen: set[str], inputs: dict[str, set[str]]) -> dict[str, int]:
-    """Earliest round at which each object can exist (kitchen = round 0), by forward chaining."""
-    level = {o: 0 for o in kitchen}
-    missing = {u.id: len(inputs[u.id] - kitchen) for u in plan.units}
-    waiting: dict[str, list[str]] = {}
+#: Cost of a unit beyond its motion's -log(success rate), so every step costs something.
+STEP = 1e-6
+#: Cost of a unit whose success rate is 0: used only when nothing else makes the object.
+IMPOSSIBLE = 1e6
+
+
+def _best_producers(plan: Plan, kitchen: set[str], inputs: dict[str, set[str]], step_cost,
+                    position: dict[str, int]) -> tuple[dict[str, float], dict[str, str]]:
+    """Cheapest cost of making each object and the unit that makes it so (Knuth's 1977
+    generalisation of Dijkstra to AND/OR graphs): a unit costs its step cost plus the costs of
+    all its inputs; an object costs its cheapest producer; kitchen items cost 0. Every step
+    costs more than 0, so an object's chosen producer only uses cheaper objects: following the
+    choices backwards from a goal can never loop."""
+    cost = {o: 0.0 for o in kitchen}
+    best: dict[str, str] = {}
+    done: set[str] = set()
+    missing = {u.id: len(inputs[u.id]) for u in plan.units}
+    total = {u.id: 0.0 for u in plan.units}
+    consumers: dict[str, list[str]] = {}
     for u in plan.units:
-        for i in inputs[u.id] - kitchen:
-            waiting.setdefault(i, []).append(u.id)
-    ready = deque(u.id for u in plan.units if missing[u.id] == 0)
-    units = {u.id: u for u in plan.units}
-    while ready:
-        uid = ready.popleft()
-        at = 1 + max((level[i] for i in inputs[uid]), default=0)
-        for ref in units[uid].outputs:
-            if ref.object not in level:
-                level[ref.object] = at
-                for waiter in waiting.get(ref.object, ()):
-                    missing[waiter] -= 1
-                    if missing[waiter] == 0:
-                        ready.append(waiter)
-    return level
+        for i in inputs[u.id]:
+            consumers.setdefault(i, []).append(u.id)
+    outputs = {u.id: [r.object for r in u.outputs if r.object not in inputs[u.id]]
+               for u in plan.units}
+    heap = [(0.0, o) for o in sorted(kitchen)]
+    heapq.heapify(heap)
+
+    def offer(uid: str) -> None:
+        c = total[uid] + step_cost(uid)
+        for o in outputs[uid]:
+            if o in done:
+                continue
+            old = cost.get(o)
+            if old is None or c < old or (c == old and position[uid] < position[best[o]]):
+                cost[o], best[o] = c, uid
+                heapq.heappush(heap, (c, o))
+
+    for u in plan.units:
+        if missing[u.id] == 0:
+            offer(u.id)
+    while heap:
+        c, o = heapq.heappop(heap)
+        if o in done or c != cost[o]:
+            continue
+        done.add(o)
+        for uid in consumers.get(o, ()):
+            missing[uid] -= 1
+            total[uid] += c
+            if missing[uid] == 0:
+                offer(uid)
+    return cost, best
+
+
+def _execution_order(plan: Plan, unit_ids: set[str], kitchen: set[str]) -> list:
+    """The chosen units in the order they can run from the kitchen (plan order among ties)."""
+    remaining = [u for u in plan.units if u.id in unit_ids]
+    available = set(kitchen)
+    order = []
+    while remaining:
+        ready = next((u for u in remaining if {r.object for r in u.inputs} <= available), None)
+        if ready is None:  # cannot happen for a tree from retrieve_task_tree; keep the rest
+            order.extend(remaining)
+            break
+        remaining.remove(ready)
+        order.append(ready)
+        available.update(r.object for r in ready.outputs)
+    return order
+
+
+def linearise(plan: Plan) -> Plan:
+    """``plan`` with every state occurrence its own node: an output object that already exists
+    (it was available before the unit ran) becomes a copy with a fresh id (``o7.2``), and later
+    units use the copy. Objects a unit keeps unchanged (input and output) keep their id."""
+    nodes = {n.id: n for n in plan.objects}
+    current: dict[str, str] = {}
+    existing: set[str] = set()
+    copies: dict[str, int] = {}
+    objects = {}
+    units, actions = [], {a.id: a for a in plan.actions}
+    new_actions = []
+    for unit in plan.units:
+        in_map = {r.object: current.get(r.object, r.object) for r in unit.inputs}
+        existing.update(in_map.values())
+        out_map = {}
+        for ref in unit.outputs:
+            if ref.object in in_map:
+                out_map[ref.object] = in_map[ref.object]
+                continue
+            now = current.get(ref.object, ref.object)
+            if now in existing:
+                copies[ref.object] = copies.get(ref.object, 1) + 1
+                now = f"{ref.object}.{copies[ref.object]}"
+                current[ref.object] = now
+            existing.add(now)
+            out_map[ref.object] = now
+        for old, new in (*in_map.items(), *out_map.items()):
+            objects.setdefault(new, nodes[old].model_copy(update={"id": new}))
+        units.append(unit.model_copy(update={
+            "inputs": [r.model_copy(update={"object": in_map[r.object]}) for r in unit.inputs],
+            "outputs": [r.model_copy(update={"object": out_map[r.object]}) for r in unit.outputs],
+        }))
+        action = actions.get(unit.action)
+        if action is not None:
+            roles = {role: in_map.get(oid, out_map.get(oid, oid)) for role, oid in action.roles.items()}
+            new_actions.append(action.model_copy(update={"roles": roles}))
+    return plan.model_copy(update={"objects": list(objects.values()), "actions": new_actions,
+                                   "units": units})
 
 
 def _sub_plan(plan: Plan, unit_ids: list[str], goal: str, kitchen: set[str], rate) -> Plan:
-    keep = set(unit_ids)
-    units = [u for u in plan.units if u.id in keep]
-    object_ids = {r.object for u in units for r in (*u.inputs, *u.outputs)}
-    action_ids = {u.action for u in units}
-    sub = Plan(kind="plan", metadata=Metadata()).model_copy(
-        update={
-            "objects": [n for n in plan.objects if n.id in object_ids],
-            "actions": [a for a in plan.actions if a.id in action_ids],
-            "units": units,
-        }
-    )
-    order = unit_order(sub, strict=False)
-    by_id = {u.id: u for u in units}
+    order = _execution_order(plan, set(unit_ids), kitchen)
+    action_ids = {u.action for u in order}
+    object_ids = {r.object for u in order for r in (*u.inputs, *u.outputs)}
+    sub = plan.model_copy(update={
+        "kind": "plan",
+        "objects": [n for n in plan.objects if n.id in object_ids],
+        "actions": [a for a in plan.actions if a.id in action_ids],
+        "units": order,
+    })
     goal_node = next(n for n in plan.objects if n.id == goal)
     metadata = plan.metadata.model_copy(
         update={
@@ -198,8 +283,8 @@ def _sub_plan(plan: Plan, unit_ids: list[str], goal: str, kitchen: set[str], rat
                 **plan.metadata.extra,
                 "goal": goal,
                 "kitchen_size": len(kitchen),
-                "success_probability": math.prod(rate(u) for u in order),
+                "success_probability": math.prod(rate(u.id) for u in order),
             },
         }
     )
-    return sub.model_copy(update={"metadata": metadata, "units": [by_id[u] for u in order]})
+    return linearise(sub.model_copy(update={"metadata": metadata}))

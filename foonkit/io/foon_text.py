@@ -76,12 +76,13 @@ from ..errors import InputError
 from ..schema import ActionNode, FunctionalUnit, Metadata, ObjectNode, Plan
 from .jsonfile import read_text
 
-_TIME = re.compile(r"Assumed|\d+(?::\d\d){1,2}|\d+(?:\.\d+)?", re.ASCII)
+_TIME = re.compile(r"Assumed|\d+(?::\d\d){1,2}(?:\.\d+)?|\d+(?:\.\d+)?", re.ASCII)
 _INSTANCE = re.compile(r"(.+)#([1-9]\d*)", re.ASCII | re.DOTALL)
 
 
 def is_regular_time(value: str) -> bool:
-    """``Assumed``, ``m:ss``, ``m:ss:cc``, ``h:mm:ss`` or decimal seconds."""
+    """``Assumed``, ``m:ss``, ``m:ss:cc``, ``h:mm:ss`` (each with optional decimals, as foonkit
+    writes ``m:ss.cc``) or decimal seconds."""
     return _TIME.fullmatch(value) is not None
 
 
@@ -582,7 +583,7 @@ class _Reader(FoonBuilder):
             self.report(
                 "FK011",
                 line,
-                "expected a time (Assumed, m:ss, m:ss:cc, h:mm:ss or seconds), "
+                "expected a time (Assumed, m:ss[.cc], m:ss:cc, h:mm:ss or seconds), "
                 f"found {value[:30]!r}; "
                 "kept as written",
             )

@@ -9,6 +9,7 @@ file cannot be read at all, and hands back the read diagnostics for the caller t
 from __future__ import annotations
 
 import importlib
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -53,8 +54,9 @@ def _validator(kind: str):
         return None
 
 
-def expand_paths(paths: list[Path]) -> list[Path]:
-    """Files named, and the plan-like files inside named folders (sorted, recursive)."""
+def expand_paths(paths: list[Path]) -> list[tuple[Path, bool]]:
+    """(file, found in a folder) for the files named and the plan-like files inside named
+    folders (sorted, recursive)."""
     files = []
     for path in paths:
         if path.is_dir():
@@ -65,10 +67,32 @@ def expand_paths(paths: list[Path]) -> list[Path]:
             )
             if not found:
                 raise InputError("folder holds no .json or FOON .txt files", where=str(path))
-            files.extend(found)
+            files.extend((p, True) for p in found)
         else:
-            files.append(path)
+            files.append((path, False))
     return files
+
+
+_FOON_LINE = re.compile(r"(//|[OSM]\d*\t)")
+
+
+def looks_like_foon_text(path: Path) -> bool:
+    """Whether the file's first meaningful line is a FOON line (for folder scans: a folder may
+    also hold weights or index files, which are not FOON graphs)."""
+    try:
+        with open(path, encoding="utf-8", errors="replace") as handle:
+            for line in handle:
+                if line.strip() and not line.startswith("#"):
+                    return _FOON_LINE.match(line) is not None
+    except OSError:
+        return True  # let the reader report it
+    return True
+
+
+def is_foreign(doc: Document) -> bool:
+    """A file found in a folder that is neither a foonkit document nor FOON (a JSON Schema,
+    a config file): folder scans skip it."""
+    return doc.kind == "unknown" and any(d.code == "FK006" for d in doc.diagnostics)
 
 
 def read_document(path: Path) -> Document:
@@ -134,13 +158,20 @@ def _read_yaml(path: Path) -> Document:
     return document_from_data(data, where)
 
 
-def load_plans(paths: list[Path]) -> tuple[list[tuple[str, Plan]], list[Diagnostic]]:
-    """(file, plan) pairs from files and folders. Raises ``InputError`` for a file that cannot
-    be read or holds no plan; returns the other read diagnostics (FOON text quirks, ...)."""
-    plans, problems = [], []
-    for path in expand_paths(paths):
+def load_plans(paths: list[Path]) -> tuple[list[tuple[str, Plan]], list[Diagnostic], list[str]]:
+    """(file, plan) pairs from files and folders, the read diagnostics (FOON text quirks, ...),
+    and the files in folders that were skipped as not plans. Raises ``InputError`` for a named
+    file that cannot be read or holds no plan."""
+    plans, problems, skipped = [], [], []
+    for path, in_folder in expand_paths(paths):
+        if in_folder and path.suffix.lower() in FOON_TEXT_SUFFIXES and not looks_like_foon_text(path):
+            skipped.append(str(path))
+            continue
         doc = read_document(path)
         if doc.plan is None:
+            if in_folder and (is_foreign(doc) or doc.kind in DOCUMENT_VALIDATORS):
+                skipped.append(str(path))
+                continue
             first = next((d for d in doc.diagnostics if d.is_error), None)
             if first is None:
                 raise InputError(f"expected a plan, found a {doc.kind} document", where=str(path))
@@ -152,4 +183,7 @@ def load_plans(paths: list[Path]) -> tuple[list[tuple[str, Plan]], list[Diagnost
             )
         plans.append((str(path), plan))
         problems.extend(doc.diagnostics)
-    return plans, problems
+    if not plans:
+        raise InputError("no plans found: the folders hold no plan or FOON files",
+                         where=", ".join(map(str, paths)))
+    return plans, problems, skipped

@@ -148,7 +148,7 @@ def test_exports_are_deterministic_and_complete():
     assert dot == to_dot(plan) and dot.startswith('digraph "test" {')
     assert '"o1" -> "a1"' in dot and "shape=box" in dot
     mmd = to_mermaid(plan)
-    assert mmd.startswith("flowchart LR") and "n_o1 --> n_a1" in mmd
+    assert mmd.startswith("flowchart LR") and "n0 --> n7" in mmd
     graphml = to_graphml(plan)
     g = nx.parse_graphml(graphml)
     assert g.number_of_nodes() == 10 and g.number_of_edges() == 12
