@@ -266,3 +266,18 @@ def test_validate_domain_auto_uses_the_domain_each_plan_names(cli, tmp_path):
     assert str(demo) not in res.out
     res = cli("validate", "--domain", "ikea_lack_coffee_tabel", demo)
     assert res.code == 2 and "'ikea_lack_coffee_table'" in res.err
+
+
+def test_convert_to_foon_text_says_what_it_drops(cli, tmp_path):
+    demo = Path(__file__).resolve().parents[1] / "examples" / "ikea" / "demo" / "plan.json"
+    res = cli("convert", demo, "-o", tmp_path / "demo.txt")
+    assert res.code == 0 and "no place for the plan's poses, roles, frame spans" in res.err, res
+
+
+def test_unwritable_label_names_the_output(cli, tmp_path):
+    plan = salad()
+    plan.objects[0].label = "on\tion"
+    src = write(tmp_path, "a.json", plan)
+    res = cli("convert", src, "-o", tmp_path / "a.txt")
+    assert res.code == 2 and "(writing " in res.err and "a.txt" in res.err, res
+    assert not (tmp_path / "a.txt").exists()

@@ -8,7 +8,7 @@ import typer
 
 from ..graph.identity import check_level
 from ..graph.merge import merge_plans
-from ..io.formats import FORMATS, write_plan
+from ..io.formats import FORMATS, dropped_by, write_plan
 from .plans import load_input_plans
 
 OUT_HELP = "Output file; its extension picks the format: " + ", ".join(
@@ -18,6 +18,10 @@ OUT_HELP = "Output file; its extension picks the format: " + ", ".join(
 
 def _write(plan, out: Path) -> None:
     write_plan(plan, out)
+    dropped = dropped_by(plan, out)
+    if dropped:
+        typer.echo(f"note: FOON text has no place for the plan's {', '.join(dropped)}; "
+                   "they are not in " + str(out), err=True)
     typer.echo(f"wrote {out}: {len(plan.units)} units, {len(plan.objects)} objects")
 
 

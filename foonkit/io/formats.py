@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..errors import UnknownName
+from ..errors import InputError, UnknownName
 from ..schema import Plan
 from .atomic import atomic_path, write_text_atomic
 
@@ -79,5 +79,25 @@ def write_plan(plan: Plan, out: Path) -> None:
         with atomic_path(out) as tmp:
             FILE_WRITERS[suffix][0](plan, tmp)
         return
-    text = render_plan(plan, out)  # an unknown extension fails before anything is written
+    try:
+        text = render_plan(plan, out)  # an unknown extension fails before anything is written
+    except InputError as exc:
+        if exc.where and exc.where.startswith("/"):  # a pointer into the plan being written
+            raise InputError(f"{exc.message} (writing {out})", where=f"plan:{exc.where}") from None
+        raise
     write_text_atomic(out, text)
+
+
+def dropped_by(plan: Plan, out: Path) -> list[str]:
+    """What the output format cannot hold that ``plan`` has (FOON text: poses, roles, spans,
+    confidences and params)."""
+    if out.suffix.lower() not in (".txt", ".foon"):
+        return []
+    checks = {
+        "poses": any(n.pose for n in plan.objects),
+        "roles": any(a.roles for a in plan.actions),
+        "frame spans": any(a.span for a in plan.actions),
+        "confidences": any(a.confidence is not None for a in plan.actions),
+        "params": any(a.params for a in plan.actions),
+    }
+    return [name for name, present in checks.items() if present]
