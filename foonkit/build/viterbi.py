@@ -39,8 +39,12 @@ import numpy as np
 from .assemble import Step
 from .compiled import CompiledDomain
 from .track import Runs
+from . import viterbi_kernel as kernel
 
 NEG = -1e18
+USE_KERNEL = True  #: use the compiled forward pass when numba is installed
+ABSTRACT_STATES = 300  #: the compiled pass's bound uses at most this many abstract states
+DELTA = 20.0  #: pass 1 keeps nodes whose optimistic score is within this many nats of the best
 
 
 @dataclass(frozen=True)
@@ -63,134 +67,317 @@ class Decoded:
 
 
 def decode(runs: Runs, cd: CompiledDomain, params: DecodeParams = DecodeParams()) -> Decoded:
-    K = len(runs.n)
-    S = len(cd.states)
-    C = cd.n_label_classes
-    A = C  # a = 0: no unit yet; a = c >= 1: last unit's class
-    lam, rho, M = params.switch_penalty, params.irregular_penalty, params.max_entry_runs
-    E = params.emission_weight * runs.logp
-    cumE = np.vstack([np.zeros((1, C)), np.cumsum(E, axis=0)])
-    cumN = np.concatenate(([0], np.cumsum(runs.n)))
-    dmin = np.maximum(1, np.round(cd.min_frames() * params.min_frames_scale)).astype(np.int64)
+    """Exact Viterbi decode (``params.beam`` None) or a beam search (see module doc)."""
+    prob = _Problem(runs, cd, params)
+    if params.beam is not None:
+        return _backtrack(runs, cd, _forward(prob, beam=params.beam))
+    # pass 1: prune on the optimistic score f = V + bound, DELTA nats behind the best f
+    trace = _forward(prob, delta=DELTA)
+    lb = trace.score  # the score of a real path: a lower bound on the optimum
+    floor = lb - _tolerance(lb)
+    if trace.pruned_max >= floor:
+        # pass 1 may have cut a node that could still reach the optimum: exact pass
+        trace = _forward(prob, floor=floor)
+    return _backtrack(runs, cd, trace)
 
-    V = np.full((S, A, 2), NEG)
+
+def _tolerance(score: float) -> float:
+    """Slack for rounding in the bound comparison (pruning less is always safe)."""
+    return 1e-3 + 1e-7 * abs(score)
+
+
+class _Problem:
+    """Per-video arrays shared by the passes: scores, cumulative sums, bound, domain tables."""
+
+    def __init__(self, runs: Runs, cd: CompiledDomain, params: DecodeParams):
+        self.cd, self.params = cd, params
+        self.K = len(runs.n)
+        self.S, self.C = len(cd.states), cd.n_label_classes
+        lam = params.switch_penalty
+        self.E = params.emission_weight * runs.logp
+        self.cumE = np.vstack([np.zeros((1, self.C)), np.cumsum(self.E, axis=0)])
+        self.cumN = np.concatenate(([0], np.cumsum(runs.n)))
+        dmin = np.maximum(1, np.round(cd.min_frames() * params.min_frames_scale))
+        self.dmin = dmin.astype(np.int64)
+        self.bound = _bound(self.E, lam)
+        self.G = None  #: the compiled pass's bound, computed on first use
+        self.tables = _tables(cd, lam, params.irregular_penalty)
+
+
+def _bound(E: np.ndarray, lam: float) -> np.ndarray:
+    """bound[j, l]: the best score of runs j.. when run j-1 had label l, with no grammar (any
+    label may follow any other for ``lam``). Every move of the real model that changes the
+    label costs at least ``lam``, so this bounds the real future score from above."""
+    K, C = E.shape
+    out = np.zeros((K + 1, C))
+    for j in range(K - 1, -1, -1):
+        x = E[j] + out[j + 1]
+        out[j] = np.maximum(x, x.max() - lam)
+    return out
+
+
+@dataclass
+class _Trace:
+    """One forward pass: per boundary the live domain states (sorted) and, for those rows,
+    W/argmax and the back-pointers; the final values; the best f among pruned nodes."""
+
+    rows: list[np.ndarray]
+    Wa: list[np.ndarray]
+    bp_act: list[np.ndarray]
+    bp_L: list[np.ndarray]
+    bp_src: list[np.ndarray]
+    bp_k: list[np.ndarray]
+    bp_bg: list[np.ndarray]
+    V: np.ndarray  #: (|rows[K]|, A, 2) final values
+    score: float
+    pruned_max: float
+
+
+def _forward(
+    prob: _Problem, *, delta: float | None = None, floor: float | None = None, beam=None
+) -> _Trace:
+    """One forward pass (see ``_forward_numpy``), compiled when numba is installed."""
+    if kernel.forward is None or not USE_KERNEL:
+        return _forward_numpy(prob, delta=delta, floor=floor, beam=beam)
+    cd, p = prob.cd, prob.params
+    init: dict[int, float] = {}
     for s0, irr in cd.initial:
-        V[s0, 0, 1] = max(V[s0, 0, 1], -params.initial_penalty * irr)
-    Wv = np.full((K + 1, S, C), NEG)
-    Wa = np.zeros((K + 1, S, C), dtype=np.int32)
-    Wv[0], Wa[0] = _w(V)
-    bp_act = np.zeros((K + 1, S, C - 1), dtype=np.int8)  # 0 stay, 1 continuation, 2 entry
-    bp_L = np.zeros((K + 1, S, C - 1), dtype=np.int16)
-    bp_src = np.zeros((K + 1, S, C - 1), dtype=np.int32)
-    bp_k = np.zeros((K + 1, S, C - 1), dtype=np.int16)
-    bp_bg = np.zeros((K + 1, S, A), dtype=np.int8)  # 0 stay, 1 from the unit
-    cls_idx = np.arange(1, C)
-    gidx, costT, pred1, reach = _tables(cd, lam, rho)
-    active = [np.unique([s0 for s0, _ in cd.initial])]
-    all_states = np.arange(S)
-    padded = np.full(S * C + C, NEG)  # best entry source scores (S, C) flattened + a padding row
-    padded_view = padded[: S * C].reshape(S, C)
-    beam = params.beam
+        init[s0] = max(init.get(s0, NEG), -p.initial_penalty * irr)
+    rows0 = np.array(sorted(init), dtype=np.int64)
+    vals0 = np.array([init[s] for s in rows0.tolist()])
+    if beam is not None:
+        mode, param = kernel.MODE_BEAM, float(beam)
+    elif floor is not None:
+        mode, param = kernel.MODE_FLOOR, float(floor)
+    else:
+        mode, param = kernel.MODE_DELTA, float(delta)
+    _, costT, pred1, _, _ = prob.tables
+    push_ptr, push_dst, push_b, push_cost = _push_tables(cd, p.switch_penalty, p.irregular_penalty)
+    alpha, n_abs, ab_ptr, ab_dst, ab_cost = _abstraction(cd, p.switch_penalty, p.irregular_penalty)
+    if prob.G is None:
+        prob.G = kernel.backward(prob.E, float(p.switch_penalty), n_abs, ab_ptr, ab_dst, ab_cost)
+    out = kernel.forward(
+        prob.E, prob.cumE, prob.cumN, prob.dmin, prob.G, alpha, float(p.switch_penalty),
+        int(p.max_entry_runs), pred1, costT, push_ptr, push_dst, push_b, push_cost,
+        rows0, vals0, mode, param,
+    )
+    rows, Wa, act, L, src, k, bg, V, pruned_max = out
+    return _Trace(list(rows), list(Wa), list(act), list(L), list(src), list(k), list(bg), V,
+                  float(V.max()), float(pruned_max))
+
+
+def _forward_numpy(
+    prob: _Problem, *, delta: float | None = None, floor: float | None = None, beam=None
+) -> _Trace:
+    """The Viterbi recursion over live rows only. A node (s, a, phase) at boundary j is cut
+    when its optimistic score V + bound[j, label] is below ``floor`` (fixed) or ``delta``
+    behind the best such score; with ``beam``, rows whose best V is ``beam`` behind the best."""
+    cd, K, S, C = prob.cd, prob.K, prob.S, prob.C
+    A = C  # a = 0: no unit yet; a = c >= 1: last unit's class
+    lam, M = prob.params.switch_penalty, prob.params.max_entry_runs
+    E, cumE, cumN, dmin, bound = prob.E, prob.cumE, prob.cumN, prob.dmin, prob.bound
+    gidx, costT, pred1, succ_ptr, succ_idx = prob.tables
+    cls = np.arange(C - 1)
+
+    V = np.full((S, A, 2), NEG)  # dense values at boundary j (live rows only, rest NEG)
+    rows0 = np.unique([s0 for s0, _ in cd.initial])
+    for s0, irr in cd.initial:
+        V[s0, 0, 1] = max(V[s0, 0, 1], -prob.params.initial_penalty * irr)
+    sub = np.full(((S + 1), C), NEG)  # best entry source score per (source state, class)
+    sub_flat = sub.reshape(-1)
+    subL = np.zeros((S, C), dtype=np.int16)
+    mark = np.zeros(S, dtype=bool)
+    tr = _Trace([rows0], [], [], [], [], [], [], V[rows0], 0.0, NEG)
+    Wv0, Wa0 = _w(V[rows0])
+    Wv = [Wv0]
+    tr.Wa.append(Wa0)
+    pruned_max = NEG
     for j in range(K):
         e = E[j]
-        # rows that can be live after this run: live ones, and successors of recent live ones
-        live_mask = np.zeros(S, dtype=bool)
-        for idx in active[max(0, j + 1 - M) : j + 1]:
-            live_mask[idx] = True
-        recent = np.flatnonzero(live_mask)
-        if len(recent) * 8 > S:  # most states live: work on all rows (views, no copies)
-            R, sel = all_states, slice(None)
-        else:
-            R = np.union1d(np.flatnonzero(reach[recent].any(axis=0)), active[j])
-            sel = R
-        Vr = V[sel]
+        # entry sources: states live at boundaries i = j+1-L, L = 1..M (best L per (s, c))
+        srcs = []
+        for L in range(1, min(M, j + 1) + 1):
+            i = j + 1 - L
+            Ri = tr.rows[i]
+            ok = (cumN[j + 1] - cumN[i]) >= dmin
+            seg = np.where(ok, cumE[j + 1] - cumE[i], NEG)
+            cand = Wv[i] + seg
+            cur = sub[Ri]
+            better = cand > cur
+            sub[Ri] = np.where(better, cand, cur)
+            sl = subL[Ri]
+            sl[better] = L
+            subL[Ri] = sl
+            srcs.append(Ri)
+        src_rows = np.concatenate(srcs)
+        # rows that can be live after run j: live ones and successors of entry sources
+        lo, hi = succ_ptr[src_rows], succ_ptr[src_rows + 1]
+        mark[tr.rows[j]] = True
+        mark[_ranges(succ_idx, lo, hi)] = True
+        D = np.flatnonzero(mark)
+        mark[D] = False
+        Vr = V[D]
         stay = Vr[:, 1:, 0] + e[1:]
         cont = Vr[:, 1:, 1] + e[1:] - lam
         act = np.maximum(stay, cont)
         kind = (cont > stay).astype(np.int8)
-        srcL = np.zeros(act.shape, dtype=np.int16)
-        srcS = np.zeros(act.shape, dtype=np.int32)
-        srcK = np.zeros(act.shape, dtype=np.int16)
-        # entries: a new unit whose first piece is runs [j+1-L, j+1), L = 1..M
-        rsel = slice(None) if sel is not R or len(recent) == S else recent
-        if rsel is recent:
-            sub = np.full((len(recent), C), NEG)
-        else:
-            sub = padded_view
-            sub.fill(NEG)
-        subL = np.zeros(sub.shape, dtype=np.int16)
-        for L in range(1, min(M, j + 1) + 1):
-            i = j + 1 - L
-            ok = (cumN[j + 1] - cumN[i]) >= dmin
-            seg = np.where(ok, cumE[j + 1] - cumE[i], NEG)
-            cand = Wv[i][rsel] + seg
-            better = cand > sub
-            np.maximum(sub, cand, out=sub)
-            subL[better] = L
-        if rsel is recent:
-            bestL = np.zeros((S, C), dtype=np.int16)
-            padded_view.fill(NEG)
-            padded_view[recent], bestL[recent] = sub, subL
-        else:
-            bestL = subL
-        vals = padded[gidx[:, :, sel]] + costT[:, :, sel]  # (B, C, |R|)
-        entry = vals[0]
-        k = np.zeros(entry.shape, dtype=np.int64)
-        for b in range(1, vals.shape[0]):
-            up = vals[b] > entry
-            entry = np.where(up, vals[b], entry)
-            k[up] = b
-        entry_cs = entry[1:].T  # (|R|, C-1)
-        better = entry_cs > act
-        if better.any():
-            act = np.where(better, entry_cs, act)
-            kind = np.where(better, 2, kind).astype(np.int8)
-            kk = k[1:].T
-            src = pred1[R[:, None], cls_idx[None, :] - 1, kk]
-            srcS = np.where(better, src, 0)
-            Lsrc = bestL[np.minimum(src, S - 1), cls_idx[None, :]]
-            srcL = np.where(better, Lsrc, 0).astype(np.int16)
-            srcK = np.where(better, kk, 0).astype(np.int16)
+        vals = sub_flat[gidx[D]] + costT[D]  # (|D|, C-1, B); first best predecessor wins
+        k = np.argmax(vals, axis=2)
+        entry = np.take_along_axis(vals, k[:, :, None], axis=2)[:, :, 0]
+        better = entry > act
+        act = np.where(better, entry, act)
+        kind = np.where(better, 2, kind).astype(np.int8)
+        src = pred1[D[:, None], cls[None, :], k]
+        srcS = np.where(better, src, 0)
+        srcL = np.where(better, subL[np.minimum(src, S - 1), cls[None, :] + 1], 0).astype(np.int16)
+        srcK = np.where(better, k, 0).astype(np.int16)
+        sub[src_rows] = NEG
         stay_bg = Vr[:, :, 1] + e[0]
         from_act = Vr[:, :, 0] + e[0] - lam
         bg = np.maximum(stay_bg, from_act)
-        Vn = np.empty((len(R), A, 2))
+        Vn = np.empty((len(D), A, 2))
         Vn[:, 0, 0] = NEG
         Vn[:, 1:, 0] = act
         Vn[:, :, 1] = bg
-        best = Vn.reshape(len(R), -1).max(axis=1)
-        floor = NEG / 2 if beam is None else max(NEG / 2, best.max() - beam)
-        live = best > floor
-        Vn[~live] = NEG
-        V = np.full((S, A, 2), NEG)
-        V[sel] = Vn
-        active.append(R[live])
-        bp_bg[j + 1][sel] = from_act > stay_bg
-        bp_act[j + 1][sel], bp_L[j + 1][sel], bp_src[j + 1][sel], bp_k[j + 1][sel] = (
-            kind,
-            srcL,
-            srcS,
-            srcK,
+        # pruning
+        alive = Vn > NEG / 2
+        if beam is None:
+            f = np.empty_like(Vn)
+            f[:, :, 0] = Vn[:, :, 0] + bound[j + 1]
+            f[:, :, 1] = Vn[:, :, 1] + bound[j + 1, 0]
+            cut = floor if delta is None else f[alive].max() - delta
+            keep = alive & (f >= cut)
+            gone = alive & ~keep
+            if gone.any():
+                pruned_max = max(pruned_max, float(f[gone].max()))
+        else:
+            best = Vn.reshape(len(D), -1).max(axis=1)
+            keep = alive & (best > max(NEG / 2, best.max() - beam))[:, None, None]
+        Vn[~keep] = NEG
+        live = keep.reshape(len(D), -1).any(axis=1)
+        R = D[live]
+        Vn = Vn[live]
+        V[tr.rows[j]] = NEG
+        V[R] = Vn
+        tr.rows.append(R)
+        tr.bp_bg.append((from_act > stay_bg)[live])
+        tr.bp_act.append(kind[live])
+        tr.bp_L.append(srcL[live])
+        tr.bp_src.append(srcS[live])
+        tr.bp_k.append(srcK[live])
+        Wn, Wan = _w(Vn)
+        Wv.append(Wn)
+        tr.Wa.append(Wan)
+    tr.V = V[tr.rows[K]]
+    tr.score = float(tr.V.max())
+    tr.pruned_max = pruned_max
+    return tr
+
+
+def _ranges(idx: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Concatenation of idx[lo[i]:hi[i]] over i, without a Python loop."""
+    n = hi - lo
+    total = int(n.sum())
+    if total == 0:
+        return idx[:0]
+    starts = np.repeat(lo - np.concatenate(([0], np.cumsum(n)[:-1])), n)
+    return idx[starts + np.arange(total)]
+
+
+def _abstraction(cd: CompiledDomain, lam: float, rho: float, cap: int = ABSTRACT_STATES):
+    """A coarser domain for the compiled pass's bound: domain states that agree on all but the
+    object classes with the fewest states are merged (fewest first, until at most ``cap``
+    remain). Abstract moves are the images of the real ones, each with the highest real
+    entry score (-lam - rho * irregular) that maps onto it, so the abstract model scores every
+    real path at least as high. Returns alpha (S,), n, and CSR moves keyed x*(C-1) + c-1."""
+    key = ("abstract", lam, rho, cap)
+    cache = cd.__dict__.setdefault("_decoder_tables", {})
+    if key not in cache:
+        states = np.array(cd.states, dtype=object)
+        sizes = [len({st[i] for st in cd.states}) for i in range(len(cd.classes))]
+        keep = list(range(len(cd.classes)))
+        n = len(cd.states)
+        for i in sorted(keep, key=lambda i: sizes[i]):
+            if n <= cap:
+                break
+            keep.remove(i)
+            n = len({tuple(st[k] for k in keep) for st in cd.states})
+        index: dict[tuple, int] = {}
+        alpha = np.array(
+            [index.setdefault(tuple(st[k] for k in keep), len(index)) for st in cd.states],
+            dtype=np.int64,
         )
-        Wv[j + 1][sel], Wa[j + 1][sel] = _w(Vn)
-    return _backtrack(runs, cd, V, Wa, bp_act, bp_L, bp_src, bp_k, bp_bg)
+        del states
+        pred = cd.pred
+        S, C = pred.shape[1], pred.shape[0]
+        cost = -lam - rho * cd.cost
+        c_idx, dst, b = np.nonzero(pred[1:] < S)
+        src = pred[1:][c_idx, dst, b]
+        best: dict[tuple[int, int, int], float] = {}
+        for x, c, y, v in zip(
+            alpha[src].tolist(), c_idx.tolist(), alpha[dst].tolist(),
+            cost[1:][c_idx, dst, b].tolist(), strict=True,
+        ):
+            k = (x * (C - 1) + c, y)
+            if k not in best or v > best[k]:
+                best[k] = v
+        items = sorted(best.items())
+        keys = np.array([k[0] for k, _ in items], dtype=np.int64)
+        ptr = np.searchsorted(keys, np.arange(len(index) * (C - 1) + 1))
+        cache[key] = (
+            alpha,
+            len(index),
+            ptr.astype(np.int64),
+            np.array([k[1] for k, _ in items], dtype=np.int64),
+            np.array([v for _, v in items], dtype=np.float64),
+        )
+    return cache[key]
 
 
-def _tables(cd: CompiledDomain, lam: float, rho: float):
-    """Gather indices (B, C, S) into a flat (S+1, C) array, entry costs (B, C, S), sources
-    (S, C-1, B) and the reachability matrix reach[s, s'] (s' follows s by some class)."""
-    key = (lam, rho)
+def _push_tables(cd: CompiledDomain, lam: float, rho: float):
+    """The transitions by source: for source state s and class c >= 1 (key s*(C-1) + c-1, CSR
+    ptr) the destinations, their predecessor slot b and the entry cost. Cached like _tables."""
+    key = ("push", lam, rho)
     cache = cd.__dict__.setdefault("_decoder_tables", {})
     if key not in cache:
         pred = cd.pred
         S, C = pred.shape[1], pred.shape[0]
-        gidx = np.ascontiguousarray(np.transpose(pred * C + np.arange(C)[:, None, None], (2, 0, 1)))
-        costT = np.ascontiguousarray(np.transpose(-lam - rho * cd.cost, (2, 0, 1)))
-        pred1 = np.transpose(pred[1:], (1, 0, 2))
-        reach = np.eye(S, dtype=bool)
+        cost = -lam - rho * cd.cost
+        c_idx, dst, b = np.nonzero(pred[1:] < S)
+        src = pred[1:][c_idx, dst, b]
+        keys = src * (C - 1) + c_idx
+        order = np.argsort(keys, kind="stable")
+        ptr = np.searchsorted(keys[order], np.arange(S * (C - 1) + 1))
+        cache[key] = (
+            ptr.astype(np.int64),
+            dst[order].astype(np.int64),
+            b[order].astype(np.int64),
+            cost[1:][c_idx, dst, b][order],
+        )
+    return cache[key]
+
+
+def _tables(cd: CompiledDomain, lam: float, rho: float):
+    """Per destination state s and class c >= 1 (arrays (S, C-1, B), B = most predecessors):
+    gather indices of the predecessors into the flat (S+1, C) entry-source array (padding row
+    S), entry costs and predecessor states; and the successor lists of every state over all
+    classes (CSR: ptr, idx). Cached on the compiled domain per (lam, rho)."""
+    key = ("pull", lam, rho)
+    cache = cd.__dict__.setdefault("_decoder_tables", {})
+    if key not in cache:
+        pred = cd.pred
+        S, C = pred.shape[1], pred.shape[0]
+        gidx = pred * C + np.arange(C)[:, None, None]  # (C, S, B)
+        cost = -lam - rho * cd.cost
+        perm = (1, 0, 2)
+        gidxT = np.ascontiguousarray(np.transpose(gidx[1:], perm))
+        costT = np.ascontiguousarray(np.transpose(cost[1:], perm))
+        pred1 = np.ascontiguousarray(np.transpose(pred[1:], perm))
         c_idx, dst, b = np.nonzero(pred < S)
-        reach[pred[c_idx, dst, b], dst] = True
-        cache[key] = (gidx, costT, pred1, reach)
+        src = pred[c_idx, dst, b]
+        pairs = np.unique(np.stack([src, dst], axis=1), axis=0)
+        succ_ptr = np.searchsorted(pairs[:, 0], np.arange(S + 1))
+        cache[key] = (gidxT, costT, pred1, succ_ptr, pairs[:, 1].copy())
     return cache[key]
 
 
@@ -213,22 +400,27 @@ def _w(V: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return W, arg
 
 
-def _backtrack(runs, cd, V, Wa, bp_act, bp_L, bp_src, bp_k, bp_bg) -> Decoded:
+def _backtrack(runs, cd, tr: _Trace) -> Decoded:
     K = len(runs.n)
-    S, A, _ = V.shape
-    s, a, ph = np.unravel_index(int(np.argmax(V)), V.shape)
-    score = float(V[s, a, ph])
+
+    def at(j: int, s: int) -> int:  # position of domain state s among boundary j's rows
+        return int(np.searchsorted(tr.rows[j], s))
+
+    r, a, ph = np.unravel_index(int(np.argmax(tr.V)), tr.V.shape)
+    s = int(tr.rows[K][r])
+    score = float(tr.V[r, a, ph])
     labels = np.zeros(K, dtype=np.int64)
     pieces = []  # (first run, last run, class, kind, pre)
     j = K
     while j > 0:
+        p = at(j, s)
         if ph == 1:
             labels[j - 1] = 0
-            if bp_bg[j, s, a]:
+            if tr.bp_bg[j - 1][p, a]:
                 ph = 0
             j -= 1
             continue
-        kind = bp_act[j, s, a - 1]
+        kind = tr.bp_act[j - 1][p, a - 1]
         if kind == 0:
             labels[j - 1] = a
             pieces.append((j - 1, j - 1, a, "stay", -1))
@@ -239,14 +431,14 @@ def _backtrack(runs, cd, V, Wa, bp_act, bp_L, bp_src, bp_k, bp_bg) -> Decoded:
             ph = 1
             j -= 1
         else:
-            L = int(bp_L[j, s, a - 1])
-            src = int(bp_src[j, s, a - 1])
-            k = int(bp_k[j, s, a - 1])
+            L = int(tr.bp_L[j - 1][p, a - 1])
+            src = int(tr.bp_src[j - 1][p, a - 1])
+            k = int(tr.bp_k[j - 1][p, a - 1])
             pre = int(cd.pre[a, s, k])
             labels[j - L : j] = a
             pieces.append((j - L, j - 1, a, "entry", pre))
             i = j - L
-            flat = int(Wa[i, src, a])
+            flat = int(tr.Wa[i][at(i, src), a])
             s, a, ph = src, flat // 2, flat % 2
             j = i
     s0 = s
