@@ -5,7 +5,9 @@ released P3D and C3D predictions with ``--decode none`` (baseline: per-frame arg
 minimum-duration filter, merged repeats) and ``--decode viterbi``, and prints unit F1 and
 segmental edit score against the ground-truth plans, the domain-check errors, and build speed
 on the segment form (the CSV runs) and on per-frame scores (each run expanded to its frames).
-The ratio column is decoded / naive measured in the same run.
+The speed columns "x naive" are decoded / naive frames/s measured in the same run. The
+decoder's compiled kernels (numba, when installed) are loaded or compiled once before timing,
+on one video per domain; that one-off cost is printed separately.
 
     .venv/bin/python bench/build_ikea.py [--data ../shared/data/ikea_asm] [--json out.json]
 """
@@ -55,6 +57,17 @@ def build_all(tracks, mode, params):
     return plans, time.perf_counter() - t0
 
 
+def warm_up(tracks, params):
+    """Load (or compile, on a first run) the decoder's kernels: one small video per domain."""
+    t0 = time.perf_counter()
+    first = {}
+    for v, t in tracks.items():
+        first.setdefault(domain_for_video(v), (v, t))
+    for dom, (v, t) in first.items():
+        build_plan(t, load_domain(dom), decode_mode="viterbi", params=params)
+    return time.perf_counter() - t0
+
+
 def score(ref, plans):
     f1 = np.mean([unit_prf(ref[v], p)["unit_f1"] for v, p in plans.items()])
     ed = np.mean([edit_score(unit_sequence(ref[v]), unit_sequence(p)) for v, p in plans.items()])
@@ -97,6 +110,7 @@ def main() -> None:
         t_parse = time.perf_counter() - t0
         frames = sum(t.frame_count for t in tracks.values())
         acts = action_metrics(gt_segs, tracks, ACTION_CLASSES)
+        t_warm = warm_up(tracks, params)
         naive, t_naive = build_all(tracks, "none", params)
         decoded, t_dec = build_all(tracks, "viterbi", params)
         frame_tracks = {v: per_frame(t) for v, t in tracks.items()}
@@ -107,6 +121,7 @@ def main() -> None:
         results[model] = {
             "frames": frames,
             "parse_s": t_parse,
+            "warm_up_s": t_warm,
             "actions": {k: acts[k] for k in ("top1", "top3", "macro_recall", "mAP")},
             "naive": {
                 "unit_f1": n_f1,
@@ -133,6 +148,7 @@ def main() -> None:
                 frames / t_naive,
                 frames / t_naive_frames,
                 None,
+                None,
             )
         )
         rows.append(
@@ -145,17 +161,21 @@ def main() -> None:
                 frames / t_dec,
                 frames / t_dec_frames,
                 d_f1 - n_f1,
+                (t_naive / t_dec, t_naive_frames / t_dec_frames),
             )
         )
     print(
         f"ground truth: {len(ref)} plans from {gt_frames} frames, {gt_errors} domain errors, built in {t_gt:.2f} s"
     )
     print(
-        f"{'model':<6}{'build':<15}{'unit F1':>8}{'edit':>7}{'errors':>8}{'frames/s seg':>14}{'frames/s frame':>16}{'F1 - naive':>12}"
+        f"{'model':<6}{'build':<15}{'unit F1':>8}{'edit':>7}{'errors':>8}{'frames/s seg':>14}{'frames/s frame':>16}{'F1 - naive':>12}{'x naive seg/frame':>19}"
     )
-    for m, b, f1, ed, err, fs, ff, gain in rows:
+    for m, b, f1, ed, err, fs, ff, gain, ratio in rows:
         g = "" if gain is None else f"{gain:+.3f}"
-        print(f"{m:<6}{b:<15}{f1:>8.3f}{ed:>7.3f}{err:>8d}{fs:>14.3g}{ff:>16.3g}{g:>12}")
+        r = "" if ratio is None else f"{ratio[0]:.2f} / {ratio[1]:.2f}"
+        print(f"{m:<6}{b:<15}{f1:>8.3f}{ed:>7.3f}{err:>8d}{fs:>14.3g}{ff:>16.3g}{g:>12}{r:>19}")
+    for model in args.models.split(","):
+        print(f"{model.upper()} decoder warm-up (kernel load/compile, not in frames/s): {results[model]['warm_up_s']:.2f} s")
     for model in args.models.split(","):
         a = results[model]["actions"]
         print(

@@ -22,9 +22,34 @@ none) and phase = inside that unit's segment, or in background after it. Moves, 
   action's ``min_frames`` frames (a semi-Markov duration constraint on each new unit).
 
 The start state is any combination of allowed initial states (``initial_penalty`` for each
-non-default one: a table top may already lie upside down when the video starts). Viterbi is exact for this model; each boundary is a handful of numpy array
-operations over all hidden states at once, so a video costs O(K * (S*C*M + S*C*B)) for K runs,
-S domain states, C classes, M = max_entry_runs and B the most predecessors of a state.
+non-default one: a table top may already lie upside down when the video starts).
+
+Search (exact)
+--------------
+Viterbi over all hidden states costs O(K * S * C * B) per video (K runs, S domain states, C
+classes, B the most predecessors of a state): 86,400 hidden states per boundary for the Kallax
+drawer. Nearly all of them are hopeless, so the decoder keeps only nodes whose *optimistic*
+score f = V + U can still reach the optimum, where V is the node's Viterbi score and U an upper
+bound on the best score of the remaining runs from that node:
+
+* compiled pass (numba installed, ``viterbi_kernel``): U is computed by a backward pass of
+  the same model without the minimum-duration limits over an *abstract domain*
+  (``_abstraction``: at most ``ABSTRACT_STATES`` states; all IKEA lack domains are exact,
+  the drawer merges the states of its two one-state-per-class panels): every real move maps
+  to an abstract move that scores at least as much, so U never underestimates;
+* numpy pass (fallback): U ignores the grammar (labels only, ``_bound``): looser, slower.
+
+Pass 1 cuts nodes ``DELTA`` nats below the best f and ends at a real path of score R (a lower
+bound on the optimum). If every node it cut had f < R, no cut node could lie on an optimal
+path, and the result is the exact one; otherwise pass 2 cuts only nodes with f < R (always
+safe). A node on an optimal path is never cut, and its value and back-pointers are formed by
+the same float operations with the same tie-breaking (stay before continuation before entry,
+shortest first piece, first predecessor, first (a, phase)) as the dense recursion, so the
+decoded path -- not just its score -- equals full Viterbi's
+(tests/build/test_build_viterbi_exact.py compares with the dense reference on random cases
+with ties). Work per boundary is proportional to the few live rows (tens, of 2,700), the
+backward pass to K * (abstract moves + abstract states * C). ``beam`` (not the default) is an
+approximation: it drops rows ``beam`` nats behind the best V.
 
 Every path the decoder can return is legal in the domain, and the assembler follows its
 pre-state choices, so every decoded plan validates against its domain.
@@ -43,7 +68,7 @@ from . import viterbi_kernel as kernel
 
 NEG = -1e18
 USE_KERNEL = True  #: use the compiled forward pass when numba is installed
-ABSTRACT_STATES = 300  #: the compiled pass's bound uses at most this many abstract states
+ABSTRACT_STATES = 500  #: the compiled pass's bound uses at most this many abstract states
 DELTA = 20.0  #: pass 1 keeps nodes whose optimistic score is within this many nats of the best
 
 
@@ -99,9 +124,16 @@ class _Problem:
         self.cumN = np.concatenate(([0], np.cumsum(runs.n)))
         dmin = np.maximum(1, np.round(cd.min_frames() * params.min_frames_scale))
         self.dmin = dmin.astype(np.int64)
-        self.bound = _bound(self.E, lam)
-        self.G = None  #: the compiled pass's bound, computed on first use
         self.tables = _tables(cd, lam, params.irregular_penalty)
+        self.G = None  #: the compiled pass's bound (abstract backward pass), on first use
+        self._bound = None
+
+    @property
+    def bound(self) -> np.ndarray:
+        """The numpy pass's bound (labels only, no grammar), on first use."""
+        if self._bound is None:
+            self._bound = _bound(self.E, self.params.switch_penalty)
+        return self._bound
 
 
 def _bound(E: np.ndarray, lam: float) -> np.ndarray:
@@ -153,9 +185,9 @@ def _forward(
         mode, param = kernel.MODE_DELTA, float(delta)
     _, costT, pred1, _, _ = prob.tables
     push_ptr, push_dst, push_b, push_cost = _push_tables(cd, p.switch_penalty, p.irregular_penalty)
-    alpha, n_abs, ab_ptr, ab_dst, ab_cost = _abstraction(cd, p.switch_penalty, p.irregular_penalty)
+    alpha, n_abs, *moves = _abstraction(cd, p.switch_penalty, p.irregular_penalty)
     if prob.G is None:
-        prob.G = kernel.backward(prob.E, float(p.switch_penalty), n_abs, ab_ptr, ab_dst, ab_cost)
+        prob.G = kernel.backward(prob.E, float(p.switch_penalty), n_abs, *moves)
     out = kernel.forward(
         prob.E, prob.cumE, prob.cumN, prob.dmin, prob.G, alpha, float(p.switch_penalty),
         int(p.max_entry_runs), pred1, costT, push_ptr, push_dst, push_b, push_cost,
@@ -289,7 +321,8 @@ def _abstraction(cd: CompiledDomain, lam: float, rho: float, cap: int = ABSTRACT
     object classes with the fewest states are merged (fewest first, until at most ``cap``
     remain). Abstract moves are the images of the real ones, each with the highest real
     entry score (-lam - rho * irregular) that maps onto it, so the abstract model scores every
-    real path at least as high. Returns alpha (S,), n, and CSR moves keyed x*(C-1) + c-1."""
+    real path at least as high. Returns alpha (S,), n, and the moves by source x (CSR ptr;
+    class, destination, entry score)."""
     key = ("abstract", lam, rho, cap)
     cache = cd.__dict__.setdefault("_decoder_tables", {})
     if key not in cache:
@@ -321,13 +354,14 @@ def _abstraction(cd: CompiledDomain, lam: float, rho: float, cap: int = ABSTRACT
             k = (x * (C - 1) + c, y)
             if k not in best or v > best[k]:
                 best[k] = v
-        items = sorted(best.items())
+        items = sorted(best.items())  # by source x, then class, then destination
         keys = np.array([k[0] for k, _ in items], dtype=np.int64)
-        ptr = np.searchsorted(keys, np.arange(len(index) * (C - 1) + 1))
+        ptr = np.searchsorted(keys // (C - 1), np.arange(len(index) + 1))
         cache[key] = (
             alpha,
             len(index),
             ptr.astype(np.int64),
+            (keys % (C - 1) + 1).astype(np.int64),
             np.array([k[1] for k, _ in items], dtype=np.int64),
             np.array([v for _, v in items], dtype=np.float64),
         )
@@ -452,7 +486,7 @@ def _backtrack(runs, cd, tr: _Trace) -> Decoded:
             steps.append(
                 Step(cls=int(c), start=int(runs.starts[first]), end=int(runs.ends[last]), pre=pre)
             )
-            mass.append(float(np.sum(n)))
+            mass.append(float(n.sum()))
             steps[-1].confidence = p
         else:
             steps[-1].end = int(runs.ends[last])

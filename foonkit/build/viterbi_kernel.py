@@ -92,7 +92,7 @@ def _forward(E, cumE, cumN, dmin, G, alpha, lam, M, pred1, costT, push_ptr, push
                         # an entry that the cut would remove anyway is not pushed (an entry
                         # replaces stay/continuation only when strictly better, so dropping
                         # a losing one changes nothing)
-                        fe = v + G[j + 1, alpha[t], c, 0]
+                        fe = v + G[j + 1, 0, alpha[t], c]
                         if fe < push_cut:
                             if fe > pruned_max:
                                 pruned_max = fe
@@ -191,7 +191,7 @@ def _forward(E, cumE, cumN, dmin, G, alpha, lam, M, pred1, costT, push_ptr, push
                         for ph in range(2):
                             v = Vn[p, a, ph]
                             if v > NEG / 2:
-                                f = v + G[j + 1, alpha[D[p]], a, ph]
+                                f = v + G[j + 1, ph, alpha[D[p]], a]
                                 if f > fmax:
                                     fmax = f
                 cut = fmax - param
@@ -201,7 +201,7 @@ def _forward(E, cumE, cumN, dmin, G, alpha, lam, M, pred1, costT, push_ptr, push
                     for ph in range(2):
                         v = Vn[p, a, ph]
                         if v > NEG / 2:
-                            f = v + G[j + 1, alpha[D[p]], a, ph]
+                            f = v + G[j + 1, ph, alpha[D[p]], a]
                             if f >= cut:
                                 live[p] = True
                                 continue
@@ -283,57 +283,49 @@ else:
     forward = None
 
 
-def _backward(E, lam, n_abs, ab_ptr, ab_dst, ab_cost):
-    """G[j, x, a, phase]: an upper bound on the best score of runs j.. from hidden state
-    (domain state abstracted to x, last unit a, phase), by the exact recursion of the model
+def _backward(E, lam, n_abs, ab_ptr, ab_cls, ab_dst, ab_cost):
+    """An upper bound on the best score of runs j.. from a hidden state (domain state
+    abstracted to x, last unit a, phase): G[j, phase, x, a], by the exact recursion of the model
     without the minimum-duration limits over an abstract domain (see ``viterbi._abstraction``):
     every real move maps to an abstract move that scores at least as much."""
     K, C = E.shape
     A = C
-    G = np.zeros((K + 1, n_abs, A, 2))
-    G0 = np.zeros((n_abs, A))  # boundary j+1, phase 0 (in the unit) / 1 (after it)
-    G1 = np.zeros((n_abs, A))
-    N0 = np.empty((n_abs, A))
-    N1 = np.empty((n_abs, A))
-    G0[:, 0] = NEG
-    for x in range(n_abs):
-        G[K, x, 0, 0] = NEG
+    G = np.empty((K + 1, 2, n_abs, A))
+    G[K] = 0.0
+    G[K, 0, :, 0] = NEG
     Y = np.empty(C)
     for j in range(K - 1, -1, -1):
         e = E[j]
         e0 = e[0]
+        G0 = G[j + 1, 0]  # boundary j+1, phase 0 (in the unit) / 1 (after it)
+        G1 = G[j + 1, 1]
         for x in range(n_abs):
             # best entry into each class c >= 1 from x at run j; ent[a] excludes c = a
+            for c in range(C):
+                Y[c] = NEG
+            for q in range(ab_ptr[x], ab_ptr[x + 1]):
+                c = ab_cls[q]
+                Y[c] = max(Y[c], ab_cost[q] + G0[ab_dst[q], c])
             b1 = 1
             for c in range(1, C):
-                best = NEG
-                base = x * (C - 1) + c - 1
-                for q in range(ab_ptr[base], ab_ptr[base + 1]):
-                    best = max(best, ab_cost[q] + G0[ab_dst[q], c])
-                Y[c] = e[c] + best
+                Y[c] = e[c] + Y[c]
                 if Y[c] > Y[b1]:
                     b1 = c
             y1 = Y[b1]
             y2 = NEG
             for c in range(1, C):
-                if c != b1:
-                    y2 = max(y2, Y[c])
+                if c != b1 and Y[c] > y2:
+                    y2 = Y[c]
             g0 = G0[x]
             g1 = G1[x]
-            n0 = N0[x]
-            n1 = N1[x]
+            n0 = G[j, 0, x]
+            n1 = G[j, 1, x]
             for a in range(A):
                 ent = y2 if a == b1 else y1
                 n0[a] = max(max(e[a] + g0[a], e0 - lam + g1[a]), ent)
                 n1[a] = max(max(e0 + g1[a], e[a] - lam + g0[a]), ent)
             n0[0] = NEG
             n1[0] = max(e0 + g1[0], y1)  # a = 0: no unit yet, any class may start
-        G0, N0 = N0, G0
-        G1, N1 = N1, G1
-        for x in range(n_abs):
-            for a in range(A):
-                G[j, x, a, 0] = G0[x, a]
-                G[j, x, a, 1] = G1[x, a]
     return G
 
 
