@@ -37,7 +37,7 @@ bound on the best score of the remaining runs from that node:
   (``_abstraction``: at most ``ABSTRACT_STATES`` states; all IKEA lack domains are exact,
   the drawer merges the states of its two one-state-per-class panels): every real move maps
   to an abstract move that scores at least as much, so U never underestimates;
-* numpy pass (fallback): U ignores the grammar (labels only, ``_bound``): looser, slower.
+* numpy pass (fallback, the same bound as array operations): same result, ~5x slower.
 
 Pass 1 cuts nodes ``DELTA`` nats below the best f and ends at a real path of score R (a lower
 bound on the optimum). If every node it cut had f < R, no cut node could lie on an optimal
@@ -125,27 +125,49 @@ class _Problem:
         dmin = np.maximum(1, np.round(cd.min_frames() * params.min_frames_scale))
         self.dmin = dmin.astype(np.int64)
         self.tables = _tables(cd, lam, params.irregular_penalty)
-        self.G = None  #: the compiled pass's bound (abstract backward pass), on first use
-        self._bound = None
+        self._G = None
 
     @property
-    def bound(self) -> np.ndarray:
-        """The numpy pass's bound (labels only, no grammar), on first use."""
-        if self._bound is None:
-            self._bound = _bound(self.E, self.params.switch_penalty)
-        return self._bound
+    def G(self) -> np.ndarray:
+        """The bound U as G[j, phase, abstract state, a] (see ``viterbi_kernel._backward``),
+        computed on first use; compiled when numba is installed."""
+        if self._G is None:
+            p = self.params
+            _, n_abs, *moves = _abstraction(self.cd, p.switch_penalty, p.irregular_penalty)
+            backward = kernel.backward if USE_KERNEL and kernel.backward else _backward_numpy
+            self._G = backward(self.E, float(p.switch_penalty), n_abs, *moves)
+        return self._G
 
 
-def _bound(E: np.ndarray, lam: float) -> np.ndarray:
-    """bound[j, l]: the best score of runs j.. when run j-1 had label l, with no grammar (any
-    label may follow any other for ``lam``). Every move of the real model that changes the
-    label costs at least ``lam``, so this bounds the real future score from above."""
+def _backward_numpy(E, lam, n_abs, ab_ptr, ab_cls, ab_dst, ab_cost):
+    """``viterbi_kernel._backward`` as array operations (one set per run)."""
     K, C = E.shape
-    out = np.zeros((K + 1, C))
+    A = C
+    src = np.repeat(np.arange(n_abs), np.diff(ab_ptr))
+    key = src * C + ab_cls
+    first = np.flatnonzero(np.r_[True, key[1:] != key[:-1]]) if len(key) else key
+    G = np.empty((K + 1, 2, n_abs, A))
+    G[K] = 0.0
+    G[K, 0, :, 0] = NEG
+    cols = np.arange(A)
     for j in range(K - 1, -1, -1):
-        x = E[j] + out[j + 1]
-        out[j] = np.maximum(x, x.max() - lam)
-    return out
+        e = E[j]
+        G0, G1 = G[j + 1, 0], G[j + 1, 1]
+        Y = np.full(n_abs * C, NEG)
+        if len(key):
+            Y[key[first]] = np.maximum.reduceat(ab_cost + G0[ab_dst, ab_cls], first)
+        Y = Y.reshape(n_abs, C) + e
+        Y[:, 0] = NEG
+        b1 = np.argmax(Y, axis=1)
+        y1 = Y[np.arange(n_abs), b1]
+        Y[np.arange(n_abs), b1] = NEG
+        y2 = Y.max(axis=1)
+        ent = np.where(cols[None, :] == b1[:, None], y2[:, None], y1[:, None])
+        G[j, 0] = np.maximum(np.maximum(e + G0, e[0] - lam + G1), ent)
+        G[j, 1] = np.maximum(np.maximum(e[0] + G1, e - lam + G0), ent)
+        G[j, 0, :, 0] = NEG
+        G[j, 1, :, 0] = np.maximum(e[0] + G1[:, 0], y1)
+    return G
 
 
 @dataclass
@@ -185,9 +207,7 @@ def _forward(
         mode, param = kernel.MODE_DELTA, float(delta)
     _, costT, pred1, _, _ = prob.tables
     push_ptr, push_dst, push_b, push_cost = _push_tables(cd, p.switch_penalty, p.irregular_penalty)
-    alpha, n_abs, *moves = _abstraction(cd, p.switch_penalty, p.irregular_penalty)
-    if prob.G is None:
-        prob.G = kernel.backward(prob.E, float(p.switch_penalty), n_abs, *moves)
+    alpha = _abstraction(cd, p.switch_penalty, p.irregular_penalty)[0]
     out = kernel.forward(
         prob.E, prob.cumE, prob.cumN, prob.dmin, prob.G, alpha, float(p.switch_penalty),
         int(p.max_entry_runs), pred1, costT, push_ptr, push_dst, push_b, push_cost,
@@ -202,12 +222,13 @@ def _forward_numpy(
     prob: _Problem, *, delta: float | None = None, floor: float | None = None, beam=None
 ) -> _Trace:
     """The Viterbi recursion over live rows only. A node (s, a, phase) at boundary j is cut
-    when its optimistic score V + bound[j, label] is below ``floor`` (fixed) or ``delta``
+    when its optimistic score V + G[j, phase, alpha(s), a] is below ``floor`` (fixed) or ``delta``
     behind the best such score; with ``beam``, rows whose best V is ``beam`` behind the best."""
     cd, K, S, C = prob.cd, prob.K, prob.S, prob.C
     A = C  # a = 0: no unit yet; a = c >= 1: last unit's class
     lam, M = prob.params.switch_penalty, prob.params.max_entry_runs
-    E, cumE, cumN, dmin, bound = prob.E, prob.cumE, prob.cumN, prob.dmin, prob.bound
+    E, cumE, cumN, dmin, G = prob.E, prob.cumE, prob.cumN, prob.dmin, prob.G
+    alpha = _abstraction(cd, lam, prob.params.irregular_penalty)[0]
     gidx, costT, pred1, succ_ptr, succ_idx = prob.tables
     cls = np.arange(C - 1)
 
@@ -275,8 +296,9 @@ def _forward_numpy(
         alive = Vn > NEG / 2
         if beam is None:
             f = np.empty_like(Vn)
-            f[:, :, 0] = Vn[:, :, 0] + bound[j + 1]
-            f[:, :, 1] = Vn[:, :, 1] + bound[j + 1, 0]
+            x = alpha[D]
+            f[:, :, 0] = Vn[:, :, 0] + G[j + 1, 0, x]
+            f[:, :, 1] = Vn[:, :, 1] + G[j + 1, 1, x]
             cut = floor if delta is None else f[alive].max() - delta
             keep = alive & (f >= cut)
             gone = alive & ~keep
