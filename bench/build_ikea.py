@@ -63,7 +63,7 @@ def warm_up(tracks, params):
     first = {}
     for v, t in tracks.items():
         first.setdefault(domain_for_video(v), (v, t))
-    for dom, (v, t) in first.items():
+    for dom, (_, t) in first.items():
         build_plan(t, load_domain(dom), decode_mode="viterbi", params=params)
     return time.perf_counter() - t0
 
@@ -168,14 +168,16 @@ def main() -> None:
         f"ground truth: {len(ref)} plans from {gt_frames} frames, {gt_errors} domain errors, built in {t_gt:.2f} s"
     )
     print(
-        f"{'model':<6}{'build':<15}{'unit F1':>8}{'edit':>7}{'errors':>8}{'frames/s seg':>14}{'frames/s frame':>16}{'F1 - naive':>12}{'x naive seg/frame':>19}"
+        f"{'model':<6}{'build':<15}{'unit F1':>8}{'edit':>7}{'errors':>8}{'frames/s seg':>14}"
+        f"{'frames/s frame':>16}{'F1 - naive':>12}{'x naive seg/frame':>19}"
     )
     for m, b, f1, ed, err, fs, ff, gain, ratio in rows:
         g = "" if gain is None else f"{gain:+.3f}"
         r = "" if ratio is None else f"{ratio[0]:.2f} / {ratio[1]:.2f}"
         print(f"{m:<6}{b:<15}{f1:>8.3f}{ed:>7.3f}{err:>8d}{fs:>14.3g}{ff:>16.3g}{g:>12}{r:>19}")
     for model in args.models.split(","):
-        print(f"{model.upper()} decoder warm-up (kernel load/compile, not in frames/s): {results[model]['warm_up_s']:.2f} s")
+        warm = results[model]["warm_up_s"]
+        print(f"{model.upper()} decoder warm-up (kernel load/compile, not in frames/s): {warm:.2f} s")
     for model in args.models.split(","):
         a = results[model]["actions"]
         print(

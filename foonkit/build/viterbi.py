@@ -58,13 +58,14 @@ pre-state choices, so every decoded plan validates against its domain.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from types import SimpleNamespace
 
 import numpy as np
 
+from . import viterbi_kernel as kernel
 from .assemble import Step
 from .compiled import CompiledDomain
 from .track import Runs
-from . import viterbi_kernel as kernel
 
 NEG = -1e18
 USE_KERNEL = True  #: use the compiled forward pass when numba is installed
@@ -172,17 +173,13 @@ def _backward_numpy(E, lam, n_abs, ab_ptr, ab_cls, ab_dst, ab_cost):
 
 @dataclass
 class _Trace:
-    """One forward pass: per boundary the live domain states (sorted) and, for those rows,
-    W/argmax and the back-pointers; the final values; the best f among pruned nodes."""
+    """One forward pass, back-tracked (``viterbi_kernel._walk``): the class per run, the
+    pieces (first run, last run, class, kind, predecessor slot, state after), the start state,
+    the best final score and the best optimistic score among the nodes the pass cut."""
 
-    rows: list[np.ndarray]
-    Wa: list[np.ndarray]
-    bp_act: list[np.ndarray]
-    bp_L: list[np.ndarray]
-    bp_src: list[np.ndarray]
-    bp_k: list[np.ndarray]
-    bp_bg: list[np.ndarray]
-    V: np.ndarray  #: (|rows[K]|, A, 2) final values
+    labels: np.ndarray
+    pieces: np.ndarray
+    s0: int
     score: float
     pruned_max: float
 
@@ -213,9 +210,8 @@ def _forward(
         int(p.max_entry_runs), pred1, costT, push_ptr, push_dst, push_b, push_cost,
         rows0, vals0, mode, param,
     )
-    rows, Wa, act, L, src, k, bg, V, pruned_max = out
-    return _Trace(list(rows), list(Wa), list(act), list(L), list(src), list(k), list(bg), V,
-                  float(V.max()), float(pruned_max))
+    labels, pieces, s0, score, pruned_max = out
+    return _Trace(labels, pieces, int(s0), float(score), float(pruned_max))
 
 
 def _forward_numpy(
@@ -240,7 +236,7 @@ def _forward_numpy(
     sub_flat = sub.reshape(-1)
     subL = np.zeros((S, C), dtype=np.int16)
     mark = np.zeros(S, dtype=bool)
-    tr = _Trace([rows0], [], [], [], [], [], [], V[rows0], 0.0, NEG)
+    tr = SimpleNamespace(rows=[rows0], Wa=[], bp_act=[], bp_L=[], bp_src=[], bp_k=[], bp_bg=[])
     Wv0, Wa0 = _w(V[rows0])
     Wv = [Wv0]
     tr.Wa.append(Wa0)
@@ -322,10 +318,10 @@ def _forward_numpy(
         Wn, Wan = _w(Vn)
         Wv.append(Wn)
         tr.Wa.append(Wan)
-    tr.V = V[tr.rows[K]]
-    tr.score = float(tr.V.max())
-    tr.pruned_max = pruned_max
-    return tr
+    labels, pieces, s0, score = kernel.walk_py(
+        tr.rows, tr.Wa, tr.bp_act, tr.bp_L, tr.bp_src, tr.bp_k, tr.bp_bg, V[tr.rows[K]]
+    )
+    return _Trace(labels, pieces, int(s0), float(score), float(pruned_max))
 
 
 def _ranges(idx: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
@@ -348,7 +344,6 @@ def _abstraction(cd: CompiledDomain, lam: float, rho: float, cap: int = ABSTRACT
     key = ("abstract", lam, rho, cap)
     cache = cd.__dict__.setdefault("_decoder_tables", {})
     if key not in cache:
-        states = np.array(cd.states, dtype=object)
         sizes = [len({st[i] for st in cd.states}) for i in range(len(cd.classes))]
         keep = list(range(len(cd.classes)))
         n = len(cd.states)
@@ -362,7 +357,6 @@ def _abstraction(cd: CompiledDomain, lam: float, rho: float, cap: int = ABSTRACT
             [index.setdefault(tuple(st[k] for k in keep), len(index)) for st in cd.states],
             dtype=np.int64,
         )
-        del states
         pred = cd.pred
         S, C = pred.shape[1], pred.shape[0]
         cost = -lam - rho * cd.cost
@@ -457,63 +451,33 @@ def _w(V: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _backtrack(runs, cd, tr: _Trace) -> Decoded:
-    K = len(runs.n)
-
-    def at(j: int, s: int) -> int:  # position of domain state s among boundary j's rows
-        return int(np.searchsorted(tr.rows[j], s))
-
-    r, a, ph = np.unravel_index(int(np.argmax(tr.V)), tr.V.shape)
-    s = int(tr.rows[K][r])
-    score = float(tr.V[r, a, ph])
-    labels = np.zeros(K, dtype=np.int64)
+    """Steps (one per entry, extended by its stays and continuations) from a trace's pieces."""
     pieces = []  # (first run, last run, class, kind, pre)
-    j = K
-    while j > 0:
-        p = at(j, s)
-        if ph == 1:
-            labels[j - 1] = 0
-            if tr.bp_bg[j - 1][p, a]:
-                ph = 0
-            j -= 1
-            continue
-        kind = tr.bp_act[j - 1][p, a - 1]
-        if kind == 0:
-            labels[j - 1] = a
-            pieces.append((j - 1, j - 1, a, "stay", -1))
-            j -= 1
-        elif kind == 1:
-            labels[j - 1] = a
-            pieces.append((j - 1, j - 1, a, "cont", -1))
-            ph = 1
-            j -= 1
-        else:
-            L = int(tr.bp_L[j - 1][p, a - 1])
-            src = int(tr.bp_src[j - 1][p, a - 1])
-            k = int(tr.bp_k[j - 1][p, a - 1])
-            pre = int(cd.pre[a, s, k])
-            labels[j - L : j] = a
-            pieces.append((j - L, j - 1, a, "entry", pre))
-            i = j - L
-            flat = int(tr.Wa[i][at(i, src), a])
-            s, a, ph = src, flat // 2, flat % 2
-            j = i
-    s0 = s
-    pieces.reverse()
+    for first, last, a, kind, k, s in tr.pieces.tolist():
+        pre = int(cd.pre[a, s, k]) if kind == 2 else -1
+        pieces.append((first, last, a, ("stay", "cont", "entry")[kind], pre))
+    s0, score, labels = tr.s0, tr.score, tr.labels
     steps: list[Step] = []
     mass: list[float] = []
+    n_list, starts, ends = runs.n.tolist(), runs.starts.tolist(), runs.ends.tolist()
     for first, last, c, kind, pre in pieces:
-        n = runs.n[first : last + 1]
-        p = float(np.sum(runs.meanp[first : last + 1, c] * n))
+        n = n_list[first : last + 1]
+        if last - first < 7:
+            # np.sum of fewer than 8 values adds them in order from 0: same float, less
+            # overhead (pieces are 1..max_entry_runs runs)
+            p = 0.0
+            for r, nr in enumerate(n, start=first):
+                p += float(runs.meanp[r, c]) * nr
+        else:
+            p = float(np.sum(runs.meanp[first : last + 1, c] * runs.n[first : last + 1]))
         if kind == "entry":
-            steps.append(
-                Step(cls=int(c), start=int(runs.starts[first]), end=int(runs.ends[last]), pre=pre)
-            )
-            mass.append(float(n.sum()))
+            steps.append(Step(cls=int(c), start=int(starts[first]), end=int(ends[last]), pre=pre))
+            mass.append(float(sum(n)))
             steps[-1].confidence = p
         else:
-            steps[-1].end = int(runs.ends[last])
+            steps[-1].end = int(ends[last])
             steps[-1].confidence += p
-            mass[-1] += float(np.sum(n))
+            mass[-1] += float(sum(n))
     for step, m in zip(steps, mass, strict=False):
         step.confidence = step.confidence / m if m else None
     initial = {}

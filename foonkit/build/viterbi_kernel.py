@@ -1,13 +1,16 @@
-"""The decoder's forward pass as compiled loops (numba), when numba is installed.
+"""The decoder's passes as compiled loops (numba), when numba is installed.
+
+* ``backward``: the bound G[j, phase, x, a] over the abstract domain (see ``viterbi``);
+* ``forward``: the pruned Viterbi recursion over live rows, then ``_walk`` (back-tracking);
+  it returns (labels per run, pieces, start state, score, best cut optimistic score).
 
 Same recursion, same arithmetic (every score is formed by the same float operations in the
-same order as ``viterbi._forward_numpy``) and the same tie-breaking (stay before continuation
-before entry, the shortest first piece, the first predecessor, the first (a, phase)), so both
-give identical paths; tests/build/test_build_viterbi_exact.py checks it. The compiled loops
-touch only live rows: a boundary costs O(|live rows| * C * B) with no per-call overhead, which
-the numpy version (one array operation per step, ~40 per boundary) cannot avoid.
-
-``forward(...)`` returns the trace as lists of per-boundary arrays (see ``viterbi._Trace``).
+same order as ``viterbi._forward_numpy`` and the dense reference) and the same tie-breaking
+(stay before continuation before entry, the shortest first piece, the first predecessor slot,
+the first (a, phase)), so both give identical paths; tests/build/test_build_viterbi_exact.py
+checks it. The loops touch only live rows: a boundary costs O(live rows * C + pushed
+entries) with no per-call overhead, which the numpy version (~40 array calls per boundary)
+cannot avoid. Compiled functions are cached in ``__pycache__`` (first run ~10 s).
 """
 
 from __future__ import annotations
@@ -234,7 +237,66 @@ def _forward(E, cumE, cumN, dmin, G, alpha, lam, M, pred1, costT, push_ptr, push
     Vfin = np.empty((RK.shape[0], A, 2))
     for q in range(RK.shape[0]):
         Vfin[q] = V[RK[q]]
-    return rows_l, Wa_l, act_l, L_l, src_l, k_l, bg_l, Vfin, pruned_max
+    labels, pieces, s0, score = _walk(rows_l, Wa_l, act_l, L_l, src_l, k_l, bg_l, Vfin)
+    return labels, pieces, s0, score, pruned_max
+
+
+def _walk(rows_l, Wa_l, act_l, L_l, src_l, k_l, bg_l, Vfin):
+    """Back-track from the best final node: the class per run, the pieces (first run, last
+    run, class, kind 0 stay / 1 continuation / 2 entry, predecessor slot, state after) in run
+    order, the start state and the score. Runs as Python too (the numpy pass uses it so)."""
+    K = len(rows_l) - 1
+    A = Vfin.shape[1]
+    flat_v = Vfin.reshape(-1)
+    best = np.argmax(flat_v)  # the first best, in (row, a, phase) order
+    score = flat_v[best]
+    r = best // (A * 2)
+    a = (best // 2) % A
+    ph = best % 2
+    s = rows_l[K][r]
+    labels = np.zeros(K, dtype=np.int64)
+    pieces = np.zeros((K, 6), dtype=np.int64)
+    n = 0
+    j = K
+    while j > 0:
+        p = np.searchsorted(rows_l[j], s)
+        if ph == 1:
+            labels[j - 1] = 0
+            if bg_l[j - 1][p, a]:
+                ph = 0
+            j -= 1
+            continue
+        kind = act_l[j - 1][p, a - 1]
+        if kind == 0 or kind == 1:
+            labels[j - 1] = a
+            pieces[n, 0] = j - 1
+            pieces[n, 1] = j - 1
+            pieces[n, 2] = a
+            pieces[n, 3] = kind
+            n += 1
+            if kind == 1:
+                ph = 1
+            j -= 1
+        else:
+            L = L_l[j - 1][p, a - 1]
+            src = src_l[j - 1][p, a - 1]
+            for q in range(j - L, j):
+                labels[q] = a
+            pieces[n, 0] = j - L
+            pieces[n, 1] = j - 1
+            pieces[n, 2] = a
+            pieces[n, 3] = 2
+            pieces[n, 4] = k_l[j - 1][p, a - 1]
+            pieces[n, 5] = s
+            n += 1
+            i = j - L
+            flat = Wa_l[i][np.searchsorted(rows_l[i], src), a]
+            s, a, ph = src, flat // 2, flat % 2
+            j = i
+    return labels, pieces[:n][::-1].copy(), s, score
+
+
+walk_py = _walk
 
 
 def _w(V, rows):
@@ -278,6 +340,7 @@ def _w(V, rows):
 
 if numba is not None:
     _w = numba.njit(cache=True)(_w)
+    _walk = numba.njit(cache=True)(_walk)
     forward = numba.njit(cache=True)(_forward)
 else:
     forward = None

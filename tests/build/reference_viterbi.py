@@ -29,7 +29,8 @@ none) and phase = inside that unit's segment, or in background after it. Moves, 
   action's ``min_frames`` frames (a semi-Markov duration constraint on each new unit).
 
 The start state is any combination of allowed initial states (``initial_penalty`` for each
-non-default one: a table top may already lie upside down when the video starts). Viterbi is exact for this model; each boundary is a handful of numpy array
+non-default one: a table top may already lie upside down when the video starts). Viterbi is
+exact for this model; each boundary is a handful of numpy array
 operations over all hidden states at once, so a video costs O(K * (S*C*M + S*C*B)) for K runs,
 S domain states, C classes, M = max_entry_runs and B the most predecessors of a state.
 

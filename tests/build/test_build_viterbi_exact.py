@@ -11,8 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from foonkit.build import compile_domain
-from foonkit.build import viterbi
+from foonkit.build import compile_domain, viterbi
 from foonkit.build.track import Runs
 from foonkit.domains import load_domain
 
