@@ -9,7 +9,7 @@ Keys are plain tuples, so dedupe and merge are hash lookups, linear in the input
 
 from __future__ import annotations
 
-from ..schema import FunctionalUnit, ObjectNode, Plan, State
+from ..schema import ObjectNode, Plan, State
 
 LEVELS = (1, 2, 3)
 
@@ -34,13 +34,6 @@ def object_key(node: ObjectNode, level: int = 3) -> tuple:
     if level == 1:
         return base
     return (*base, tuple(sorted(state_key(s, level) for s in node.states)))
-
-
-def unit_key(unit: FunctionalUnit, action_label: str, object_keys: dict[str, tuple]) -> tuple:
-    """Hashable identity of a unit given the keys of its objects (by node id)."""
-    inputs = tuple(sorted({object_keys[ref.object] for ref in unit.inputs}))
-    outputs = tuple(sorted({object_keys[ref.object] for ref in unit.outputs}))
-    return (inputs, action_label, outputs)
 
 
 def plan_unit_keys(plan: Plan, level: int = 3) -> list[tuple]:

@@ -5,7 +5,6 @@ from __future__ import annotations
 import networkx as nx
 
 from ..errors import ValidationFailed
-from ..io.plan_json import natural_key
 from ..schema import Plan
 from .plan_graph import PlanGraph
 
@@ -53,6 +52,3 @@ def unit_order(plan: Plan, strict: bool = True) -> list[str]:
         order.extend(sorted(component_units[comp], key=position.__getitem__))
     return order
 
-
-def sorted_ids(ids) -> list[str]:
-    return sorted(ids, key=natural_key)
