@@ -21,8 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
-from foonkit.build import DecodeParams, build_plan
-from foonkit.build.track import Track
+from foonkit.decode import DecodeParams, build_plan
+from foonkit.decode.track import Track
 from foonkit.domains import domain_for_video, load_domain
 from foonkit.domains.check import check_plan_against_domain
 from foonkit.io.ikea_asm import ACTION_CLASSES, read_ikea, segments_from_json
@@ -37,7 +37,9 @@ def per_frame(track: Track) -> Track:
     """The same evidence as per-frame scores: every frame carries its run's mean distribution."""
     n = track.ends - track.starts + 1
     probs = np.repeat(track.probs, n, axis=0)
-    index = np.concatenate([np.arange(s, e + 1) for s, e in zip(track.starts, track.ends, strict=False)])
+    index = np.concatenate(
+        [np.arange(s, e + 1) for s, e in zip(track.starts, track.ends, strict=False)]
+    )
     return Track(
         video=track.video,
         labels=track.labels,
@@ -165,7 +167,8 @@ def main() -> None:
             )
         )
     print(
-        f"ground truth: {len(ref)} plans from {gt_frames} frames, {gt_errors} domain errors, built in {t_gt:.2f} s"
+        f"ground truth: {len(ref)} plans from {gt_frames} frames, {gt_errors} domain errors, "
+        f"built in {t_gt:.2f} s"
     )
     print(
         f"{'model':<6}{'build':<15}{'unit F1':>8}{'edit':>7}{'errors':>8}{'frames/s seg':>14}"
@@ -177,11 +180,14 @@ def main() -> None:
         print(f"{m:<6}{b:<15}{f1:>8.3f}{ed:>7.3f}{err:>8d}{fs:>14.3g}{ff:>16.3g}{g:>12}{r:>19}")
     for model in args.models.split(","):
         warm = results[model]["warm_up_s"]
-        print(f"{model.upper()} decoder warm-up (kernel load/compile, not in frames/s): {warm:.2f} s")
+        print(
+            f"{model.upper()} decoder warm-up (kernel load/compile, not in frames/s): {warm:.2f} s"
+        )
     for model in args.models.split(","):
         a = results[model]["actions"]
         print(
-            f"{model.upper()} action metrics (official protocol): top-1 {a['top1']:.2f}, top-3 {a['top3']:.2f}, "
+            f"{model.upper()} action metrics (official protocol): top-1 {a['top1']:.2f}, "
+            f"top-3 {a['top3']:.2f}, "
             f"macro recall {a['macro_recall']:.2f}, mAP {a['mAP']:.2f}"
         )
     if args.json:

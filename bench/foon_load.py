@@ -41,9 +41,15 @@ def naive_dedupe(plans):
         )
 
     def same(a, b):
-        return (a[1] == b[1] and len(a[0]) == len(b[0]) and len(a[2]) == len(b[2])
-                and all(x in b[0] for x in a[0]) and all(x in a[0] for x in b[0])
-                and all(x in b[2] for x in a[2]) and all(x in a[2] for x in b[2]))
+        return (
+            a[1] == b[1]
+            and len(a[0]) == len(b[0])
+            and len(a[2]) == len(b[2])
+            and all(x in b[0] for x in a[0])
+            and all(x in a[0] for x in b[0])
+            and all(x in b[2] for x in a[2])
+            and all(x in a[2] for x in b[2])
+        )
 
     kept = []
     for plan in plans:
@@ -82,13 +88,29 @@ def main() -> int:
         t_naive, kept = best_of(1, partial(naive_dedupe, plans))
         assert len(kept) == len(merged.units), (len(kept), len(merged.units))
         ours = t_load + t_merge
-        rows.append((name, sum(len(p.units) for p in plans), len(merged.units), t_load, t_merge,
-                     ours, target, t_validate, t_load + t_naive, (t_load + t_naive) / ours))
-    print(f"{'input':22} {'units':>6} {'distinct':>8} {'load s':>7} {'merge s':>7} "
-          f"{'total s':>7} {'target':>6} {'valid. s':>8} {'naive s':>8} {'speed-up':>8}")
+        rows.append(
+            (
+                name,
+                sum(len(p.units) for p in plans),
+                len(merged.units),
+                t_load,
+                t_merge,
+                ours,
+                target,
+                t_validate,
+                t_load + t_naive,
+                (t_load + t_naive) / ours,
+            )
+        )
+    print(
+        f"{'input':22} {'units':>6} {'distinct':>8} {'load s':>7} {'merge s':>7} "
+        f"{'total s':>7} {'target':>6} {'valid. s':>8} {'naive s':>8} {'speed-up':>8}"
+    )
     for r in rows:
-        print(f"{r[0]:22} {r[1]:6d} {r[2]:8d} {r[3]:7.3f} {r[4]:7.3f} {r[5]:7.3f} "
-              f"{'<' + str(r[6]):>6} {r[7]:8.3f} {r[8]:8.2f} {r[9]:7.1f}x")
+        print(
+            f"{r[0]:22} {r[1]:6d} {r[2]:8d} {r[3]:7.3f} {r[4]:7.3f} {r[5]:7.3f} "
+            f"{'<' + str(r[6]):>6} {r[7]:8.3f} {r[8]:8.2f} {r[9]:7.1f}x"
+        )
     print("speed-up = naive (same parser + quadratic pairwise dedupe) / foonkit (load + merge)")
     ok = all(r[5] < r[6] and r[7] < 1.0 for r in rows)
     print("targets met" if ok else "TARGETS MISSED")

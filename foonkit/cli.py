@@ -26,7 +26,16 @@ EXIT_CODES = {0: "success / same", 1: "invalid, different or not found", 2: "usa
 
 #: Modules under foonkit.commands that register commands, in --help order.
 COMMAND_MODULES = [
-    "validate", "info", "convert", "diff", "retrieve", "schema", "build", "eval", "synth", "demo",
+    "validate",
+    "info",
+    "convert",
+    "diff",
+    "retrieve",
+    "schema",
+    "build",
+    "eval",
+    "synth",
+    "demo",
 ]
 
 app = typer.Typer(
@@ -81,10 +90,14 @@ def main(argv: list[str] | None = None) -> int:
     except Exception as exc:  # a bug, not bad input: still one line unless --debug
         if _state["debug"]:
             raise
-        typer.echo(f"error: internal error ({type(exc).__name__}: {exc}); please report it, "
-                   "with the traceback from 'foonkit --debug ...'", err=True)
+        typer.echo(
+            f"error: internal error ({type(exc).__name__}: {exc}); please report it, "
+            "with the traceback from 'foonkit --debug ...'",
+            err=True,
+        )
         return 2
     return 0
+
 
 if __name__ == "__main__":  # pragma: no cover
     sys.exit(main())

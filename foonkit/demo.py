@@ -37,7 +37,7 @@ EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 def run_ikea_demo(out: Path, console: Console | None = None) -> dict:
     """Build, validate and score the plan of the bundled synthetic side-table demonstration."""
-    from .build import build_plan
+    from .decode import build_plan
     from .diff import diff_plans
     from .domains import load_domain
     from .io.detections import read_detections
@@ -47,12 +47,14 @@ def run_ikea_demo(out: Path, console: Console | None = None) -> dict:
     console = console or Console(stderr=True)
     demo = EXAMPLES / "ikea" / "demo"
     if not (demo / "annotations.json").is_file():
-        raise InputError("expected the bundled IKEA demonstration here, found no annotations.json",
-                         where=str(demo))
+        raise InputError(
+            "expected the bundled IKEA demonstration here, found no annotations.json",
+            where=str(demo),
+        )
     out.mkdir(parents=True, exist_ok=True)
     truth = load_plan_json(demo / "plan.json")
     domain = load_domain(truth.metadata.domain)
-    (video, track), = read_detections(demo / "annotations.json").items()
+    ((video, track),) = read_detections(demo / "annotations.json").items()
     start = time.perf_counter()
     built = build_plan(track, domain, recognizer="annotations (ground truth)").plan
     elapsed = time.perf_counter() - start
@@ -74,11 +76,17 @@ def run_ikea_demo(out: Path, console: Console | None = None) -> dict:
     for i, unit in enumerate(built.units, 1):
         action = actions[unit.action]
         roles = ", ".join(f"{r}={names[o]}" for r, o in action.roles.items())
-        console.print(f"  {i:2d}. {action.label}({roles}) frames "
-                      f"{action.span.start}-{action.span.end}")
+        console.print(
+            f"  {i:2d}. {action.label}({roles}) frames {action.span.start}-{action.span.end}"
+        )
     console.print(f"[bold]wrote[/] {out}/plan.(json|mmd|rrd)")
-    return {"units": len(built.units), "errors": errors, "f1": scores["unit_f1"],
-            "edit_score": scores["edit_score"], "same": changes.same}
+    return {
+        "units": len(built.units),
+        "errors": errors,
+        "f1": scores["unit_f1"],
+        "edit_score": scores["edit_score"],
+        "same": changes.same,
+    }
 
 
 def run_foon_demo(
@@ -92,8 +100,9 @@ def run_foon_demo(
     folder = EXAMPLES / "foon" / "subgraphs"
     files = sorted(folder.glob("*.txt"))
     if not files:
-        raise InputError("expected the bundled FOON example here, found no .txt files",
-                         where=str(folder))
+        raise InputError(
+            "expected the bundled FOON example here, found no .txt files", where=str(folder)
+        )
     out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
     plans, read_problems = [], 0
@@ -118,8 +127,9 @@ def run_foon_demo(
     by_name = {p.metadata.name: p for p in plans}
     if recipe not in by_name:
         raise UnknownName("recipe", recipe, by_name)
-    starts_with = {object_key(n) for n in by_name[recipe].objects
-                   if n.id in default_kitchen(by_name[recipe])}
+    starts_with = {
+        object_key(n) for n in by_name[recipe].objects if n.id in default_kitchen(by_name[recipe])
+    }
     kitchen = {n.id for n in network.objects if object_key(n) in starts_with}
     tree = retrieve_task_tree(network, goal_nodes(network, parse_goal(goal)), kitchen=kitchen)
     stem = goal.split(":")[0].replace(" ", "_")
@@ -127,14 +137,21 @@ def run_foon_demo(
     write_text_atomic(out / f"{stem}_tree.mmd", to_mermaid(tree))
     write_text_atomic(out / f"{stem}_tree.dot", to_dot(tree))
     write_plan(tree, out / f"{stem}_tree.rrd")
-    console.print(f"[bold]task tree[/] for {goal!r} from the {len(kitchen)} items {recipe} "
-                  f"starts with: {len(tree.units)} units:")
+    console.print(
+        f"[bold]task tree[/] for {goal!r} from the {len(kitchen)} items {recipe} "
+        f"starts with: {len(tree.units)} units:"
+    )
     actions = {a.id: a.label for a in tree.actions}
     for i, unit in enumerate(tree.units, 1):
         console.print(f"  {i:2d}. {actions[unit.action]}")
     console.print(f"[bold]wrote[/] {out}/network.json and {stem}_tree.(json|mmd|dot|rrd)")
-    return {"files": len(files), "units": counts["units"], "distinct": len(network.units),
-            "tree_units": len(tree.units), "errors": errors}
+    return {
+        "files": len(files),
+        "units": counts["units"],
+        "distinct": len(network.units),
+        "tree_units": len(tree.units),
+        "errors": errors,
+    }
 
 
 if __name__ == "__main__":  # python -m foonkit.demo

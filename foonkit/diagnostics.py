@@ -42,7 +42,10 @@ CODES: dict[str, tuple[Severity, str]] = {
     # graph structure
     "FK101": (Severity.ERROR, "duplicate id"),
     "FK102": (Severity.ERROR, "dangling reference: the id names no node"),
-    "FK103": (Severity.ERROR, "reference of the wrong kind (edges must run object -> action -> object)"),
+    "FK103": (
+        Severity.ERROR,
+        "reference of the wrong kind (edges must run object -> action -> object)",
+    ),
     "FK104": (Severity.ERROR, "unit without outputs"),
     "FK105": (Severity.ERROR, "unit without inputs"),
     "FK106": (Severity.ERROR, "action node used by no unit or by more than one"),
@@ -77,7 +80,10 @@ CODES: dict[str, tuple[Severity, str]] = {
     "FK415": (Severity.ERROR, "detections: a label not in the class list"),
     "FK416": (Severity.ERROR, "detections: no frames or segments"),
     # scenes (the [synth] issue)
-    "FK501": (Severity.ERROR, "scene: a file it names (furniture, part model) is missing or unreadable"),
+    "FK501": (
+        Severity.ERROR,
+        "scene: a file it names (furniture, part model) is missing or unreadable",
+    ),
     "FK502": (Severity.ERROR, "scene: part id not in the furniture file"),
     "FK503": (Severity.ERROR, "scene: part with neither a placement nor a placement range"),
     "FK504": (Severity.ERROR, "scene: empty placement range (a minimum above its maximum)"),
@@ -164,4 +170,6 @@ def update_readme(path) -> bool:
 if __name__ == "__main__":  # python -m foonkit.diagnostics README.md
     import sys
 
-    print("updated" if update_readme(sys.argv[1] if len(sys.argv) > 1 else "README.md") else "current")
+    print(
+        "updated" if update_readme(sys.argv[1] if len(sys.argv) > 1 else "README.md") else "current"
+    )

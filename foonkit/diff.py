@@ -19,8 +19,16 @@ FORMAT_VERSION = 1
 #: Numbers (poses, confidences, params) closer than this count as equal; q and -q are one
 #: rotation. 1e-4 is 0.1 mm in position: below what a recogniser or a JSON round trip changes.
 TOLERANCE = 1e-4
-ACTION_FIELDS = ("span", "start_time", "end_time", "confidence", "success_rate", "entity",
-                 "composite", "params")
+ACTION_FIELDS = (
+    "span",
+    "start_time",
+    "end_time",
+    "confidence",
+    "success_rate",
+    "entity",
+    "composite",
+    "params",
+)
 
 
 @dataclass
@@ -53,7 +61,9 @@ class PlanDiff:
         for change in self.changed:
             ids = change.a if change.a == change.b else f"{change.a} -> {change.b}"
             lines.append(f"~ {ids}: {change.text}")
-            lines += [f"    {name}: {_show(old)} -> {_show(new)}" for name, old, new in change.changes]
+            lines += [
+                f"    {name}: {_show(old)} -> {_show(new)}" for name, old, new in change.changes
+            ]
         return "\n".join([*lines, self.summary()]) + "\n"
 
     def to_json(self) -> dict:
@@ -63,9 +73,15 @@ class PlanDiff:
             "added": [{"unit": u, "text": t} for u, t in self.added],
             "removed": [{"unit": u, "text": t} for u, t in self.removed],
             "changed": [
-                {"a": c.a, "b": c.b, "text": c.text,
-                 "changes": [{"field": n, "old": _jsonable(o), "new": _jsonable(v)}
-                             for n, o, v in c.changes]}
+                {
+                    "a": c.a,
+                    "b": c.b,
+                    "text": c.text,
+                    "changes": [
+                        {"field": n, "old": _jsonable(o), "new": _jsonable(v)}
+                        for n, o, v in c.changes
+                    ],
+                }
                 for c in self.changed
             ],
             "summary": self.summary(),
@@ -114,7 +130,8 @@ class _Side:
             )
 
         action = self.actions.get(unit.action)
-        return f"{action.label if action else unit.action}: {names(unit.inputs)} -> {names(unit.outputs)}"
+        label = action.label if action else unit.action
+        return f"{label}: {names(unit.inputs)} -> {names(unit.outputs)}"
 
     def detail(self, unit: FunctionalUnit) -> dict[str, object]:
         """Everything compared beyond the key: per side, each object's full (level-3) name,
@@ -132,8 +149,12 @@ class _Side:
                 node = self.objects.get(r.object)
                 if node is None:
                     continue
-                extra = {"goal": node.goal or None, "category": node.category,
-                         "pose": node.pose, "attrs": node.attrs or None}
+                extra = {
+                    "goal": node.goal or None,
+                    "category": node.category,
+                    "pose": node.pose,
+                    "attrs": node.attrs or None,
+                }
                 for name, value in extra.items():
                     if value is not None:
                         out[f"{side[:-1]} {object_name(node)}: {name}"] = value
@@ -163,7 +184,8 @@ def same_value(a, b, tol: float = TOLERANCE) -> bool:
         if "quaternion" in a and _numbers(a["quaternion"]) and _numbers(b["quaternion"]):
             flipped = {**b, "quaternion": [-q for q in b["quaternion"]]}
             return all(same_value(a[k], b[k], tol) for k in a) or all(
-                same_value(a[k], flipped[k], tol) for k in a)
+                same_value(a[k], flipped[k], tol) for k in a
+            )
         return all(same_value(a[k], b[k], tol) for k in a)
     if isinstance(a, (list, tuple)) and isinstance(b, (list, tuple)):
         return len(a) == len(b) and all(same_value(x, y, tol) for x, y in zip(a, b, strict=True))
@@ -192,8 +214,11 @@ def diff_plans(a: Plan, b: Plan, level: int = 3, tolerance: float = TOLERANCE) -
         same_id = next((i for i, m in enumerate(matches) if m.id == unit.id), 0)
         other = matches.pop(same_id)
         old, new = side_a.detail(unit), side_b.detail(other)
-        changes = [(k, old.get(k), new.get(k)) for k in sorted(old.keys() | new.keys())
-                   if not same_value(old.get(k), new.get(k), tolerance)]
+        changes = [
+            (k, old.get(k), new.get(k))
+            for k in sorted(old.keys() | new.keys())
+            if not same_value(old.get(k), new.get(k), tolerance)
+        ]
         if changes:
             result.changed.append(UnitChange(unit.id, other.id, side_a.text(unit), changes))
     for units in pending.values():

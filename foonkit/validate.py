@@ -59,8 +59,12 @@ def _check_ids(plan: Plan, where) -> list[Diagnostic]:
             pointer = f"/{section}/{i}/id"
             if item.id in seen:
                 out.append(
-                    diag("FK101", f"id {item.id!r} is used again (first at {seen[item.id]})",
-                         pointer=pointer, **where)
+                    diag(
+                        "FK101",
+                        f"id {item.id!r} is used again (first at {seen[item.id]})",
+                        pointer=pointer,
+                        **where,
+                    )
                 )
             else:
                 seen[item.id] = pointer
@@ -80,38 +84,74 @@ def _check_units(plan: Plan, where) -> list[Diagnostic]:
             refs = getattr(unit, side)
             if not refs:
                 code = "FK105" if side == "inputs" else "FK104"
-                out.append(diag(code, f"unit {unit.id!r} has no {side}; a functional unit needs "
-                                      f"at least one input and one output",
-                                pointer=f"{base}/{side}", **where))
+                out.append(
+                    diag(
+                        code,
+                        f"unit {unit.id!r} has no {side}; a functional unit needs "
+                        f"at least one input and one output",
+                        pointer=f"{base}/{side}",
+                        **where,
+                    )
+                )
             seen_here: set[str] = set()
             for j, ref in enumerate(refs):
                 pointer = f"{base}/{side}/{j}"
                 used_objects.add(ref.object)
                 if ref.object not in objects:
                     if ref.object in actions or ref.object in units:
-                        out.append(diag("FK103", f"{side[:-1]} {ref.object!r} is not an object "
-                                                 "node; edges must run object -> action -> object",
-                                        pointer=pointer, **where))
+                        out.append(
+                            diag(
+                                "FK103",
+                                f"{side[:-1]} {ref.object!r} is not an object "
+                                "node; edges must run object -> action -> object",
+                                pointer=pointer,
+                                **where,
+                            )
+                        )
                     else:
-                        out.append(diag("FK102", f"{side[:-1]} {ref.object!r} names no object node",
-                                        pointer=pointer, **where))
+                        out.append(
+                            diag(
+                                "FK102",
+                                f"{side[:-1]} {ref.object!r} names no object node",
+                                pointer=pointer,
+                                **where,
+                            )
+                        )
                 elif ref.object in seen_here:
-                    out.append(diag("FK111", f"object {ref.object!r} is listed twice in {side}",
-                                    pointer=pointer, **where))
+                    out.append(
+                        diag(
+                            "FK111",
+                            f"object {ref.object!r} is listed twice in {side}",
+                            pointer=pointer,
+                            **where,
+                        )
+                    )
                 seen_here.add(ref.object)
         if unit.action not in actions:
             code = "FK103" if unit.action in objects else "FK102"
-            out.append(diag(code, f"action {unit.action!r} names no action node",
-                            pointer=f"{base}/action", **where))
+            out.append(
+                diag(
+                    code,
+                    f"action {unit.action!r} names no action node",
+                    pointer=f"{base}/action",
+                    **where,
+                )
+            )
         else:
             action_users.setdefault(unit.action, []).append(i)
     for j, action in enumerate(plan.actions):
         users = action_users.get(action.id, [])
         if len(users) != 1:
             what = "no unit" if not users else f"{len(users)} units ({', '.join(map(str, users))})"
-            out.append(diag("FK106", f"action {action.id!r} is used by {what}; each action node "
-                                     "belongs to exactly one unit",
-                            pointer=f"/actions/{j}", **where))
+            out.append(
+                diag(
+                    "FK106",
+                    f"action {action.id!r} is used by {what}; each action node "
+                    "belongs to exactly one unit",
+                    pointer=f"/actions/{j}",
+                    **where,
+                )
+            )
     unit_objects = {u.action: {r.object for r in (*u.inputs, *u.outputs)} for u in plan.units}
     for j, action in enumerate(plan.actions):
         members = unit_objects.get(action.id)
@@ -119,30 +159,54 @@ def _check_units(plan: Plan, where) -> list[Diagnostic]:
             continue
         for role, oid in action.roles.items():
             if oid not in members:
-                out.append(diag("FK110", f"role {role!r} binds {oid!r}, which is not an input or "
-                                         "output of its unit",
-                                pointer=f"/actions/{j}/roles/{role}", **where))
+                out.append(
+                    diag(
+                        "FK110",
+                        f"role {role!r} binds {oid!r}, which is not an input or output of its unit",
+                        pointer=f"/actions/{j}/roles/{role}",
+                        **where,
+                    )
+                )
     for i, node in enumerate(plan.objects):
         if node.id not in used_objects:
-            out.append(diag("FK107", f"object {object_name(node)!r} ({node.id}) is in no unit",
-                            pointer=f"/objects/{i}", **where))
+            out.append(
+                diag(
+                    "FK107",
+                    f"object {object_name(node)!r} ({node.id}) is in no unit",
+                    pointer=f"/objects/{i}",
+                    **where,
+                )
+            )
     return out
 
 
 def quaternion_problem(pose: Pose, pointer: str, where) -> Diagnostic | None:
     """FK201/FK202/FK203 for one pose, or None when it is fine."""
     if not pose.is_finite():
-        return diag("FK201", f"pose has non-finite values: position {list(pose.position)}, "
-                             f"quaternion {list(pose.quaternion)}", pointer=pointer, **where)
+        return diag(
+            "FK201",
+            f"pose has non-finite values: position {list(pose.position)}, "
+            f"quaternion {list(pose.quaternion)}",
+            pointer=pointer,
+            **where,
+        )
     norm = math.sqrt(sum(q * q for q in pose.quaternion))
     if abs(norm - 1.0) <= QUATERNION_EXACT:
         return None
     if abs(norm - 1.0) <= QUATERNION_TOLERANCE:
-        return diag("FK202", f"quaternion norm is {norm:.6f}, expected 1; normalised",
-                    pointer=pointer + "/quaternion", **where)
-    return diag("FK203", f"quaternion norm is {norm:.6g}, expected 1 (within "
-                         f"{QUATERNION_TOLERANCE}); quaternions are [x, y, z, w]",
-                pointer=pointer + "/quaternion", **where)
+        return diag(
+            "FK202",
+            f"quaternion norm is {norm:.6f}, expected 1; normalised",
+            pointer=pointer + "/quaternion",
+            **where,
+        )
+    return diag(
+        "FK203",
+        f"quaternion norm is {norm:.6g}, expected 1 (within "
+        f"{QUATERNION_TOLERANCE}); quaternions are [x, y, z, w]",
+        pointer=pointer + "/quaternion",
+        **where,
+    )
 
 
 def _poses_in(value, pointer: str):
@@ -172,8 +236,14 @@ def _check_values(plan: Plan, where) -> list[Diagnostic]:
         base = f"/actions/{j}"
         for pose, pointer in _poses_in(action.params, f"{base}/params"):
             if pose is None:
-                out.append(diag("FK201", "expected a pose {position: [x, y, z], quaternion: "
-                                         "[x, y, z, w], frame}", pointer=pointer, **where))
+                out.append(
+                    diag(
+                        "FK201",
+                        "expected a pose {position: [x, y, z], quaternion: [x, y, z, w], frame}",
+                        pointer=pointer,
+                        **where,
+                    )
+                )
             else:
                 problem = quaternion_problem(pose, pointer, where)
                 if problem:
@@ -181,13 +251,25 @@ def _check_values(plan: Plan, where) -> list[Diagnostic]:
         if action.span is not None:
             s, e = action.span.start, action.span.end
             if s < 0 or e < s:
-                out.append(diag("FK204", f"frame span [{s}, {e}] must have 0 <= start <= end",
-                                pointer=f"{base}/span", **where))
+                out.append(
+                    diag(
+                        "FK204",
+                        f"frame span [{s}, {e}] must have 0 <= start <= end",
+                        pointer=f"{base}/span",
+                        **where,
+                    )
+                )
         for field in ("confidence", "success_rate"):
             value = getattr(action, field)
             if value is not None and not (math.isfinite(value) and 0.0 <= value <= 1.0):
-                out.append(diag("FK205", f"{field} is {value}, expected a number in [0, 1]",
-                                pointer=f"{base}/{field}", **where))
+                out.append(
+                    diag(
+                        "FK205",
+                        f"{field} is {value}, expected a number in [0, 1]",
+                        pointer=f"{base}/{field}",
+                        **where,
+                    )
+                )
     return out
 
 
@@ -200,11 +282,23 @@ def _check_cycles(plan: Plan, where) -> list[Diagnostic]:
     cycle = [u for u, _ in edges] + [edges[0][0]]
     index = {u.id: i for i, u in enumerate(plan.units)}
     if plan.kind == "plan":
-        return [diag("FK108", "units form a cycle: " + " -> ".join(cycle) + "; a plan must be "
-                              "acyclic (use kind 'network' for merged FOONs)",
-                     pointer=f"/units/{index[cycle[0]]}", **where)]
-    return [diag("FK109", "units form a cycle: " + " -> ".join(cycle),
-                 pointer=f"/units/{index[cycle[0]]}", **where)]
+        return [
+            diag(
+                "FK108",
+                "units form a cycle: " + " -> ".join(cycle) + "; a plan must be "
+                "acyclic (use kind 'network' for merged FOONs)",
+                pointer=f"/units/{index[cycle[0]]}",
+                **where,
+            )
+        ]
+    return [
+        diag(
+            "FK109",
+            "units form a cycle: " + " -> ".join(cycle),
+            pointer=f"/units/{index[cycle[0]]}",
+            **where,
+        )
+    ]
 
 
 def _check_continuity(plan: Plan, where) -> list[Diagnostic]:
@@ -221,10 +315,16 @@ def _check_continuity(plan: Plan, where) -> list[Diagnostic]:
             made_by = producers.get(ref.object)
             if made_by and min(made_by) > i:
                 later = plan.units[min(made_by)].id
-                out.append(diag("FK301", f"input {names.get(ref.object, ref.object)!r} of unit "
-                                         f"{unit.id!r} is not available yet: it is made only by "
-                                         f"the later unit {later!r}",
-                                pointer=f"/units/{i}/inputs/{j}", **where))
+                out.append(
+                    diag(
+                        "FK301",
+                        f"input {names.get(ref.object, ref.object)!r} of unit "
+                        f"{unit.id!r} is not available yet: it is made only by "
+                        f"the later unit {later!r}",
+                        pointer=f"/units/{i}/inputs/{j}",
+                        **where,
+                    )
+                )
     return out
 
 

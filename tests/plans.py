@@ -39,8 +39,11 @@ def salad():
         obj("o6", "bowl", "empty"),
         obj("o7", "bowl", contents=["onion", "tomato"], goal=True),
     ]
-    return make_plan(objects, [
-        (["o1", "o2"], "chop", ["o3", "o2"]),
-        (["o4", "o2"], "chop", ["o5", "o2"]),
-        (["o3", "o5", "o6"], "mix", ["o7"]),
-    ])
+    return make_plan(
+        objects,
+        [
+            (["o1", "o2"], "chop", ["o3", "o2"]),
+            (["o4", "o2"], "chop", ["o5", "o2"]),
+            (["o3", "o5", "o6"], "mix", ["o7"]),
+        ],
+    )

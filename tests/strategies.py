@@ -15,7 +15,8 @@ def states(draw):
     related = draw(st.none() | st.sampled_from(LABELS)) if label in ("in", "on") else None
     contents = (
         draw(st.lists(st.sampled_from(CONTENTS), min_size=1, max_size=3, unique=True))
-        if label == "contains" else None
+        if label == "contains"
+        else None
     )
     return State(label=label, related=related, contents=contents)
 
@@ -26,16 +27,26 @@ def plans(draw, max_objects=8, max_units=6):
     objects = []
     for i in range(1, n + 1):
         sts = draw(st.lists(states(), max_size=2, unique_by=lambda s: s.label))
-        objects.append(ObjectNode(id=f"o{i}", label=draw(st.sampled_from(LABELS)),
-                                  instance=draw(st.none() | st.integers(1, 3)), states=sts))
+        objects.append(
+            ObjectNode(
+                id=f"o{i}",
+                label=draw(st.sampled_from(LABELS)),
+                instance=draw(st.none() | st.integers(1, 3)),
+                states=sts,
+            )
+        )
     ids = [o.id for o in objects]
     units, actions = [], []
     for j in range(1, draw(st.integers(1, max_units)) + 1):
         ins = draw(st.lists(st.sampled_from(ids), min_size=1, max_size=3, unique=True))
         outs = draw(st.lists(st.sampled_from(ids), min_size=1, max_size=3, unique=True))
         actions.append(ActionNode(id=f"a{j}", label=draw(st.sampled_from(["chop", "pour", "mix"]))))
-        units.append(FunctionalUnit(
-            id=f"u{j}", action=f"a{j}",
-            inputs=[UnitObject(object=o, moving=draw(st.booleans())) for o in ins],
-            outputs=[UnitObject(object=o, moving=draw(st.booleans())) for o in outs]))
+        units.append(
+            FunctionalUnit(
+                id=f"u{j}",
+                action=f"a{j}",
+                inputs=[UnitObject(object=o, moving=draw(st.booleans())) for o in ins],
+                outputs=[UnitObject(object=o, moving=draw(st.booleans())) for o in outs],
+            )
+        )
     return Plan(kind="network", objects=objects, actions=actions, units=units)

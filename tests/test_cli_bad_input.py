@@ -31,8 +31,9 @@ def make_bad(kind, tmp_path):
     if kind == "wrong_schema":
         path.write_text((FIXTURES / "invalid" / "unknown_key.json").read_text())
         return path, "Additional properties are not allowed"
-    source = {"dangling_id": "dangling_id", "bad_quaternion": "bad_quaternion",
-              "nan": "nan_pose"}[kind]
+    source = {"dangling_id": "dangling_id", "bad_quaternion": "bad_quaternion", "nan": "nan_pose"}[
+        kind
+    ]
     path.write_text((FIXTURES / "semantic" / f"{source}.json").read_text())
     return path, {"dangling_id": "FK102", "bad_quaternion": "FK203", "nan": "FK201"}[kind]
 

@@ -21,8 +21,18 @@ def write(tmp_path, name, plan):
 def test_help_lists_every_command(cli):
     res = cli("--help")
     assert res.code == 0
-    for name in ("validate", "info", "convert", "merge", "diff", "retrieve", "schema", "build",
-                 "execute", "synth"):
+    for name in (
+        "validate",
+        "info",
+        "convert",
+        "merge",
+        "diff",
+        "retrieve",
+        "schema",
+        "build",
+        "execute",
+        "synth",
+    ):
         assert name in res.out
 
 
@@ -99,8 +109,10 @@ def test_failed_write_leaves_no_partial_file(cli, tmp_path, monkeypatch):
     import foonkit.io.atomic as atomic
 
     out = tmp_path / "out.json"
+
     def boom(*args, **kwargs):
         raise OSError(28, "No space left on device")
+
     monkeypatch.setattr(atomic.os, "replace", boom)
     try:
         cli("convert", POUR, "-o", out)
@@ -111,9 +123,14 @@ def test_failed_write_leaves_no_partial_file(cli, tmp_path, monkeypatch):
 
 def test_merge_dedupes_and_levels(cli, tmp_path):
     a = write(tmp_path, "a.json", salad())
-    b = write(tmp_path, "b.json", make_plan(
-        [obj("o1", "onion", "whole"), obj("o2", "knife"), obj("o3", "onion", "chopped")],
-        [(["o1", "o2"], "chop", ["o3", "o2"])]))
+    b = write(
+        tmp_path,
+        "b.json",
+        make_plan(
+            [obj("o1", "onion", "whole"), obj("o2", "knife"), obj("o3", "onion", "chopped")],
+            [(["o1", "o2"], "chop", ["o3", "o2"])],
+        ),
+    )
     res = cli("merge", a, b, "-o", tmp_path / "m.json")
     assert res.code == 0, res
     merged = load_plan_json(tmp_path / "m.json")
@@ -134,9 +151,11 @@ def test_diff_same_and_different(cli, tmp_path):
     changed.actions[0].confidence = 0.5
     changed.units = changed.units[:2] + [changed.units[2]]
     changed.objects.append(obj("o8", "onion", "fried"))
-    changed.actions.append(changed.actions[0].model_copy(update={"id": "a4", "label": "fry",
-                                                                 "confidence": None}))
+    changed.actions.append(
+        changed.actions[0].model_copy(update={"id": "a4", "label": "fry", "confidence": None})
+    )
     from tests.plans import unit
+
     changed.units.append(unit("u4", "a4", ["o3"], ["o8"]))
     changed.units = [u for u in changed.units if u.id != "u2"]
     changed.actions = [x for x in changed.actions if x.id != "a2"]
@@ -156,10 +175,16 @@ def test_diff_same_and_different(cli, tmp_path):
 
 
 def test_diff_level_1_ignores_states(cli, tmp_path):
-    a = write(tmp_path, "a.json", make_plan([obj("o1", "bowl", "empty"), obj("o2", "bowl", "x")],
-                                            [(["o1"], "wash", ["o2"])]))
-    b = write(tmp_path, "b.json", make_plan([obj("o1", "bowl", "dirty"), obj("o2", "bowl", "x")],
-                                            [(["o1"], "wash", ["o2"])]))
+    a = write(
+        tmp_path,
+        "a.json",
+        make_plan([obj("o1", "bowl", "empty"), obj("o2", "bowl", "x")], [(["o1"], "wash", ["o2"])]),
+    )
+    b = write(
+        tmp_path,
+        "b.json",
+        make_plan([obj("o1", "bowl", "dirty"), obj("o2", "bowl", "x")], [(["o1"], "wash", ["o2"])]),
+    )
     assert cli("diff", a, b).code == 1
     res = cli("diff", "--level", "1", a, b)
     assert res.code == 1 and "inputs: ['bowl (empty)'] -> ['bowl (dirty)']" in res.out
@@ -188,8 +213,9 @@ def test_retrieve_with_kitchen_and_weights_files(cli, tmp_path):
     weights = tmp_path / "motion.txt"
     weights.write_text("mix\t0.8\nchop\t0.5\n")
     out = tmp_path / "tree.mmd"
-    res = cli("retrieve", a, "--goal", "bowl", "--kitchen", kitchen, "--weights", weights,
-              "-o", out)
+    res = cli(
+        "retrieve", a, "--goal", "bowl", "--kitchen", kitchen, "--weights", weights, "-o", out
+    )
     assert res.code == 0, res
     assert out.read_text().startswith("flowchart LR") and "mix" in out.read_text()
 
@@ -241,10 +267,14 @@ def test_diff_compares_numbers_within_a_tolerance(tmp_path):
     from foonkit.diff import diff_plans, same_value
     from foonkit.schema import Pose
 
-    assert same_value(Pose(position=(0, 0, 0), quaternion=(0, 0, 0, 1)),
-                      Pose(position=(0, 0, 5e-5), quaternion=(0, 0, 0, -1)))
-    assert not same_value(Pose(position=(0, 0, 0), quaternion=(0, 0, 0, 1)),
-                          Pose(position=(0, 0, 2e-4), quaternion=(0, 0, 0, 1)))
+    assert same_value(
+        Pose(position=(0, 0, 0), quaternion=(0, 0, 0, 1)),
+        Pose(position=(0, 0, 5e-5), quaternion=(0, 0, 0, -1)),
+    )
+    assert not same_value(
+        Pose(position=(0, 0, 0), quaternion=(0, 0, 0, 1)),
+        Pose(position=(0, 0, 2e-4), quaternion=(0, 0, 0, 1)),
+    )
     assert not same_value({"a": 1}, {"a": 1, "b": 2}) and not same_value(True, 1)
     a = salad()
     b = salad()

@@ -30,8 +30,12 @@ def test_every_malformed_line_in_foon_111_is_reported_with_file_and_line(cli):
     res = cli("validate", "--format", "json", folder)
     assert res.code == 1, res
     report = json.loads(res.out)
-    errors = {(f["path"].rsplit("/", 1)[-1], d["code"]) for f in report["files"]
-              for d in f["diagnostics"] if d["severity"] == "error"}
+    errors = {
+        (f["path"].rsplit("/", 1)[-1], d["code"])
+        for f in report["files"]
+        for d in f["diagnostics"]
+        if d["severity"] == "error"
+    }
     assert ("0018-barbecue-style_country_ribs.txt", "FK013") in errors
     for f in report["files"]:
         for d in f["diagnostics"]:

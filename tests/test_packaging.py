@@ -18,9 +18,21 @@ def test_editable_install_maps_backend_folders():
 
 def test_built_wheel_holds_and_imports_the_backends(tmp_path):
     subprocess.run(
-        [sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q",
-         "-w", str(tmp_path / "dist"), str(REPO)],
-        check=True, capture_output=True, text=True,
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "wheel",
+            "--no-deps",
+            "--no-build-isolation",
+            "-q",
+            "-w",
+            str(tmp_path / "dist"),
+            str(REPO),
+        ],
+        check=True,
+        capture_output=True,
+        text=True,
     )
     wheel = next((tmp_path / "dist").glob("foonkit-*.whl"))
     with zipfile.ZipFile(wheel) as zf:
@@ -38,6 +50,10 @@ def test_built_wheel_holds_and_imports_the_backends(tmp_path):
         "assert foonkit.recognizers.__file__.startswith(sys.argv[1]), foonkit.recognizers.__file__;"
         "print('ok')"
     )
-    out = subprocess.run([sys.executable, "-c", code, str(tmp_path / "site")],
-                         capture_output=True, text=True, cwd=tmp_path)
+    out = subprocess.run(
+        [sys.executable, "-c", code, str(tmp_path / "site")],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+    )
     assert out.returncode == 0 and out.stdout.strip() == "ok", out.stderr

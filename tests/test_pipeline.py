@@ -8,8 +8,19 @@ def test_build_from_synthetic_annotations_recovers_the_true_plan(cli, tmp_path, 
     # coffee table, seed 7: a leg laid down and picked up again twice, and the table top and
     # the legs both tracked by pose (their instance numbers must not mix across classes)
     rec = tmp_path / "rec"
-    res = cli("synth", "--furniture", furniture, "--seed", seed, "--size", "96x72", "--fps", "6",
-              "-o", rec)
+    res = cli(
+        "synth",
+        "--furniture",
+        furniture,
+        "--seed",
+        seed,
+        "--size",
+        "96x72",
+        "--fps",
+        "6",
+        "-o",
+        rec,
+    )
     assert res.code == 0, res
     res = cli("build", rec / "annotations.json", "-o", tmp_path / "built.json")
     assert res.code == 0, res

@@ -31,7 +31,9 @@ def test_merge_is_idempotent(a):
 def test_merge_is_commutative_at_level_3(a, b):
     ab, ba = merge_plans([a, b]), merge_plans([b, a])
     # the same ids name the same level-3 objects (the state order of duplicates may differ)
-    assert [(o.id, object_key(o)) for o in ab.objects] == [(o.id, object_key(o)) for o in ba.objects]
+    assert [(o.id, object_key(o)) for o in ab.objects] == [
+        (o.id, object_key(o)) for o in ba.objects
+    ]
     assert ab.units == ba.units
     assert sorted(plan_unit_keys(ab)) == sorted(plan_unit_keys(ba))
     assert diff_plans(ab, ba).added == [] and diff_plans(ab, ba).removed == []

@@ -48,13 +48,17 @@ def test_valid_fixtures_pass_jsonschema(path):
     jsonschema.Draft202012Validator(PLAN_SCHEMA).validate(json.loads(path.read_text()))
 
 
-@pytest.mark.parametrize("path", sorted((FIXTURES / "invalid").glob("*.json")), ids=lambda p: p.stem)
+@pytest.mark.parametrize(
+    "path", sorted((FIXTURES / "invalid").glob("*.json")), ids=lambda p: p.stem
+)
 def test_invalid_fixtures_fail_jsonschema(path):
     with pytest.raises(jsonschema.ValidationError):
         jsonschema.Draft202012Validator(PLAN_SCHEMA).validate(json.loads(path.read_text()))
 
 
-@pytest.mark.parametrize("path", sorted((FIXTURES / "invalid").glob("*.json")), ids=lambda p: p.stem)
+@pytest.mark.parametrize(
+    "path", sorted((FIXTURES / "invalid").glob("*.json")), ids=lambda p: p.stem
+)
 def test_invalid_fixtures_fail_validate_with_a_pointer(cli, path):
     res = cli("validate", path)
     assert res.code == 1, res

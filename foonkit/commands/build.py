@@ -7,7 +7,7 @@ from pathlib import Path
 import typer
 from rich.progress import Progress
 
-from ..build import DECODERS, DecodeParams, build_plan
+from ..decode import DECODERS, DecodeParams, build_plan
 from ..domains import domain_for_video, load_domain
 from ..errors import InputError, UnknownName
 from ..io.plan_json import write_plan_json
@@ -47,7 +47,7 @@ def build(
         None, "--beam", help="viterbi: prune states this many nats behind the best (default: exact)"
     ),
 ) -> None:
-    """Build FOON plans from per-frame or per-run action scores (see foonkit.build)."""
+    """Build FOON plans from per-frame or per-run action scores (see foonkit.decode)."""
     from ..io.detections import read_any
 
     if decode is not None and decode not in DECODERS:

@@ -20,8 +20,11 @@ def _write(plan, out: Path) -> None:
     write_plan(plan, out)
     dropped = dropped_by(plan, out)
     if dropped:
-        typer.echo(f"note: FOON text has no place for the plan's {', '.join(dropped)}; "
-                   "they are not in " + str(out), err=True)
+        typer.echo(
+            f"note: FOON text has no place for the plan's {', '.join(dropped)}; "
+            "they are not in " + str(out),
+            err=True,
+        )
     typer.echo(f"wrote {out}: {len(plan.units)} units, {len(plan.objects)} objects")
 
 
@@ -43,8 +46,9 @@ def convert(
 def merge(
     inputs: list[Path] = typer.Argument(..., help="Plans, FOON files or folders to merge."),
     out: Path = typer.Option(..., "--out", "-o", help=OUT_HELP),
-    level: int = typer.Option(3, "--level", help="Identity level: 1 label, 2 +states, "
-                                                 "3 +contents."),
+    level: int = typer.Option(
+        3, "--level", help="Identity level: 1 label, 2 +states, 3 +contents."
+    ),
 ) -> None:
     """Merge plans into one network, removing duplicate units at the given level."""
     check_level(level)

@@ -23,8 +23,9 @@ def diff(
     b: Path = typer.Argument(..., help="The new plan (a file or folder)."),
     level: int = typer.Option(3, "--level", help="Identity level units are matched at."),
     output: OutputFormat = typer.Option(OutputFormat.text, "--format", help="text or json."),
-    tolerance: float = typer.Option(TOLERANCE, "--tolerance", help="Numbers (poses, "
-                                    "confidences) closer than this are the same."),
+    tolerance: float = typer.Option(
+        TOLERANCE, "--tolerance", help="Numbers (poses, confidences) closer than this are the same."
+    ),
 ) -> None:
     """List added (+), removed (-) and changed (~) units; exit 0 same, 1 different, 2 error."""
     check_level(level)

@@ -17,7 +17,9 @@ eval_app = typer.Typer(
 
 def _segments(track) -> list[tuple[str, int, int]]:
     starts, ends, lab = track.runs()
-    return [(track.labels[int(c)], int(s), int(e)) for s, e, c in zip(starts, ends, lab, strict=False)]
+    return [
+        (track.labels[int(c)], int(s), int(e)) for s, e, c in zip(starts, ends, lab, strict=False)
+    ]
 
 
 @eval_app.command("actions")

@@ -27,8 +27,12 @@ def load_input_plans(paths: list[Path], quiet: bool = False) -> list[Plan]:
     """Plans from the given files and folders, checked; read problems summarised on stderr."""
     loaded, problems, skipped = load_plans(paths)
     if skipped and not quiet:
-        typer.echo(f"note: skipped {len(skipped)} file(s) in the folders that are not plans: "
-                   + ", ".join(skipped[:3]) + (", ..." if len(skipped) > 3 else ""), err=True)
+        typer.echo(
+            f"note: skipped {len(skipped)} file(s) in the folders that are not plans: "
+            + ", ".join(skipped[:3])
+            + (", ..." if len(skipped) > 3 else ""),
+            err=True,
+        )
     for path, plan in loaded:
         found = validate_plan(plan, path=path)
         blocking = [d for d in found if d.code in BLOCKING]

@@ -15,13 +15,19 @@ from .plans import load_input_plans
 
 
 def retrieve(
-    plan_path: list[Path] = typer.Argument(..., metavar="PLAN", help="Plan, FOON file or folder "
-                                                                     "(folders are merged)."),
+    plan_path: list[Path] = typer.Argument(
+        ..., metavar="PLAN", help="Plan, FOON file or folder (folders are merged)."
+    ),
     goal: str = typer.Option(..., "--goal", help="Goal object: 'label[:state,...]'."),
-    kitchen: Path = typer.Option(None, "--kitchen", help="Available items (JSON list or "
-                                 "'label[:states]' lines); default: every node no unit makes."),
-    weights: Path = typer.Option(None, "--weights", help="Motion success rates (TSV or JSON): "
-                                                          "prefer the likelier units."),
+    kitchen: Path = typer.Option(
+        None,
+        "--kitchen",
+        help="Available items (JSON list or "
+        "'label[:states]' lines); default: every node no unit makes.",
+    ),
+    weights: Path = typer.Option(
+        None, "--weights", help="Motion success rates (TSV or JSON): prefer the likelier units."
+    ),
     out: Path = typer.Option(..., "--out", "-o", help=OUT_HELP),
 ) -> None:
     """Find a task tree for GOAL (FOON greedy retrieval); exit 1 when none exists."""
@@ -33,8 +39,9 @@ def retrieve(
     tree = retrieve_task_tree(plan, goals, kitchen=available, weights=rates)
     write_plan(tree, out)
     if not tree.units:
-        typer.echo(f"note: {goal!r} is already available in the kitchen: the tree is empty",
-                   err=True)
+        typer.echo(
+            f"note: {goal!r} is already available in the kitchen: the tree is empty", err=True
+        )
     typer.echo(f"wrote {out}: task tree of {len(tree.units)} units for {goal!r}")
 
 

@@ -63,8 +63,10 @@ def to_mermaid(plan: Plan) -> str:
         return '"' + text.replace('"', "#quot;") + '"'
 
     # Mermaid ids allow few characters: number the nodes (o1 -> n0, ...) so no two collide
-    numbered = {node_id: f"n{i}" for i, node_id in
-                enumerate([n.id for n in plan.objects] + [a.id for a in plan.actions])}
+    numbered = {
+        node_id: f"n{i}"
+        for i, node_id in enumerate([n.id for n in plan.objects] + [a.id for a in plan.actions])
+    }
 
     def mid(node_id: str) -> str:
         return numbered.get(node_id) or f"n_missing_{len(numbered)}"
@@ -92,6 +94,7 @@ def to_mermaid(plan: Plan) -> str:
 
 def to_graphml(plan: Plan) -> str:
     """GraphML text (for Gephi, yEd, Cytoscape) with kind, label and states as attributes."""
+
     def clean(text: str) -> str:  # XML 1.0 forbids most control characters
         return "".join(c if c in "\t\n\r" or ord(c) >= 0x20 else f"\\x{ord(c):02x}" for c in text)
 
@@ -149,8 +152,11 @@ def write_rerun(plan: Plan, path) -> None:
     for step, unit in enumerate(plan.units):
         rec.set_time("step", sequence=step)
         action = actions.get(unit.action)
-        text = (f"{unit.id}: {action.label if action else unit.action}: "
-                + ", ".join(names.get(r.object, r.object) for r in unit.inputs) + " -> "
-                + ", ".join(names.get(r.object, r.object) for r in unit.outputs))
+        text = (
+            f"{unit.id}: {action.label if action else unit.action}: "
+            + ", ".join(names.get(r.object, r.object) for r in unit.inputs)
+            + " -> "
+            + ", ".join(names.get(r.object, r.object) for r in unit.outputs)
+        )
         rec.log("units", rr.TextLog(text))
     rec.flush()

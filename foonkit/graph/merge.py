@@ -33,7 +33,9 @@ def merge_plans(plans: Sequence[Plan], level: int = 3, name: str | None = None) 
     units: dict[tuple, tuple[ActionNode, dict[str, tuple], list, list]] = {}
     provenance: list[str] = []
     for plan in plans:
-        provenance.extend(plan.metadata.provenance or [plan.metadata.source or plan.metadata.name or ""])
+        provenance.extend(
+            plan.metadata.provenance or [plan.metadata.source or plan.metadata.name or ""]
+        )
         key_of = {}
         for node in plan.objects:
             key = object_key(node, level)
@@ -70,12 +72,14 @@ def merge_plans(plans: Sequence[Plan], level: int = 3, name: str | None = None) 
         action, role_keys, ins, outs = units[key]
         roles = {role: new_object_id[k] for role, k in role_keys.items()}
         merged_actions.append(action.model_copy(update={"id": f"a{i}", "roles": roles}))
-        unit_data.append({
-            "id": f"u{i}",
-            "inputs": [{"object": new_object_id[k], "moving": ins[k]} for k in sorted(ins)],
-            "action": f"a{i}",
-            "outputs": [{"object": new_object_id[k], "moving": outs[k]} for k in sorted(outs)],
-        })
+        unit_data.append(
+            {
+                "id": f"u{i}",
+                "inputs": [{"object": new_object_id[k], "moving": ins[k]} for k in sorted(ins)],
+                "action": f"a{i}",
+                "outputs": [{"object": new_object_id[k], "moving": outs[k]} for k in sorted(outs)],
+            }
+        )
     # one validation pass over plain data is much faster than constructing each model
     merged_units = _UNITS.validate_python(unit_data)
     first = plans[0].metadata if plans else Metadata()

@@ -51,4 +51,3 @@ def unit_order(plan: Plan, strict: bool = True) -> list[str]:
     for comp in nx.lexicographical_topological_sort(condensed, key=first.__getitem__):
         order.extend(sorted(component_units[comp], key=position.__getitem__))
     return order
-

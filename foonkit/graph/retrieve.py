@@ -162,8 +162,9 @@ STEP = 1e-6
 IMPOSSIBLE = 1e6
 
 
-def _best_producers(plan: Plan, kitchen: set[str], inputs: dict[str, set[str]], step_cost,
-                    position: dict[str, int]) -> tuple[dict[str, float], dict[str, str]]:
+def _best_producers(
+    plan: Plan, kitchen: set[str], inputs: dict[str, set[str]], step_cost, position: dict[str, int]
+) -> tuple[dict[str, float], dict[str, str]]:
     """Cheapest cost of making each object and the unit that makes it so (Knuth's 1977
     generalisation of Dijkstra to AND/OR graphs): a unit costs its step cost plus the costs of
     all its inputs; an object costs its cheapest producer; kitchen items cost 0. Every step
@@ -178,8 +179,9 @@ def _best_producers(plan: Plan, kitchen: set[str], inputs: dict[str, set[str]], 
     for u in plan.units:
         for i in inputs[u.id]:
             consumers.setdefault(i, []).append(u.id)
-    outputs = {u.id: [r.object for r in u.outputs if r.object not in inputs[u.id]]
-               for u in plan.units}
+    outputs = {
+        u.id: [r.object for r in u.outputs if r.object not in inputs[u.id]] for u in plan.units
+    }
     heap = [(0.0, o) for o in sorted(kitchen)]
     heapq.heapify(heap)
 
@@ -253,28 +255,41 @@ def linearise(plan: Plan) -> Plan:
             out_map[ref.object] = now
         for old, new in (*in_map.items(), *out_map.items()):
             objects.setdefault(new, nodes[old].model_copy(update={"id": new}))
-        units.append(unit.model_copy(update={
-            "inputs": [r.model_copy(update={"object": in_map[r.object]}) for r in unit.inputs],
-            "outputs": [r.model_copy(update={"object": out_map[r.object]}) for r in unit.outputs],
-        }))
+        units.append(
+            unit.model_copy(
+                update={
+                    "inputs": [
+                        r.model_copy(update={"object": in_map[r.object]}) for r in unit.inputs
+                    ],
+                    "outputs": [
+                        r.model_copy(update={"object": out_map[r.object]}) for r in unit.outputs
+                    ],
+                }
+            )
+        )
         action = actions.get(unit.action)
         if action is not None:
-            roles = {role: in_map.get(oid, out_map.get(oid, oid)) for role, oid in action.roles.items()}
+            roles = {
+                role: in_map.get(oid, out_map.get(oid, oid)) for role, oid in action.roles.items()
+            }
             new_actions.append(action.model_copy(update={"roles": roles}))
-    return plan.model_copy(update={"objects": list(objects.values()), "actions": new_actions,
-                                   "units": units})
+    return plan.model_copy(
+        update={"objects": list(objects.values()), "actions": new_actions, "units": units}
+    )
 
 
 def _sub_plan(plan: Plan, unit_ids: list[str], goal: str, kitchen: set[str], rate) -> Plan:
     order = _execution_order(plan, set(unit_ids), kitchen)
     action_ids = {u.action for u in order}
     object_ids = {r.object for u in order for r in (*u.inputs, *u.outputs)}
-    sub = plan.model_copy(update={
-        "kind": "plan",
-        "objects": [n for n in plan.objects if n.id in object_ids],
-        "actions": [a for a in plan.actions if a.id in action_ids],
-        "units": order,
-    })
+    sub = plan.model_copy(
+        update={
+            "kind": "plan",
+            "objects": [n for n in plan.objects if n.id in object_ids],
+            "actions": [a for a in plan.actions if a.id in action_ids],
+            "units": order,
+        }
+    )
     goal_node = next(n for n in plan.objects if n.id == goal)
     metadata = plan.metadata.model_copy(
         update={

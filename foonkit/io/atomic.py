@@ -47,4 +47,3 @@ def write_text_atomic(target: str | os.PathLike, text: str) -> None:
     """Write ``text`` (UTF-8, ``\\n`` line ends as given) to ``target`` atomically."""
     with atomic_path(target) as tmp:
         tmp.write_bytes(text.encode("utf-8"))
-

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 from pydantic import ValidationError
 
-from ..build.track import Track
+from ..decode.track import Track
 from ..diagnostics import Diagnostic, diag
 from ..errors import InputError
 from ..schema.detections import Detections, Recording

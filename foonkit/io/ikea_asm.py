@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..build.track import Track, check_probs
+from ..decode.track import Track, check_probs
 from ..errors import InputError
 
 FPS = 25.0
@@ -134,10 +134,10 @@ def segments_from_json(
                 start, end = int(seg["segment"][0]), int(seg["segment"][1])
                 score = seg.get("score")
             except (KeyError, TypeError, IndexError, ValueError):
+                found = repr(seg)[:200]
                 raise InputError(
-                    f"video {video!r} segment {i}: expected {{'label', 'segment': [start, end]}}, found {seg!r}"[
-                        :300
-                    ],
+                    f"video {video!r} segment {i}: expected {{'label', 'segment': [start, end]}}, "
+                    f"found {found}",
                     where=path,
                 ) from None
             if end < start or start < 0:
@@ -194,7 +194,8 @@ def _rows(path: Path, required: tuple[str, ...]):
     missing = [c for c in required if c not in header]
     if missing:
         raise InputError(
-            f"CSV lacks column(s) {', '.join(missing)}; expected {', '.join(required)}; found {', '.join(header)}",
+            f"CSV lacks column(s) {', '.join(missing)}; expected {', '.join(required)}; "
+            f"found {', '.join(header)}",
             where=str(path),
         )
     return header, reader

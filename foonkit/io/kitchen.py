@@ -27,12 +27,14 @@ def read_kitchen(path: Path) -> list[dict]:
         if data is None:
             _raise_first(problems)
         if not isinstance(data, list):
-            raise InputError(f"expected a JSON list of items, found a {type(data).__name__}",
-                             where=str(path))
+            raise InputError(
+                f"expected a JSON list of items, found a {type(data).__name__}", where=str(path)
+            )
         for i, item in enumerate(data):
             if not isinstance(item, dict) or not isinstance(item.get("label"), str):
-                raise InputError(f"expected an item {{label, states, ...}}, found {item!r}",
-                                 where=f"{path}:/{i}")
+                raise InputError(
+                    f"expected an item {{label, states, ...}}, found {item!r}", where=f"{path}:/{i}"
+                )
         return data
     text, problems = read_text(path)
     if text is None:
@@ -42,8 +44,12 @@ def read_kitchen(path: Path) -> list[dict]:
         line = line.split("#", 1)[0].strip()
         if line:
             label, _, states = line.partition(":")
-            items.append({"label": label.strip(),
-                          "states": [s.strip() for s in states.split(",") if s.strip()]})
+            items.append(
+                {
+                    "label": label.strip(),
+                    "states": [s.strip() for s in states.split(",") if s.strip()],
+                }
+            )
     return items
 
 
@@ -54,8 +60,10 @@ def read_weights(path: Path) -> dict[str, float]:
         if data is None:
             _raise_first(problems)
         if not isinstance(data, dict):
-            raise InputError(f"expected a JSON object {{motion: rate}}, found a "
-                             f"{type(data).__name__}", where=str(path))
+            raise InputError(
+                f"expected a JSON object {{motion: rate}}, found a {type(data).__name__}",
+                where=str(path),
+            )
         pairs = [(str(k), v, f"{path}:/{k}") for k, v in data.items()]
     else:
         text, problems = read_text(path)
@@ -67,16 +75,18 @@ def read_weights(path: Path) -> dict[str, float]:
                 continue
             label, sep, value = line.rstrip().rpartition("\t")
             if not sep:
-                raise InputError(f"expected 'motion<TAB>success_rate', found {line!r}",
-                                 where=f"{path}:{n}")
+                raise InputError(
+                    f"expected 'motion<TAB>success_rate', found {line!r}", where=f"{path}:{n}"
+                )
             pairs.append((label.strip(), value.strip(), f"{path}:{n}"))
     weights = {}
     for label, value, where in pairs:
         try:
             rate = float(value)
         except (TypeError, ValueError):
-            raise InputError(f"expected a success rate in [0, 1], found {value!r}",
-                             where=where) from None
+            raise InputError(
+                f"expected a success rate in [0, 1], found {value!r}", where=where
+            ) from None
         if not (math.isfinite(rate) and 0.0 <= rate <= 1.0):
             raise InputError(f"expected a success rate in [0, 1], found {rate}", where=where)
         weights[label] = rate

@@ -61,8 +61,10 @@ def expand_paths(paths: list[Path]) -> list[tuple[Path, bool]]:
     for path in paths:
         if path.is_dir():
             found = sorted(
-                p for p in path.rglob("*")
-                if p.is_file() and p.suffix.lower() in FOON_TEXT_SUFFIXES | {".json"}
+                p
+                for p in path.rglob("*")
+                if p.is_file()
+                and p.suffix.lower() in FOON_TEXT_SUFFIXES | {".json"}
                 and not p.name.startswith(".")
             )
             if not found:
@@ -123,9 +125,19 @@ def document_from_data(data: object, where: str) -> Document:
     if kind in DOCUMENT_VALIDATORS:
         validator = _validator(kind)
         if validator is None:
-            return Document(where, kind, data=data, diagnostics=[
-                diag("FK006", f"{kind} documents cannot be checked: this foonkit has no {kind} "
-                              "support installed", path=where)])
+            return Document(
+                where,
+                kind,
+                data=data,
+                diagnostics=[
+                    diag(
+                        "FK006",
+                        f"{kind} documents cannot be checked: this foonkit has no {kind} "
+                        "support installed",
+                        path=where,
+                    )
+                ],
+            )
         return Document(where, kind, data=data, diagnostics=validator(data, where))
     from .foon_json import is_foon_json, read_foon_json
 
@@ -133,10 +145,21 @@ def document_from_data(data: object, where: str) -> Document:
         plan, problems = read_foon_json(data, where)
         return Document(where, "foon-json", plan=plan, data=data, diagnostics=problems)
     found = f"kind {kind!r}" if kind else f"a JSON {type(data).__name__} without 'kind'"
-    return Document(where, "unknown", data=data, diagnostics=[
-        diag("FK006", "expected a foonkit document (kind plan, network, "
-                      + ", ".join(DOCUMENT_VALIDATORS) + ") or FOON JSON, found " + found,
-             path=where)])
+    return Document(
+        where,
+        "unknown",
+        data=data,
+        diagnostics=[
+            diag(
+                "FK006",
+                "expected a foonkit document (kind plan, network, "
+                + ", ".join(DOCUMENT_VALIDATORS)
+                + ") or FOON JSON, found "
+                + found,
+                path=where,
+            )
+        ],
+    )
 
 
 def _read_yaml(path: Path) -> Document:
@@ -151,8 +174,15 @@ def _read_yaml(path: Path) -> Document:
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         line = mark.line + 1 if mark is not None else None
-        return Document(where, "unknown", diagnostics=[
-            diag("FK003", f"expected YAML: {getattr(exc, 'problem', exc)}", line=line, path=where)])
+        return Document(
+            where,
+            "unknown",
+            diagnostics=[
+                diag(
+                    "FK003", f"expected YAML: {getattr(exc, 'problem', exc)}", line=line, path=where
+                )
+            ],
+        )
     if isinstance(data, dict) and data.get("kind") is None:
         data = {**data, "kind": "domain"}  # YAML files are domains unless they say otherwise
     return document_from_data(data, where)
@@ -164,7 +194,11 @@ def load_plans(paths: list[Path]) -> tuple[list[tuple[str, Plan]], list[Diagnost
     file that cannot be read or holds no plan."""
     plans, problems, skipped = [], [], []
     for path, in_folder in expand_paths(paths):
-        if in_folder and path.suffix.lower() in FOON_TEXT_SUFFIXES and not looks_like_foon_text(path):
+        if (
+            in_folder
+            and path.suffix.lower() in FOON_TEXT_SUFFIXES
+            and not looks_like_foon_text(path)
+        ):
             skipped.append(str(path))
             continue
         doc = read_document(path)
@@ -184,6 +218,8 @@ def load_plans(paths: list[Path]) -> tuple[list[tuple[str, Plan]], list[Diagnost
         plans.append((str(path), plan))
         problems.extend(doc.diagnostics)
     if not plans:
-        raise InputError("no plans found: the folders hold no plan or FOON files",
-                         where=", ".join(map(str, paths)))
+        raise InputError(
+            "no plans found: the folders hold no plan or FOON files",
+            where=", ".join(map(str, paths)),
+        )
     return plans, problems, skipped

@@ -52,18 +52,28 @@ def schema_diagnostics(data: object, name: str = "plan", path: str = "") -> list
     for error in errors:
         error = _most_specific(error)
         found = repr(error.instance)
-        message = error.message if len(found) > 60 or found in error.message else (
-            f"{error.message} (found {found})")
-        out.append(diag("FK004", f"{name} schema: {_short(message)}",
-                        pointer=pointer(error.absolute_path), path=path))
+        message = (
+            error.message
+            if len(found) > 60 or found in error.message
+            else (f"{error.message} (found {found})")
+        )
+        out.append(
+            diag(
+                "FK004",
+                f"{name} schema: {_short(message)}",
+                pointer=pointer(error.absolute_path),
+                path=path,
+            )
+        )
     return out
 
 
 def _most_specific(error):
     """The deepest sub-error of an ``anyOf`` failure, skipping the "or null" branch."""
     while error.context:
-        candidates = [e for e in error.context
-                      if not (e.validator == "type" and e.validator_value == "null")]
+        candidates = [
+            e for e in error.context if not (e.validator == "type" and e.validator_value == "null")
+        ]
         if not candidates:
             break
         error = max(candidates, key=lambda e: len(e.absolute_path))

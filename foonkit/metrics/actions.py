@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..build.track import Track
+from ..decode.track import Track
 from ..errors import InputError
 
 

@@ -50,12 +50,15 @@ def stale_schemas(folder: Path) -> dict[str, str]:
         want = schema_text(name)
         have = path.read_text(encoding="utf-8") if path.is_file() else ""
         if have != want:
-            stale[name] = "".join(
-                difflib.unified_diff(
-                    have.splitlines(keepends=True),
-                    want.splitlines(keepends=True),
-                    fromfile=f"{path} (checked in)",
-                    tofile=f"{path} (from the models)",
+            stale[name] = (
+                "".join(
+                    difflib.unified_diff(
+                        have.splitlines(keepends=True),
+                        want.splitlines(keepends=True),
+                        fromfile=f"{path} (checked in)",
+                        tofile=f"{path} (from the models)",
+                    )
                 )
-            ) or f"{path} is missing\n"
+                or f"{path} is missing\n"
+            )
     return stale

@@ -7,7 +7,7 @@ import json
 import pytest
 from conftest import shared_path
 
-from foonkit.build import build_plan
+from foonkit.decode import build_plan
 from foonkit.domains import domain_for_video, load_domain, shipped_domains
 from foonkit.domains.check import check_plan_against_domain, validate_domain_data
 from foonkit.errors import InputError, UnknownName

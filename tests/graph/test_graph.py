@@ -45,7 +45,9 @@ def test_identity_levels():
     assert object_key(a, 2) != object_key(b, 2)
     assert object_key(c, 2) == object_key(d, 2)
     assert object_key(c, 3) != object_key(d, 3)
-    assert object_key(obj("l1", "leg", instance=1), 1) != object_key(obj("l2", "leg", instance=2), 1)
+    assert object_key(obj("l1", "leg", instance=1), 1) != object_key(
+        obj("l2", "leg", instance=2), 1
+    )
 
 
 def test_merge_dedupes_across_plans_and_is_order_independent():
@@ -53,18 +55,23 @@ def test_merge_dedupes_across_plans_and_is_order_independent():
     merged = merge_plans([one, two])
     assert len(merged.units) == 3 and len(merged.objects) == 7
     assert merged.kind == "network"
-    third = make_plan([obj("o1", "onion", "whole"), obj("o2", "onion", "peeled")],
-                      [(["o1"], "peel", ["o2"])])
+    third = make_plan(
+        [obj("o1", "onion", "whole"), obj("o2", "onion", "peeled")], [(["o1"], "peel", ["o2"])]
+    )
     ab = merge_plans([salad(), third])
     ba = merge_plans([third, salad()])
     assert ab.units == ba.units and ab.objects == ba.objects and len(ab.units) == 4
 
 
 def test_merge_level_changes_what_counts_as_a_duplicate():
-    p = make_plan([obj("o1", "bowl", contents=["salt"]), obj("o2", "bowl", "stirred")],
-                  [(["o1"], "stir", ["o2"])])
-    q = make_plan([obj("o1", "bowl", contents=["sugar"]), obj("o2", "bowl", "stirred")],
-                  [(["o1"], "stir", ["o2"])])
+    p = make_plan(
+        [obj("o1", "bowl", contents=["salt"]), obj("o2", "bowl", "stirred")],
+        [(["o1"], "stir", ["o2"])],
+    )
+    q = make_plan(
+        [obj("o1", "bowl", contents=["sugar"]), obj("o2", "bowl", "stirred")],
+        [(["o1"], "stir", ["o2"])],
+    )
     assert len(merge_plans([p, q], level=3).units) == 2
     assert len(merge_plans([p, q], level=2).units) == 1
 
@@ -99,9 +106,14 @@ def test_retrieve_only_what_is_needed():
 
 def test_retrieve_uses_the_kitchen_and_fails_without_ingredients():
     plan = salad()
-    kitchen = kitchen_from_items(plan, [{"label": "onion", "states": ["chopped"]},
-                                        {"label": "tomato", "states": ["chopped"]},
-                                        {"label": "bowl", "states": ["empty"]}])
+    kitchen = kitchen_from_items(
+        plan,
+        [
+            {"label": "onion", "states": ["chopped"]},
+            {"label": "tomato", "states": ["chopped"]},
+            {"label": "bowl", "states": ["empty"]},
+        ],
+    )
     tree = retrieve_task_tree(plan, ["o7"], kitchen=kitchen)
     assert [u.id for u in tree.units] == ["u3"]
     with pytest.raises(NotFound, match="no task tree"):
@@ -121,12 +133,16 @@ def test_retrieve_weighted_prefers_the_likelier_motion():
 def test_retrieve_avoids_dead_ends_and_cycles():
     # o3 can be made from o2 (which nothing makes) or from o1; o3 -> o4 -> o3 is a cycle.
     objects = [obj("o1", "a"), obj("o2", "b"), obj("o3", "c"), obj("o4", "d")]
-    plan = make_plan(objects, [
-        (["o2"], "x", ["o3"]),
-        (["o4"], "y", ["o3"]),
-        (["o3"], "z", ["o4"]),
-        (["o1"], "w", ["o3"]),
-    ], kind="network")
+    plan = make_plan(
+        objects,
+        [
+            (["o2"], "x", ["o3"]),
+            (["o4"], "y", ["o3"]),
+            (["o3"], "z", ["o4"]),
+            (["o1"], "w", ["o3"]),
+        ],
+        kind="network",
+    )
     tree = retrieve_task_tree(plan, ["o4"], kitchen={"o1"})
     assert [u.id for u in tree.units] == ["u4", "u3"]
 

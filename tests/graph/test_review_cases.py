@@ -23,8 +23,11 @@ def test_merging_one_plan_gives_a_network_that_validates():
 def test_retrieved_tree_with_a_side_output_validates_as_a_plan():
     # C: k2 -> q; B: q -> p; A: p, k1 -> y, q  (A makes q again: a revisit in the network)
     objects = [obj("k1", "k1"), obj("k2", "k2"), obj("q", "q"), obj("p", "p"), obj("y", "y")]
-    plan = make_plan(objects, [(["k2"], "C", ["q"]), (["q"], "B", ["p"]),
-                               (["p", "k1"], "A", ["y", "q"])], kind="network")
+    plan = make_plan(
+        objects,
+        [(["k2"], "C", ["q"]), (["q"], "B", ["p"]), (["p", "k1"], "A", ["y", "q"])],
+        kind="network",
+    )
     tree = retrieve_task_tree(plan, ["y"])
     assert [u.id for u in tree.units] == ["u1", "u2", "u3"]
     assert tree.kind == "plan" and validate_plan(tree) == []
@@ -33,16 +36,20 @@ def test_retrieved_tree_with_a_side_output_validates_as_a_plan():
 
 def test_weights_choose_the_likelier_path():
     objects = [obj("e", "egg", "whole"), obj("c", "egg", "cracked"), obj("o", "omelette")]
-    plan = make_plan(objects, [(["e"], "smash", ["o"]), (["e"], "crack", ["c"]),
-                               (["c"], "fry", ["o"])], kind="network")
+    plan = make_plan(
+        objects,
+        [(["e"], "smash", ["o"]), (["e"], "crack", ["c"]), (["c"], "fry", ["o"])],
+        kind="network",
+    )
     assert [u.id for u in retrieve_task_tree(plan, ["o"]).units] == ["u1"]
     tree = retrieve_task_tree(plan, ["o"], weights={"smash": 0.1, "crack": 0.99, "fry": 0.99})
     assert [u.id for u in tree.units] == ["u2", "u3"]
 
 
 def test_diff_sees_input_poses_goal_marks_and_categories():
-    base = make_plan([obj("o1", "leg", "in hand"), obj("o2", "leg", "attached")],
-                     [(["o1"], "tighten", ["o2"])])
+    base = make_plan(
+        [obj("o1", "leg", "in hand"), obj("o2", "leg", "attached")], [(["o1"], "tighten", ["o2"])]
+    )
     moved = base.model_copy(deep=True)
     moved.objects[0].pose = Pose(position=(0, 0, 0.1), quaternion=(0, 0, 0, 1))
     other = base.model_copy(deep=True)
@@ -65,8 +72,10 @@ def test_diff_pairs_reordered_repeated_units_by_id():
 
 
 def test_level_1_merge_lists_an_object_once_per_side():
-    plan = make_plan([obj("o1", "bowl", "empty"), obj("o2", "bowl", "full"), obj("o3", "soup")],
-                     [(["o1", "o2"], "mix", ["o3"])])
+    plan = make_plan(
+        [obj("o1", "bowl", "empty"), obj("o2", "bowl", "full"), obj("o3", "soup")],
+        [(["o1", "o2"], "mix", ["o3"])],
+    )
     merged = merge_plans([plan], level=1)
     assert len(merged.units[0].inputs) == 1
     assert not any(d.code == "FK111" for d in validate_plan(merged))

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from conftest import shared_path
 
-from foonkit.build.track import Track
+from foonkit.decode.track import Track
 from foonkit.metrics.actions import action_metrics, classification_map, interpolated_ap, rasterise
 
 CLASSES = ["NA", "a", "b", "c"]

@@ -49,7 +49,7 @@ def test_demo_regenerates_byte_for_byte(cli, tmp_path):
 def test_build_recovers_the_true_plan_from_the_demo_annotations():
     """[build] decodes the demo's ground-truth labels back into the true plan (after the merge)."""
     try:
-        from foonkit.build import build_plan
+        from foonkit.decode import build_plan
         from foonkit.domains import load_domain
         from foonkit.io.detections import read_any
     except ImportError:

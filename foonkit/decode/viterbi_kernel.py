@@ -7,7 +7,7 @@
 Same recursion, same arithmetic (every score is formed by the same float operations in the
 same order as ``viterbi._forward_numpy`` and the dense reference) and the same tie-breaking
 (stay before continuation before entry, the shortest first piece, the first predecessor slot,
-the first (a, phase)), so both give identical paths; tests/build/test_build_viterbi_exact.py
+the first (a, phase)), so both give identical paths; tests/decode/test_build_viterbi_exact.py
 checks it. The loops touch only live rows: a boundary costs O(live rows * C + pushed
 entries) with no per-call overhead, which the numpy version (~40 array calls per boundary)
 cannot avoid. Compiled functions are cached in ``__pycache__`` (first run ~10 s).
@@ -26,8 +26,26 @@ NEG = -1e18
 MODE_DELTA, MODE_FLOOR, MODE_BEAM = 0, 1, 2
 
 
-def _forward(E, cumE, cumN, dmin, G, alpha, lam, M, pred1, costT, push_ptr, push_dst, push_b,
-             push_cost, V0rows, V0vals, mode, param):
+def _forward(
+    E,
+    cumE,
+    cumN,
+    dmin,
+    G,
+    alpha,
+    lam,
+    M,
+    pred1,
+    costT,
+    push_ptr,
+    push_dst,
+    push_b,
+    push_cost,
+    V0rows,
+    V0vals,
+    mode,
+    param,
+):
     K, C = E.shape
     S = pred1.shape[0]
     A = C

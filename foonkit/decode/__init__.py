@@ -54,7 +54,8 @@ def build_plan(
     if decode_mode == "viterbi":
         if not track.has_scores:
             raise InputError(
-                "--decode viterbi needs class scores; this input has labels only (use --decode none)",
+                "--decode viterbi needs class scores; this input has labels only "
+                "(use --decode none)",
                 where=track.video,
             )
         decoded = decode(track.project(cd), cd, params)

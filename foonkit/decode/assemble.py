@@ -33,7 +33,16 @@ import numpy as np
 from ..domains.check import effect_map, related_of, state_labels
 from ..errors import FoonkitError
 from ..schema.common import FrameSpan, Pose
-from ..schema.plan import ActionNode, FunctionalUnit, Metadata, ObjectNode, Plan, State, UnitObject, frame_time
+from ..schema.plan import (
+    ActionNode,
+    FunctionalUnit,
+    Metadata,
+    ObjectNode,
+    Plan,
+    State,
+    UnitObject,
+    frame_time,
+)
 from .compiled import CompiledDomain
 
 
@@ -301,7 +310,8 @@ class Assembler:
             obj = _Obj(cls, len(objs) + 1, decl.initial[0])
             objs.append(obj)
             self.warnings.append(
-                f"frame {frame}: {label!r} needs a new {cls}: {cls}#{obj.k} exceeds the domain's {decl.count}"
+                f"frame {frame}: {label!r} needs a new {cls}: {cls}#{obj.k} exceeds the "
+                f"domain's {decl.count}"
             )
             return obj
         self.warnings.append(f"frame {frame}: {label!r}: precondition of {cls} not met")

@@ -46,7 +46,7 @@ safe). A node on an optimal path is never cut, and its value and back-pointers a
 the same float operations with the same tie-breaking (stay before continuation before entry,
 shortest first piece, first predecessor, first (a, phase)) as the dense recursion, so the
 decoded path -- not just its score -- equals full Viterbi's
-(tests/build/test_build_viterbi_exact.py compares with the dense reference on random cases
+(tests/decode/test_build_viterbi_exact.py compares with the dense reference on random cases
 with ties). Work per boundary is proportional to the few live rows (tens, of 2,700), the
 backward pass to K * (abstract moves + abstract states * C). ``beam`` (not the default) is an
 approximation: it drops rows ``beam`` nats behind the best V.
@@ -206,9 +206,24 @@ def _forward(
     push_ptr, push_dst, push_b, push_cost = _push_tables(cd, p.switch_penalty, p.irregular_penalty)
     alpha = _abstraction(cd, p.switch_penalty, p.irregular_penalty)[0]
     out = kernel.forward(
-        prob.E, prob.cumE, prob.cumN, prob.dmin, prob.G, alpha, float(p.switch_penalty),
-        int(p.max_entry_runs), pred1, costT, push_ptr, push_dst, push_b, push_cost,
-        rows0, vals0, mode, param,
+        prob.E,
+        prob.cumE,
+        prob.cumN,
+        prob.dmin,
+        prob.G,
+        alpha,
+        float(p.switch_penalty),
+        int(p.max_entry_runs),
+        pred1,
+        costT,
+        push_ptr,
+        push_dst,
+        push_b,
+        push_cost,
+        rows0,
+        vals0,
+        mode,
+        param,
     )
     labels, pieces, s0, score, pruned_max = out
     return _Trace(labels, pieces, int(s0), float(score), float(pruned_max))
@@ -364,8 +379,11 @@ def _abstraction(cd: CompiledDomain, lam: float, rho: float, cap: int = ABSTRACT
         src = pred[1:][c_idx, dst, b]
         best: dict[tuple[int, int, int], float] = {}
         for x, c, y, v in zip(
-            alpha[src].tolist(), c_idx.tolist(), alpha[dst].tolist(),
-            cost[1:][c_idx, dst, b].tolist(), strict=True,
+            alpha[src].tolist(),
+            c_idx.tolist(),
+            alpha[dst].tolist(),
+            cost[1:][c_idx, dst, b].tolist(),
+            strict=True,
         ):
             k = (x * (C - 1) + c, y)
             if k not in best or v > best[k]:

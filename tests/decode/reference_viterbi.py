@@ -1,6 +1,6 @@
 """Reference decoder for the exactness tests: the straightforward dense Viterbi that
-``foonkit.build.viterbi`` replaced (every hidden state at every boundary, no bound pruning),
-kept verbatim as the oracle; tests/build/test_build_viterbi_exact.py checks that the optimised
+``foonkit.decode.viterbi`` replaced (every hidden state at every boundary, no bound pruning),
+kept verbatim as the oracle; tests/decode/test_build_viterbi_exact.py checks that the optimised
 decoder returns the same path, score and steps on random cases.
 
 Original module documentation:
@@ -44,9 +44,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from foonkit.build.assemble import Step
-from foonkit.build.compiled import CompiledDomain
-from foonkit.build.track import Runs
+from foonkit.decode.assemble import Step
+from foonkit.decode.compiled import CompiledDomain
+from foonkit.decode.track import Runs
 
 NEG = -1e18
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from foonkit.build import build_plan
-from foonkit.build.track import Track
+from foonkit.decode import build_plan
+from foonkit.decode.track import Track
 from foonkit.domains import load_domain
 from foonkit.domains.check import check_plan_against_domain
 from foonkit.io.ikea_asm import ACTION_CLASSES, CLASS_INDEX

@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from foonkit.build import compile_domain, viterbi
-from foonkit.build.track import Runs
+from foonkit.decode import compile_domain, viterbi
+from foonkit.decode.track import Runs
 from foonkit.domains import load_domain
 
 _spec = importlib.util.spec_from_file_location(

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 from conftest import shared_path
 
-from foonkit.build import build_plan
+from foonkit.decode import build_plan
 from foonkit.domains import domain_for_video, load_domain
 from foonkit.domains.check import check_plan_against_domain
 from foonkit.io.ikea_asm import read_ikea

@@ -121,6 +121,7 @@ def check_probs(probs: np.ndarray, where: str) -> None:
     if bad.any():
         row, col = np.argwhere(bad)[0]
         raise InputError(
-            f"scores must be finite and non-negative; found {probs[row, col]!r} in row {row} column {col}",
+            f"scores must be finite and non-negative; found {probs[row, col]!r} in row {row} "
+            f"column {col}",
             where=where,
         )
