@@ -1,12 +1,25 @@
-"""Package discovery for the split layout: ``recognizers/`` and ``executors/`` at the top level
-install as ``foonkit.recognizers`` and ``foonkit.executors`` (see DESIGN.md, Layout)."""
+"""Package discovery for the split layout (DESIGN.md, Layout): the top-level folders
+``recognizers/`` and ``executors/`` install as ``foonkit.recognizers`` and
+``foonkit.executors``; the data folders ``examples/`` and ``schemas/`` install as
+``foonkit.examples`` and ``foonkit.schema_files`` (found through ``foonkit.resources``)."""
 
 from setuptools import find_packages, setup
 
-MAPPED = {"foonkit.recognizers": "recognizers", "foonkit.executors": "executors"}
+CODE = {"foonkit.recognizers": "recognizers", "foonkit.executors": "executors"}
+DATA = {"foonkit.examples": "examples", "foonkit.schema_files": "schemas"}
 
 packages = ["foonkit", *(f"foonkit.{p}" for p in find_packages("foonkit"))]
-for name, folder in MAPPED.items():
+for name, folder in CODE.items():
     packages += [name, *(f"{name}.{p}" for p in find_packages(folder))]
+packages += list(DATA)
 
-setup(packages=packages, package_dir={"foonkit": "foonkit", **MAPPED})
+setup(
+    packages=packages,
+    package_dir={"foonkit": "foonkit", **CODE, **DATA},
+    package_data={
+        "foonkit": ["py.typed"],
+        "foonkit.domains": ["*.yaml"],
+        "foonkit.examples": ["**/*"],
+        "foonkit.schema_files": ["*.json"],
+    },
+)

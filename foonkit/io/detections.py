@@ -242,13 +242,19 @@ def track_from_recording(rec: Recording, name: str, source: str) -> Track:
     )
 
 
-def tracks_from_data(data: object, path: str) -> dict[str, Track]:
+def detections_from_data(data: object, path: str) -> Detections:
+    """The checked detections model of parsed ``data``; ``InputError`` naming the first
+    problem when it is not a valid detections document."""
     problems = [d for d in validate_detections_data(data, path) if d.is_error]
     if problems:
         first = problems[0]
         more = f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""
         raise InputError(f"{first.code} {first.message}{more}", where=first.location())
-    doc = Detections.model_validate(data)
+    return Detections.model_validate(data)
+
+
+def tracks_from_data(data: object, path: str) -> dict[str, Track]:
+    doc = detections_from_data(data, path)
     stem = Path(path).name
     for suffix in (".gz", ".json", ".detections"):
         stem = stem[: -len(suffix)] if stem.endswith(suffix) else stem

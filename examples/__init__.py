@@ -1,0 +1,2 @@
+"""foonkit's bundled examples (data only), installed as ``foonkit.examples``; see
+``foonkit.resources``."""
