@@ -35,6 +35,9 @@ COMMAND_MODULES = [
     "build",
     "eval",
     "synth",
+    "train",
+    "recognize",
+    "backends",
     "demo",
 ]
 

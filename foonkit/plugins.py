@@ -108,6 +108,38 @@ class Recognizer(Backend, ABC):
         """The detections of the recording folder (or MP4) at ``recording``."""
 
 
+#: ``progress(step, total, figures)`` callbacks that training reports to (figures: loss, ...).
+TrainProgress = Callable[[int, int, dict], None]
+
+
+class Trainable(ABC):
+    """A recognizer that ``foonkit train NAME`` can train from recordings.
+
+    ``train`` writes a safetensors file with the config and class lists in its metadata, and
+    returns a summary (figures for the user: final loss, seconds, frames/s, ...). ``configs``
+    lists the named model configurations (the paper's full size and a small CPU one).
+    """
+
+    configs: ClassVar[tuple[str, ...]] = ()
+
+    @classmethod
+    @abstractmethod
+    def train(
+        cls,
+        data: Path,
+        out: Path,
+        *,
+        config: str,
+        epochs: int | None = None,
+        seed: int = 0,
+        resume: bool = False,
+        device: str = "cpu",
+        progress: TrainProgress | None = None,
+    ) -> dict:
+        """Train on the recordings of ``data`` (a ``foonkit synth --count`` dataset with its
+        splits.json) and write the weights to ``out``."""
+
+
 class Status(str, Enum):
     """What became of a unit or primitive."""
 

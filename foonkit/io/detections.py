@@ -303,3 +303,19 @@ def read_any(path: str | Path) -> dict[str, Track]:
         f"expected a detections file (kind: detections) or IKEA ASM segments JSON; found kind {kind!r}",
         where=str(path),
     )
+
+
+def detections_to_json(doc: Detections) -> str:
+    """Canonical JSON text of a detections document (keys sorted, unset fields left out)."""
+    data = doc.model_dump(mode="json", exclude_none=True)
+    data = {"schema_version": doc.schema_version, "kind": doc.kind, **data}
+    return json.dumps(data, indent=1, sort_keys=True, ensure_ascii=False, allow_nan=False) + "\n"
+
+
+def write_detections(doc: Detections, path: str | Path) -> None:
+    """Check ``doc`` and write it atomically; an invalid document is never written."""
+    from .atomic import write_text_atomic
+
+    text = detections_to_json(doc)
+    detections_from_data(json.loads(text), str(path))
+    write_text_atomic(path, text)

@@ -1,0 +1,94 @@
+"""``foonkit recognize``: run a recognizer (and optionally the pose estimator) on a recording."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import typer
+
+from ..errors import InputError
+from ..plugins import load_backend
+
+
+def _backend_options(kind: str, name: str, given: dict) -> dict:
+    """The options in ``given`` that were set, checked against what backend ``name`` takes."""
+    cls = load_backend(kind, name)
+    chosen = {k: v for k, v in given.items() if v is not None}
+    unknown = sorted(set(chosen) - set(cls.options))
+    if unknown:
+        flags = ", ".join("--" + k.replace("_", "-") for k in unknown)
+        raise InputError(f"{kind} {name!r} takes no {flags}")
+    return chosen
+
+
+def recognize(
+    recording: Path = typer.Argument(..., help="Recording folder (camera.json, rgb/, depth/)."),
+    out: Path = typer.Option(..., "--out", "-o", help="Detections file to write (.json)."),
+    recognizer: str = typer.Option(
+        "hfswin",
+        "--recognizer",
+        "-r",
+        help="Recognizer backend ('foonkit recognizers' lists them).",
+    ),
+    weights: Path = typer.Option(
+        None, "--weights", help="Model weights (.safetensors); default: the bundled model."
+    ),
+    fps: float = typer.Option(None, "--fps", help="Recognize at this frame rate (frames skipped)."),
+    device: str = typer.Option(None, "--device", help="cpu or cuda (default: cpu)."),
+    pose: bool = typer.Option(False, "--pose", help="Add 6-DoF part poses to the detections."),
+    pose_model: str = typer.Option(
+        "pose", "--pose-model", help="Pose estimator backend used with --pose."
+    ),
+    pose_weights: Path = typer.Option(
+        None, "--pose-weights", help="Pose model weights; default: the bundled model."
+    ),
+    masks: str = typer.Option(
+        None, "--masks", help="With --pose: where part masks come from (truth or the recognizer)."
+    ),
+) -> None:
+    """Turn a recording into detections: per-frame actions, part masks and, with --pose, poses."""
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
+
+    from ..io.detections import write_detections
+    from ..plugins import recognizer as make_recognizer
+
+    if out.suffix.lower() != ".json":
+        raise InputError(f"expected -o to name a .json file, found {out.name!r}", where=str(out))
+    if not recording.exists():
+        raise InputError("no such recording", where=str(recording))
+    chain = [
+        (recognizer, {"weights": weights, "fps": fps, "device": device}),
+    ]
+    if pose:
+        chain.append((pose_model, {"weights": pose_weights, "device": device, "masks": masks}))
+    elif masks is not None or pose_weights is not None:
+        raise InputError("--masks and --pose-weights need --pose")
+    backends = []
+    for name, given in chain:
+        backend = make_recognizer(name, **_backend_options("recognizer", name, given))
+        backend.require()
+        backends.append(backend)
+    console = Console(stderr=True)
+    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn())
+    detections = None
+    started = time.perf_counter()
+    with Progress(*columns, console=console, transient=True) as bar:
+        for backend in backends:
+            task = bar.add_task(f"{backend.name}: {recording.name}", total=None)
+            detections = backend.recognize(
+                recording,
+                detections=detections,
+                progress=lambda done, total, t=task: bar.update(t, completed=done, total=total),
+            )
+    seconds = time.perf_counter() - started
+    write_detections(detections, out)
+    frames = len(detections.frames or detections.segments or [])
+    rate = f", {frames / seconds:.1f} frames/s" if seconds > 0 and frames else ""
+    typer.echo(f"wrote {out}: {frames} frames by {' + '.join(b.name for b in backends)}{rate}")
+
+
+def register(app: typer.Typer) -> set[str]:
+    app.command("recognize")(recognize)
+    return {"recognize"}
