@@ -121,3 +121,21 @@ def rotation_angle(T_a, T_b) -> float:
     """Angle in radians of the rotation between two poses."""
     R = np.asarray(T_a, dtype=float)[:3, :3].T @ np.asarray(T_b, dtype=float)[:3, :3]
     return float(np.arccos(np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)))
+
+
+def relative_pose(T_a_b, T_a_c) -> np.ndarray:
+    """``T_b_c``: the pose of frame c in frame b, from both poses in a common frame a
+    (``inv(T_a_b) @ T_a_c``). The assembled pose of a leg relative to the table top is
+    ``relative_pose(T_camera_top, T_camera_leg)``."""
+    return invert(T_a_b) @ np.asarray(T_a_c, dtype=float)
+
+
+def object_frame(object_id: str) -> str:
+    """The frame name of an object: ``object:<id>``, where the id is the object instance's
+    name as plans and scenes write it (``table_top``, ``leg#2``)."""
+    return f"object:{object_id}"
+
+
+def frame_object(frame: str) -> str | None:
+    """The object id of an ``object:<id>`` frame name, None for other frames."""
+    return frame[len("object:") :] if frame.startswith("object:") else None

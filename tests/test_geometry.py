@@ -73,3 +73,26 @@ def test_interpolate_end_points_and_midpoint():
     mid = interpolate(T0, T1, 0.5)
     assert np.isclose(rotation_angle(T0, mid), np.pi / 4)
     assert np.allclose(mid[:3, 3], [0.5, 0, 0])
+
+
+def test_relative_pose_round_trips_through_a_common_frame():
+    from foonkit.geometry import compose, make_transform, relative_pose, rotation_transform
+
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        T_a_b = rotation_transform(rng.normal(size=3), rng.uniform(-3, 3), rng.normal(size=3))
+        T_b_c = rotation_transform(rng.normal(size=3), rng.uniform(-3, 3), rng.normal(size=3))
+        T_a_c = compose(T_a_b, T_b_c)
+        np.testing.assert_allclose(relative_pose(T_a_b, T_a_c), T_b_c, atol=1e-12)
+        np.testing.assert_allclose(compose(T_a_b, relative_pose(T_a_b, T_a_c)), T_a_c, atol=1e-12)
+    assert np.allclose(
+        relative_pose(make_transform((1, 2, 3)), make_transform((1, 2, 3))), np.eye(4)
+    )
+
+
+def test_object_frames_name_the_instance():
+    from foonkit.geometry import frame_object, object_frame
+
+    assert object_frame("leg#2") == "object:leg#2"
+    assert frame_object("object:table_top") == "table_top"
+    assert frame_object("world") is None
