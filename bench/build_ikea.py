@@ -21,13 +21,13 @@ from pathlib import Path
 
 import numpy as np
 
+from foonkit.check import check_plan_against_domain
 from foonkit.decode import DecodeParams, build_plan
-from foonkit.decode.track import Track
 from foonkit.domains import domain_for_video, load_domain
-from foonkit.domains.check import check_plan_against_domain
 from foonkit.io.ikea_asm import ACTION_CLASSES, read_ikea, segments_from_json
 from foonkit.metrics.actions import action_metrics
 from foonkit.metrics.plans import edit_score, unit_prf, unit_sequence
+from foonkit.schema.track import Track
 
 HERE = Path(__file__).resolve().parent
 DEFAULT_DATA = HERE.parent.parent / "shared" / "data" / "ikea_asm"

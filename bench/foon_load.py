@@ -16,10 +16,10 @@ import time
 from functools import partial
 from pathlib import Path
 
+from foonkit.check import check_plan
 from foonkit.graph.identity import object_key
 from foonkit.graph.merge import merge_plans
 from foonkit.io.foon_text import read_foon_text
-from foonkit.validate import validate_plan
 
 DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "foon"
 FOON_111 = DATA / "davidpaulius-foon_api" / "FOON-111"
@@ -84,7 +84,7 @@ def main() -> int:
     for name, paths, target in inputs:
         t_load, plans = best_of(args.repeat, partial(load, paths))
         t_merge, merged = best_of(args.repeat, partial(merge_plans, plans, level=3))
-        t_validate, _ = best_of(args.repeat, partial(validate_plan, merged))
+        t_validate, _ = best_of(args.repeat, partial(check_plan, merged))
         t_naive, kept = best_of(1, partial(naive_dedupe, plans))
         assert len(kept) == len(merged.units), (len(kept), len(merged.units))
         ours = t_load + t_merge

@@ -133,6 +133,11 @@ class Diagnostic:
         return data
 
 
+def json_pointer(parts) -> str:
+    """JSON pointer (RFC 6901) from path parts: ``["units", 3]`` -> ``/units/3``."""
+    return "".join("/" + str(p).replace("~", "~0").replace("/", "~1") for p in parts)
+
+
 def diag(code: str, message: str, **where) -> Diagnostic:
     """A diagnostic with the code's default severity."""
     return Diagnostic(code=code, severity=CODES[code][0], message=message, **where)

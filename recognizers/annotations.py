@@ -10,9 +10,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..check import load_document
 from ..errors import InputError
-from ..io.detections import detections_from_data
-from ..io.jsonfile import read_json
 from ..plugins import Progress, Recognizer
 from ..schema.detections import Detections
 
@@ -36,11 +35,7 @@ class AnnotationsRecognizer(Recognizer):
                 "expected a recording with annotations.json (ground truth), found none",
                 where=str(recording),
             )
-        data, problems = read_json(path)
-        if data is None:
-            first = problems[0]
-            raise InputError(f"{first.code} {first.message}", where=first.location())
-        found = detections_from_data(data, str(path))
+        found = load_document(path, "detections")
         if progress is not None:
             n = len(found.frames or found.segments or [])
             progress(n, n)

@@ -5,7 +5,8 @@ from pathlib import Path
 
 import networkx as nx
 
-from foonkit.io.plan_json import load_plan_json, plan_to_json, write_plan_json
+from foonkit.check import load_document
+from foonkit.io.plan_json import plan_to_json, write_plan_json
 from tests.plans import make_plan, obj, salad
 
 FIXTURES = Path(__file__).parent / "fixtures"
@@ -63,7 +64,7 @@ def test_convert_to_every_format(cli, tmp_path):
         res = cli("convert", POUR, "-o", out)
         assert res.code == 0, res
         assert out.stat().st_size > 0
-    assert load_plan_json(tmp_path / "plan.json") == load_plan_json(POUR)
+    assert load_document(tmp_path / "plan.json", "plan") == load_document(POUR, "plan")
     assert nx.parse_graphml((tmp_path / "plan.graphml").read_text()).number_of_nodes() == 8
 
 
@@ -71,7 +72,7 @@ def test_convert_is_deterministic(cli, tmp_path):
     cli("convert", POUR, "-o", tmp_path / "one.json")
     cli("convert", tmp_path / "one.json", "-o", tmp_path / "two.json")
     assert (tmp_path / "one.json").read_bytes() == (tmp_path / "two.json").read_bytes()
-    assert (tmp_path / "one.json").read_text() == plan_to_json(load_plan_json(POUR))
+    assert (tmp_path / "one.json").read_text() == plan_to_json(load_document(POUR, "plan"))
 
 
 def test_convert_unknown_extension_writes_nothing(cli, tmp_path):
@@ -133,7 +134,7 @@ def test_merge_dedupes_and_levels(cli, tmp_path):
     )
     res = cli("merge", a, b, "-o", tmp_path / "m.json")
     assert res.code == 0, res
-    merged = load_plan_json(tmp_path / "m.json")
+    merged = load_document(tmp_path / "m.json", "plan")
     assert merged.kind == "network" and len(merged.units) == 3
     assert merged.metadata.provenance == [str(a), str(b)]
 
@@ -201,7 +202,7 @@ def test_retrieve_writes_a_tree(cli, tmp_path):
     out = tmp_path / "tree.json"
     res = cli("retrieve", a, "--goal", "bowl:contains", "-o", out)
     assert res.code == 0, res
-    tree = load_plan_json(out)
+    tree = load_document(out, "plan")
     assert [u.id for u in tree.units] == ["u1", "u2", "u3"]
     assert cli("validate", out).code == 0
 
@@ -264,7 +265,7 @@ def test_convert_to_a_rerun_recording(cli, tmp_path):
 
 
 def test_diff_compares_numbers_within_a_tolerance(tmp_path):
-    from foonkit.diff import diff_plans, same_value
+    from foonkit.graph.diff import diff_plans, same_value
     from foonkit.schema import Pose
 
     assert same_value(

@@ -2,7 +2,8 @@
 
 import json
 
-from tests.conftest import REPO, shared_path
+from foonkit.check import check_plan, load_document
+from tests.support import REPO, shared_path
 
 
 def test_foon_111_distinct_units_at_level_3(cli):
@@ -46,7 +47,7 @@ def test_every_malformed_line_in_foon_111_is_reported_with_file_and_line(cli):
 def test_ikea_demo_rebuilds_the_true_plan(tmp_path):
     from rich.console import Console
 
-    from foonkit.demo import run_ikea_demo
+    from foonkit.pipeline import run_ikea_demo
 
     result = run_ikea_demo(tmp_path, console=Console(file=open(tmp_path / "log.txt", "w")))
     assert result == {"units": 18, "errors": 0, "f1": 1.0, "edit_score": 1.0, "same": True}
@@ -63,22 +64,20 @@ def test_demo_command_writes_both_parts(cli, tmp_path):
 def test_demo_runs_on_the_bundled_example(tmp_path):
     from rich.console import Console
 
-    from foonkit.demo import run_foon_demo
-    from foonkit.io.plan_json import load_plan_json
-    from foonkit.validate import validate_plan
+    from foonkit.pipeline import run_foon_demo
 
     assert len(list((REPO / "examples" / "foon" / "subgraphs").glob("*.txt"))) == 111
     result = run_foon_demo(tmp_path, console=Console(file=open(tmp_path / "log.txt", "w")))
     assert result["files"] == 111 and result["tree_units"] > 0
-    tree = load_plan_json(tmp_path / "whipped_cream_tree.json")
-    assert [d for d in validate_plan(tree) if d.is_error] == []
+    tree = load_document(tmp_path / "whipped_cream_tree.json", "plan")
+    assert [d for d in check_plan(tree) if d.is_error] == []
     assert (tmp_path / "whipped_cream_tree.mmd").read_text().startswith("flowchart LR")
 
 
 def test_demo_without_the_bundled_examples_fails_cleanly(cli, tmp_path, monkeypatch):
-    import foonkit.demo
+    import foonkit.pipeline
 
-    monkeypatch.setattr(foonkit.demo, "EXAMPLES", tmp_path / "nowhere")
+    monkeypatch.setattr(foonkit.pipeline, "examples_dir", lambda: tmp_path / "nowhere")
     res = cli("demo", "-o", tmp_path / "out")
     assert res.code == 2 and "expected the bundled IKEA demonstration" in res.err, res
     assert "Traceback" not in res.err

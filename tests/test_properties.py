@@ -2,9 +2,10 @@
 
 from hypothesis import given, settings
 
-from foonkit.diff import diff_plans
+from foonkit.check import document_from_data
 from foonkit.graph import merge_plans, object_key, plan_unit_keys
-from foonkit.io.plan_json import plan_from_data, plan_to_data, plan_to_json
+from foonkit.graph.diff import diff_plans
+from foonkit.io.plan_json import plan_to_data, plan_to_json
 from tests.strategies import plans
 
 SETTINGS = settings(max_examples=60, deadline=None)
@@ -48,7 +49,8 @@ def test_merge_keeps_every_distinct_unit(a):
 @SETTINGS
 @given(plans())
 def test_plan_json_round_trip_is_lossless_and_canonical(a):
-    back, problems = plan_from_data(plan_to_data(a))
-    assert problems == []
+    doc = document_from_data(plan_to_data(a))
+    back = doc.plan
+    assert not [d for d in doc.diagnostics if d.code in ("FK004", "FK005")]
     assert plan_to_json(back) == plan_to_json(a)
     assert plan_unit_keys(back) == plan_unit_keys(a)

@@ -6,6 +6,7 @@ from pathlib import Path
 import jsonschema
 import pytest
 
+from foonkit.schema import Plan
 from foonkit.schema.export import schema_text
 
 REPO = Path(__file__).resolve().parents[1]
@@ -19,8 +20,8 @@ def test_checked_in_schemas_are_current(cli):
 
 
 def test_schema_generation_is_deterministic():
-    assert schema_text("plan") == schema_text("plan")
-    assert schema_text("plan") == (REPO / "schemas" / "plan.schema.json").read_text()
+    assert schema_text("plan", Plan) == schema_text("plan", Plan)
+    assert schema_text("plan", Plan) == (REPO / "schemas" / "plan.schema.json").read_text()
 
 
 def test_schema_has_versioned_id():

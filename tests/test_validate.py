@@ -5,8 +5,7 @@ from pathlib import Path
 
 import pytest
 
-from foonkit.io.plan_json import load_plan_json
-from foonkit.validate import normalised, validate_plan
+from foonkit.check import check_plan, normalised, read_document
 
 FIXTURES = Path(__file__).parent / "fixtures"
 
@@ -23,8 +22,8 @@ EXPECTED = {
 
 
 def codes(plan_path):
-    plan = load_plan_json(plan_path)
-    return {(d.code, d.pointer) for d in validate_plan(plan)}
+    plan = read_document(plan_path).plan
+    return {(d.code, d.pointer) for d in check_plan(plan)}
 
 
 @pytest.mark.parametrize("valid", sorted((FIXTURES / "valid").glob("*.json")), ids=lambda p: p.stem)
@@ -53,7 +52,7 @@ def test_near_unit_quaternion_is_normalised_with_a_warning(cli):
     path = FIXTURES / "semantic" / "near_unit_quaternion.json"
     res = cli("validate", path)
     assert res.code == 0 and "FK202 warning" in res.out and "normalised" in res.out
-    plan = normalised(load_plan_json(path))
+    plan = normalised(read_document(path).plan)
     q = plan.objects[1].pose.quaternion
     assert abs(sum(v * v for v in q) - 1) < 1e-12
 

@@ -5,18 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 
 import typer
-from rich.progress import Progress
 
-from ..decode import DECODERS, DecodeParams, build_plan
-from ..domains import domain_for_video, load_domain
-from ..errors import InputError, UnknownName
-from ..io.plan_json import write_plan_json
-
-
-def plan_file_name(video: str) -> Path:
-    """``Lack_TV_Bench/0025_black...`` -> ``Lack_TV_Bench/0025_black....json`` (safe parts)."""
-    parts = [p for p in video.replace("\\", "/").split("/") if p not in ("", ".", "..")]
-    return Path(*parts).with_name(parts[-1] + ".json") if parts else Path("plan.json")
+from ..decode import DECODERS, DecodeParams, build_plans
 
 
 def build(
@@ -48,7 +38,12 @@ def build(
     ),
 ) -> None:
     """Build FOON plans from per-frame or per-run action scores (see foonkit.decode)."""
-    from ..io.detections import read_any
+    from rich.progress import Progress
+
+    from ..check import load_tracks
+    from ..domains import load_domain
+    from ..errors import InputError, UnknownName
+    from ..io.plan_json import plan_file_name, write_plan_json
 
     if decode is not None and decode not in DECODERS:
         raise UnknownName("decoder", decode, DECODERS)
@@ -56,47 +51,29 @@ def build(
         raise InputError(f"--beam must be positive, found {beam}")
     if min_frames is not None and min_frames < 1:
         raise InputError(f"--min-frames must be at least 1, found {min_frames}")
-    tracks = read_any(input)
+    tracks = load_tracks(input)
     if not tracks:
         raise InputError("empty detections: the input holds no recordings", where=str(input))
     params = DecodeParams(
         switch_penalty=switch_penalty, irregular_penalty=irregular_penalty, beam=beam
     )
-    fixed = load_domain(domain) if domain else None
-
-    def domain_of(video: str, named: str | None = None):
-        """--domain, else the domain the detections name, else one inferred from the video."""
-        if fixed is not None:
-            return fixed
-        name = named or domain_for_video(video)
-        if name is None:
-            raise InputError(
-                f"cannot infer the domain from the video name {video!r} and the detections name "
-                "none; pass --domain NAME|PATH",
-                where=str(input),
-            )
-        return load_domain(name)
-
     many = len(tracks) > 1
     if many and out.suffix.lower() == ".json":
         raise InputError(
             f"the input holds {len(tracks)} videos: -o must name a folder, not a .json file",
             where=str(input),
         )
-    # build everything first: a failure leaves no partial output behind
-    results = []
     with Progress(transient=True, disable=not many) as progress:
         task = progress.add_task("building plans", total=len(tracks))
-        for video, track in tracks.items():
-            res = build_plan(
-                track,
-                domain_of(video, track.domain),
-                decode_mode=decode,
-                params=params,
-                min_frames=min_frames,
-            )
-            results.append((video, res))
-            progress.advance(task)
+        results = build_plans(
+            tracks,
+            load_domain(domain) if domain else None,
+            decode_mode=decode,
+            params=params,
+            min_frames=min_frames,
+            where=str(input),
+            on_built=lambda done, total: progress.update(task, completed=done),
+        )
     if many:
         out.mkdir(parents=True, exist_ok=True)
         for video, res in results:

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from ..demo import run_foon_demo, run_ikea_demo
+from ..pipeline import run_foon_demo, run_ikea_demo
 
 
 def demo(

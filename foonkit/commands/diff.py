@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from ..diff import TOLERANCE, diff_plans
+from ..graph.diff import TOLERANCE, diff_plans
 from ..graph.identity import check_level
 from ..graph.merge import merge_plans
 from ._common import OutputFormat, print_json

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
 import typer
 
 from ..errors import InputError
@@ -13,13 +12,6 @@ from ._common import OutputFormat, print_json
 eval_app = typer.Typer(
     help="Evaluate action recognition or built plans against ground truth.", no_args_is_help=True
 )
-
-
-def _segments(track) -> list[tuple[str, int, int]]:
-    starts, ends, lab = track.runs()
-    return [
-        (track.labels[int(c)], int(s), int(e)) for s, e, c in zip(starts, ends, lab, strict=False)
-    ]
 
 
 @eval_app.command("actions")
@@ -36,16 +28,19 @@ def actions(
     fmt: OutputFormat = typer.Option(OutputFormat.text, "--format", help="text or json"),
 ) -> None:
     """Frame top-1/top-3 accuracy, macro recall and mAP (IKEA ASM protocol, percent)."""
-    from ..io.detections import read_any
+    from ..check import load_tracks
     from ..io.ikea_asm import ACTION_CLASSES
-    from ..metrics.actions import action_metrics
+    from ..metrics.actions import action_metrics, track_segments
 
-    gt_tracks = read_any(gt)
-    pred_tracks = read_any(pred)
+    gt_tracks = load_tracks(gt)
+    pred_tracks = load_tracks(pred)
     labels = {lab for t in [*gt_tracks.values(), *pred_tracks.values()] for lab in t.labels}
     classes = ACTION_CLASSES if labels <= set(ACTION_CLASSES) else sorted(labels)
     result = action_metrics(
-        {v: _segments(t) for v, t in gt_tracks.items()}, pred_tracks, classes, official=official
+        {v: track_segments(t) for v, t in gt_tracks.items()},
+        pred_tracks,
+        classes,
+        official=official,
     )
     if fmt is OutputFormat.json:
         print_json(result)
@@ -75,8 +70,8 @@ def plans(
     fmt: OutputFormat = typer.Option(OutputFormat.text, "--format", help="text or json"),
 ) -> None:
     """Unit precision/recall/F1, segmental edit score and normalised GED, per plan and mean."""
-    from ..io.plan_json import load_plan_json
-    from ..metrics.plans import compare_plans
+    from ..check import load_document
+    from ..metrics.plans import compare_plans, mean_scores
 
     refs, preds = _plan_files(ref), _plan_files(pred)
     if ref.is_file() and pred.is_file():
@@ -89,16 +84,12 @@ def plans(
         )
     rows = []
     for name, rp, pp in pairs:
-        row = compare_plans(load_plan_json(rp), load_plan_json(pp), ged_max_nodes=ged_max_nodes)
-        rows.append({"name": name, **row})
-    geds = [r["ged"] for r in rows if r["ged"] is not None]
+        scores = compare_plans(
+            load_document(rp, "plan"), load_document(pp, "plan"), ged_max_nodes=ged_max_nodes
+        )
+        rows.append({"name": name, **scores})
     result = {
-        "unit_precision": float(np.mean([r["unit_precision"] for r in rows])),
-        "unit_recall": float(np.mean([r["unit_recall"] for r in rows])),
-        "unit_f1": float(np.mean([r["unit_f1"] for r in rows])),
-        "edit_score": float(np.mean([r["edit_score"] for r in rows])),
-        "ged": float(np.mean(geds)) if geds else None,
-        "ged_plans": len(geds),
+        **mean_scores(rows),
         "plans": rows,
         "unmatched_ref": sorted(set(refs) - set(preds)) if not ref.is_file() else [],
         "unmatched_pred": sorted(set(preds) - set(refs)) if not pred.is_file() else [],
@@ -111,7 +102,7 @@ def plans(
         typer.echo(f"{key:<14}{result[key]:.3f}")
     typer.echo(
         f"ged           {'n/a' if result['ged'] is None else format(result['ged'], '.3f')} "
-        f"({len(geds)} plan(s) within the size cutoff)"
+        f"({result['ged_plans']} plan(s) within the size cutoff)"
     )
 
 

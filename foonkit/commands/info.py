@@ -6,28 +6,9 @@ from pathlib import Path
 
 import typer
 
-from ..graph.identity import LEVELS, object_key, plan_unit_keys
+from ..graph.identity import plan_counts
 from ._common import OutputFormat, print_json
 from .plans import load_input_plans
-
-
-def plan_counts(plans) -> dict:
-    """Raw counts, and the distinct units and objects at each identity level."""
-    counts = {
-        "files": len(plans),
-        "units": sum(len(p.units) for p in plans),
-        "objects": sum(len(p.objects) for p in plans),
-        "actions": sum(len(p.actions) for p in plans),
-        "levels": {},
-    }
-    for level in LEVELS:
-        units = set()
-        objects = set()
-        for plan in plans:
-            units.update(plan_unit_keys(plan, level))
-            objects.update(object_key(n, level) for n in plan.objects)
-        counts["levels"][str(level)] = {"units": len(units), "objects": len(objects)}
-    return counts
 
 
 def info(

@@ -51,6 +51,7 @@ def recognize(
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
 
+    from ..check import check_detections, raise_first
     from ..io.detections import write_detections
     from ..plugins import recognizer as make_recognizer
 
@@ -83,6 +84,7 @@ def recognize(
                 progress=lambda done, total, t=task: bar.update(t, completed=done, total=total),
             )
     seconds = time.perf_counter() - started
+    raise_first(check_detections(detections, path=str(out)))
     write_detections(detections, out)
     frames = len(detections.frames or detections.segments or [])
     rate = f", {frames / seconds:.1f} frames/s" if seconds > 0 and frames else ""

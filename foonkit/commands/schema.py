@@ -6,14 +6,10 @@ from pathlib import Path
 
 import typer
 
+from ..check import published_schemas
 from ..io.atomic import write_text_atomic
-from ..schema.export import schema_names, schema_text, stale_schemas
-
-
-def default_schema_dir() -> Path:
-    """``schemas/`` of the source checkout when run from one, else ``./schemas``."""
-    checkout = Path(__file__).resolve().parents[2] / "schemas"
-    return checkout if checkout.is_dir() else Path("schemas")
+from ..resources import schemas_dir
+from ..schema.export import schema_text, stale_schemas
 
 
 def schema(
@@ -21,9 +17,10 @@ def schema(
     out: Path = typer.Option(None, "--out", "-o", help="Folder to write to (default: schemas/)."),
 ) -> None:
     """Write schemas/<name>.schema.json from the models, or check that they are current."""
-    folder = out or default_schema_dir()
+    folder = out or schemas_dir()
+    models = published_schemas()
     if check:
-        stale = stale_schemas(folder)
+        stale = stale_schemas(folder, models)
         for diff in stale.values():
             typer.echo(diff, nl=False)
         if stale:
@@ -34,11 +31,11 @@ def schema(
                 err=True,
             )
             raise typer.Exit(1)
-        typer.echo(f"{len(schema_names())} schema file(s) in {folder} are current.")
+        typer.echo(f"{len(models)} schema file(s) in {folder} are current.")
         return
     folder.mkdir(parents=True, exist_ok=True)
-    for name in schema_names():
-        write_text_atomic(folder / f"{name}.schema.json", schema_text(name))
+    for name, model in sorted(models.items()):
+        write_text_atomic(folder / f"{name}.schema.json", schema_text(name, model))
         typer.echo(f"wrote {folder / f'{name}.schema.json'}")
 
 

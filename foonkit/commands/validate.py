@@ -1,4 +1,5 @@
-"""``foonkit validate``: check plans, FOON files, domains, scenes and detections."""
+"""``foonkit validate``: check plans, FOON files, domains, scenes, detections, programs and
+traces."""
 
 from __future__ import annotations
 
@@ -6,15 +7,8 @@ from pathlib import Path
 
 import typer
 
+from ..check import check_plan_against_domain, scan
 from ..diagnostics import Severity
-from ..io.load import (
-    FOON_TEXT_SUFFIXES,
-    expand_paths,
-    is_foreign,
-    looks_like_foon_text,
-    read_document,
-)
-from ..validate import validate_plan
 from ._common import OutputFormat, print_json
 
 
@@ -30,36 +24,23 @@ def validate(
 ) -> None:
     """Check files; exit 0 when no errors (warnings allowed), 1 on errors, 2 when a file
     cannot be read or parsed at all."""
-    domains: dict[str, object] = {}
+    from ..domains import load_domain, named_domain
 
-    def domain_for(plan):
-        name = plan.metadata.domain if domain == "auto" else domain
-        if not name:
-            return None
-        if name not in domains:
-            from ..domains import load_domain
-
-            domains[name] = load_domain(name)
-        return domains[name]
-
-    if domain and domain != "auto":
-        domain_for(None)  # an unknown domain fails before any file is read
-    results, skipped = [], []
-    for path, in_folder in expand_paths(paths):
-        if (
-            in_folder
-            and path.suffix.lower() in FOON_TEXT_SUFFIXES
-            and not looks_like_foon_text(path)
-        ):
-            skipped.append(str(path))
-            continue
-        doc = read_document(path)
-        if in_folder and is_foreign(doc):
-            skipped.append(str(path))
-            continue
+    fixed = load_domain(domain) if domain and domain != "auto" else None
+    docs, skipped = scan(paths)
+    results = []
+    for doc, _ in docs:
         diagnostics = list(doc.diagnostics)
-        if doc.plan is not None:
-            diagnostics += validate_plan(doc.plan, path=str(path), domain=domain_for(doc.plan))
+        plan = doc.plan
+        if plan is not None and domain:
+            if fixed is not None:
+                against = fixed
+            elif plan.metadata.domain:
+                against = named_domain(plan.metadata.domain, doc.path)
+            else:
+                against = None
+            if against is not None:
+                diagnostics += check_plan_against_domain(plan, against, path=doc.path)
         results.append((doc, diagnostics))
     unreadable = any(doc.unreadable for doc, _ in results)
     errors = sum(d.is_error for _, ds in results for d in ds)

@@ -8,20 +8,32 @@ its parameters) and ``assemble`` (instance tracking).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 
+from ..domains import domain_for_video, load_domain, named_domain
 from ..errors import InputError, UnknownName
 from ..schema.domain import Domain
 from ..schema.plan import Metadata, Plan
+from ..schema.track import Track
 from .assemble import Assembler, Step
 from .compiled import compile_domain
 from .naive import naive_steps
-from .track import Track
+from .track import label_columns, project
 from .viterbi import DecodeParams, decode
 
 DECODERS = ("viterbi", "none")
 
-__all__ = ["BuildResult", "DecodeParams", "Track", "build_plan", "compile_domain", "DECODERS"]
+__all__ = [
+    "DECODERS",
+    "BuildResult",
+    "DecodeParams",
+    "Track",
+    "build_plan",
+    "build_plans",
+    "compile_domain",
+    "domain_of_track",
+]
 
 
 @dataclass
@@ -49,7 +61,7 @@ def build_plan(
     if track.frame_count == 0:
         raise InputError("empty detections: no frames or segments", where=track.video)
     cd = compile_domain(domain)
-    track.label_columns(cd)  # unknown labels fail here, naming the domain's labels
+    label_columns(track, cd)  # unknown labels fail here, naming the domain's labels
     initial = None
     if decode_mode == "viterbi":
         if not track.has_scores:
@@ -58,7 +70,7 @@ def build_plan(
                 "(use --decode none)",
                 where=track.video,
             )
-        decoded = decode(track.project(cd), cd, params)
+        decoded = decode(project(track, cd), cd, params)
         steps, initial, strict = decoded.steps, decoded.initial, True
     else:
         if min_frames is None:
@@ -82,3 +94,50 @@ def build_plan(
         extra=extra,
     )
     return BuildResult(asm.plan(metadata), steps, asm.warnings, decode_mode)
+
+
+def domain_of_track(track: Track, domain: Domain | None = None, where: str = "") -> Domain:
+    """The domain to build ``track`` with: ``domain`` when given (the user's ``--domain``),
+    else the shipped domain the detections name, else the one its video name implies (IKEA
+    ASM furniture folders)."""
+    if domain is not None:
+        return domain
+    if track.domain:
+        return named_domain(track.domain, where or track.source or track.video)
+    name = domain_for_video(track.video)
+    if name is None:
+        raise InputError(
+            f"cannot infer the domain from the video name {track.video!r} and the detections "
+            "name none; pass --domain NAME|PATH",
+            where=where or track.source or track.video,
+        )
+    return load_domain(name)
+
+
+def build_plans(
+    tracks: dict[str, Track],
+    domain: Domain | None = None,
+    *,
+    decode_mode: str | None = None,
+    params: DecodeParams = DecodeParams(),
+    min_frames: int | None = None,
+    where: str = "",
+    on_built: Callable[[int, int], None] | None = None,
+) -> list[tuple[str, BuildResult]]:
+    """Build every recording's plan, each with the domain ``domain_of_track`` gives it. All are
+    built before anything is written, so a failure leaves no partial output behind."""
+    if decode_mode is not None and decode_mode not in DECODERS:
+        raise UnknownName("decoder", decode_mode, DECODERS)
+    results = []
+    for i, (video, track) in enumerate(tracks.items()):
+        res = build_plan(
+            track,
+            domain_of_track(track, domain, where),
+            decode_mode=decode_mode,
+            params=params,
+            min_frames=min_frames,
+        )
+        results.append((video, res))
+        if on_built is not None:
+            on_built(i + 1, len(tracks))
+    return results

@@ -30,9 +30,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..domains.check import effect_map, related_of, state_labels
+from .. import geometry
 from ..errors import FoonkitError
+from ..geometry import matrix_to_pose, object_frame, pose_to_matrix
+from ..ids import IdMinter
 from ..schema.common import FrameSpan, Pose
+from ..schema.domain import effect_map, related_of, state_labels
 from ..schema.plan import (
     ActionNode,
     FunctionalUnit,
@@ -82,7 +85,12 @@ class Assembler:
             starts = (initial or {}).get(cls) or [decl.initial[0]] * decl.count
             self.objs[cls] = [_Obj(cls, k + 1, starts[k]) for k in range(decl.count)]
         self.focus: dict[str, int | None] = {cls: None for cls in self.domain.objects}
-        self.nodes: list[ObjectNode] = []
+        self.nodes: dict[str, ObjectNode] = {}  #: node id -> node, in the order made
+        self.object_ids, self.action_ids, self.unit_ids = (
+            IdMinter("o"),
+            IdMinter("a"),
+            IdMinter("u"),
+        )
         self.node_state: dict[str, str] = {}
         self.actions: list[ActionNode] = []
         self.units: list[FunctionalUnit] = []
@@ -93,19 +101,17 @@ class Assembler:
 
     # -- nodes -----------------------------------------------------------------------------
     def _node(self, obj: _Obj, pose: Pose | None = None) -> str:
-        node_id = f"o{len(self.nodes) + 1}"
+        node_id = self.object_ids.next()
         multi = self.domain.objects[obj.cls].count > 1 or obj.k > self.domain.objects[obj.cls].count
         rel = (
             related_of(self.domain, obj.cls, obj.state) if obj.cls in self.domain.objects else None
         )
-        self.nodes.append(
-            ObjectNode(
-                id=node_id,
-                label=obj.cls,
-                instance=obj.k if multi else None,
-                states=[State(label=obj.state, related=rel)],
-                pose=pose,
-            )
+        self.nodes[node_id] = ObjectNode(
+            id=node_id,
+            label=obj.cls,
+            instance=obj.k if multi else None,
+            states=[State(label=obj.state, related=rel)],
+            pose=pose,
         )
         return node_id
 
@@ -127,9 +133,8 @@ class Assembler:
             return False
         obj.state = ok[0]
         if obj.node is not None:
-            i = int(obj.node[1:]) - 1
-            node = self.nodes[i]
-            self.nodes[i] = node.model_copy(
+            node = self.nodes[obj.node]
+            self.nodes[obj.node] = node.model_copy(
                 update={
                     "states": [State(label=ok[0], related=related_of(self.domain, obj.cls, ok[0]))]
                 }
@@ -275,14 +280,13 @@ class Assembler:
                     outputs.append(UnitObject(object=obj.node, moving=moving))
             obj.last_used = self.step_no
             self.focus[cls] = obj.k
-        action_id = f"a{len(self.actions) + 1}"
+        action_id = self.action_ids.next()
         params = {"primitive": schema.primitive}
         target = self._target_pose(chosen, step)
         if target is not None:
             params["target_pose"] = target.model_dump(mode="json")
             out_id = outputs[0].object
-            i = int(out_id[1:]) - 1
-            self.nodes[i] = self.nodes[i].model_copy(update={"pose": target})
+            self.nodes[out_id] = self.nodes[out_id].model_copy(update={"pose": target})
         self.actions.append(
             ActionNode(
                 id=action_id,
@@ -299,7 +303,7 @@ class Assembler:
         )
         self.units.append(
             FunctionalUnit(
-                id=f"u{len(self.units) + 1}", inputs=inputs, action=action_id, outputs=outputs
+                id=self.unit_ids.next(), inputs=inputs, action=action_id, outputs=outputs
             )
         )
 
@@ -335,15 +339,25 @@ class Assembler:
             step.end,
             self.domain.objects[cls].count > 1,
             self.track_of,
+            anchor_id=anchor if self.domain.objects[anchor].count == 1 else f"{anchor}#1",
         )
 
     def plan(self, metadata: Metadata) -> Plan:
-        return Plan(metadata=metadata, objects=self.nodes, actions=self.actions, units=self.units)
+        return Plan(
+            metadata=metadata,
+            objects=list(self.nodes.values()),
+            actions=self.actions,
+            units=self.units,
+        )
 
 
-def relative_pose(poses, cls, k, anchor, start, end, multi, track_of) -> Pose | None:
-    from scipy.spatial.transform import Rotation
-
+def relative_pose(
+    poses, cls, k, anchor, start, end, multi, track_of, anchor_id: str | None = None
+) -> Pose | None:
+    """The pose of instance ``k`` of ``cls`` relative to the anchor (class ``anchor``; its
+    instance id ``anchor_id`` names the frame ``object:<anchor id>``): ``T_anchor_part`` from
+    the last frame in [start, end] whose detections carry poses; None when that frame lacks
+    the part or the anchor."""
     want_track = next((t for (c, t), kk in track_of.items() if c == cls and kk == k), None)
     best = None
     for frame, det in poses:
@@ -364,12 +378,5 @@ def relative_pose(poses, cls, k, anchor, start, end, multi, track_of) -> Pose | 
                 part = part or det.pose
     if part is None or top is None:
         return None
-    r_top = Rotation.from_quat(top.quaternion)
-    r_part = Rotation.from_quat(part.quaternion)
-    pos = r_top.inv().apply(np.subtract(part.position, top.position))
-    q = (r_top.inv() * r_part).as_quat()
-    return Pose(
-        position=tuple(float(v) for v in pos),
-        quaternion=tuple(float(v) for v in q),
-        frame=f"object:{anchor}",
-    )
+    T_anchor_part = geometry.relative_pose(pose_to_matrix(top), pose_to_matrix(part))
+    return matrix_to_pose(T_anchor_part, object_frame(anchor_id or anchor))

@@ -16,9 +16,8 @@ from itertools import product
 
 import numpy as np
 
-from ..domains.check import effect_map, state_labels
 from ..errors import InputError
-from ..schema.domain import Domain
+from ..schema.domain import Domain, effect_map, state_labels
 
 
 @dataclass(frozen=True)

@@ -10,9 +10,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..schema.track import Track
 from .assemble import Step
 from .compiled import CompiledDomain
-from .track import Track
+from .track import label_columns
 
 
 def run_confidence(track: Track, starts: np.ndarray, lab: np.ndarray) -> np.ndarray | None:
@@ -31,7 +32,7 @@ def naive_steps(track: Track, cd: CompiledDomain, min_frames: int = 1) -> list[S
     starts, ends, lab = track.runs()
     if len(starts) == 0:
         return []
-    cls = track.label_columns(cd)[lab]
+    cls = label_columns(track, cd)[lab]
     n = ends - starts + 1
     conf = run_confidence(track, starts, lab)
     keep = np.flatnonzero((cls >= 1) & (n >= min_frames))

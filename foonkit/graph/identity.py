@@ -9,14 +9,13 @@ Keys are plain tuples, so dedupe and merge are hash lookups, linear in the input
 
 from __future__ import annotations
 
+from ..errors import UnknownName
 from ..schema import ObjectNode, Plan, State
 
 LEVELS = (1, 2, 3)
 
 
 def check_level(level: int) -> int:
-    from ..errors import UnknownName
-
     if level not in LEVELS:
         raise UnknownName("identity level", str(level), [str(v) for v in LEVELS])
     return level
@@ -75,3 +74,22 @@ def object_name(node: ObjectNode) -> str:
     """``leg#2 (in hand)``-style readable name of an object node."""
     states = states_text(node)
     return node.name + (f" ({states})" if states else "")
+
+
+def plan_counts(plans) -> dict:
+    """Raw counts, and the distinct units and objects at each identity level."""
+    counts = {
+        "files": len(plans),
+        "units": sum(len(p.units) for p in plans),
+        "objects": sum(len(p.objects) for p in plans),
+        "actions": sum(len(p.actions) for p in plans),
+        "levels": {},
+    }
+    for level in LEVELS:
+        units = set()
+        objects = set()
+        for plan in plans:
+            units.update(plan_unit_keys(plan, level))
+            objects.update(object_key(n, level) for n in plan.objects)
+        counts["levels"][str(level)] = {"units": len(units), "objects": len(objects)}
+    return counts

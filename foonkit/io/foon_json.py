@@ -35,7 +35,7 @@ from __future__ import annotations
 
 import math
 
-from ..diagnostics import Diagnostic
+from ..diagnostics import Diagnostic, json_pointer
 from ..schema import Plan
 from .foon_text import (
     FoonBuilder,
@@ -46,7 +46,6 @@ from .foon_text import (
     split_composite,
     split_instance,
 )
-from .plan_json import pointer as json_pointer
 
 _UNIT_KEYS = {"input_nodes", "motion_node", "output_nodes"}
 _SADMAN_OBJECT_KEYS = ("label", "states", "ingredients", "container")

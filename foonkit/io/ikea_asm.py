@@ -22,8 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..decode.track import Track, check_probs
 from ..errors import InputError
+from ..schema.track import Track, check_probs
 
 FPS = 25.0
 
@@ -323,12 +323,3 @@ def read_ikea(path: str | Path) -> dict[str, Track]:
             return read_frames_csv(path)
         return read_predictions_csv(path)  # names the missing columns
     return read_activitynet(path)
-
-
-def furniture_of(video: str) -> str | None:
-    from ..domains import IKEA_FURNITURE
-
-    for part in video.replace("\\", "/").split("/"):
-        if part in IKEA_FURNITURE:
-            return part
-    return None

@@ -1,9 +1,12 @@
-"""Reading JSON files with errors that say where: missing, not UTF-8, not JSON (line:col)."""
+"""Reading text, JSON and YAML files with errors that say where: missing, not UTF-8, not
+JSON or YAML (line:col)."""
 
 from __future__ import annotations
 
 import json
 from pathlib import Path
+
+import yaml
 
 from ..diagnostics import Diagnostic, diag
 
@@ -46,6 +49,27 @@ def read_json(path: Path) -> tuple[object | None, list[Diagnostic]]:
                 "FK003",
                 f"expected JSON: {exc.msg} (line {exc.lineno}, column {exc.colno})",
                 line=exc.lineno,
+                path=str(path),
+            )
+        ]
+
+
+def read_yaml(path: Path) -> tuple[object | None, list[Diagnostic]]:
+    """Parsed YAML (safe loader: no Python objects), or None with an FK001/FK002/FK003
+    diagnostic."""
+    text, problems = read_text(path)
+    if text is None:
+        return None, problems
+    try:
+        return yaml.safe_load(text), []
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        line = mark.line + 1 if mark is not None else None
+        return None, [
+            diag(
+                "FK003",
+                f"expected YAML: {getattr(exc, 'problem', None) or exc}",
+                line=line,
                 path=str(path),
             )
         ]

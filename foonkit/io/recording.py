@@ -22,12 +22,13 @@ import os
 import shutil
 import tempfile
 from collections.abc import Iterator
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from ..camera import PinholeCamera
 from ..errors import InputError
+from ..geometry import matrix_to_pose, pose_to_matrix
 from ..schema.common import Pose
 from .atomic import write_text_atomic
 
@@ -35,52 +36,55 @@ FRAME_NAME = "{:06d}.png"
 DEFAULT_DEPTH_SCALE = 0.001  # millimetres
 
 
-@dataclass
-class CameraInfo:
-    """What ``camera.json`` holds."""
+def camera_to_json(
+    camera: PinholeCamera, fps: float, depth_scale: float = DEFAULT_DEPTH_SCALE, **extra
+) -> dict:
+    """What ``camera.json`` holds for a camera and its frame rate and depth scale."""
+    data = {
+        "width": int(camera.width),
+        "height": int(camera.height),
+        "K": [[round(float(v), 6) for v in row] for row in camera.K],
+        "fps": float(fps),
+        "depth_scale": float(depth_scale),
+        "near": camera.near,
+        "far": camera.far,
+    }
+    if camera.T_world_camera is not None:
+        data["T_world_camera"] = matrix_to_pose(camera.T_world_camera, "world", 6).model_dump(
+            mode="json"
+        )
+    data.update(extra)
+    return data
 
-    width: int
-    height: int
-    K: np.ndarray  # 3x3 intrinsics, pixels, OpenCV convention
-    fps: float
-    depth_scale: float = DEFAULT_DEPTH_SCALE
-    T_world_camera: Pose | None = None
-    extra: dict = field(default_factory=dict)
 
-    def to_json(self) -> dict:
-        data = {
-            "width": int(self.width),
-            "height": int(self.height),
-            "K": [[round(float(v), 6) for v in row] for row in np.asarray(self.K)],
-            "fps": float(self.fps),
-            "depth_scale": float(self.depth_scale),
-        }
-        if self.T_world_camera is not None:
-            data["T_world_camera"] = self.T_world_camera.model_dump(mode="json")
-        data.update(self.extra)
-        return data
+CAMERA_KEYS = {"width", "height", "K", "fps", "depth_scale", "T_world_camera", "near", "far"}
 
-    @classmethod
-    def from_json(cls, data: dict, where: str = "camera.json") -> CameraInfo:
-        try:
-            K = np.asarray(data["K"], dtype=float)
-            if K.shape != (3, 3):
-                raise ValueError(f"K must be 3x3, found shape {K.shape}")
-            pose = data.get("T_world_camera")
-            known = {"width", "height", "K", "fps", "depth_scale", "T_world_camera"}
-            return cls(
-                width=int(data["width"]),
-                height=int(data["height"]),
-                K=K,
-                fps=float(data["fps"]),
-                depth_scale=float(data.get("depth_scale", DEFAULT_DEPTH_SCALE)),
-                T_world_camera=Pose.model_validate(pose) if pose is not None else None,
-                extra={k: v for k, v in data.items() if k not in known},
-            )
-        except KeyError as exc:
-            raise InputError(f"expected key {exc.args[0]!r} in camera.json", where=where) from None
-        except (TypeError, ValueError) as exc:
-            raise InputError(f"malformed camera.json: {exc}", where=where) from None
+
+def camera_from_json(data: dict, where: str = "camera.json") -> tuple[PinholeCamera, dict]:
+    """The camera of a ``camera.json`` and the rest of it (``fps``, ``depth_scale`` and any
+    extra keys such as ``name``)."""
+    try:
+        K = np.asarray(data["K"], dtype=float)
+        if K.shape != (3, 3):
+            raise ValueError(f"K must be 3x3, found shape {K.shape}")
+        pose = data.get("T_world_camera")
+        T_world_camera = pose_to_matrix(Pose.model_validate(pose)) if pose is not None else None
+        camera = PinholeCamera.from_K(
+            K,
+            int(data["width"]),
+            int(data["height"]),
+            T_world_camera=T_world_camera,
+            near=float(data.get("near", 0.1)),
+            far=float(data.get("far", 4.0)),
+        )
+        rest = {k: v for k, v in data.items() if k not in CAMERA_KEYS}
+        rest["fps"] = float(data["fps"])
+        rest["depth_scale"] = float(data.get("depth_scale", DEFAULT_DEPTH_SCALE))
+        return camera, rest
+    except KeyError as exc:
+        raise InputError(f"expected key {exc.args[0]!r} in camera.json", where=where) from None
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"malformed camera.json: {exc}", where=where) from None
 
 
 def _read_png(path: Path) -> np.ndarray:
@@ -150,7 +154,11 @@ class Recording:
             raise InputError(f"cannot read camera.json: {exc}", where=str(cam_path)) from None
         if not isinstance(data, dict):
             raise InputError("camera.json must hold an object", where=str(cam_path))
-        self.camera = CameraInfo.from_json(data, str(cam_path))
+        #: the camera (intrinsics, pose when known, clips)
+        self.camera, info = camera_from_json(data, str(cam_path))
+        self.fps: float = info.pop("fps")
+        self.depth_scale: float = info.pop("depth_scale")  #: metres per depth unit
+        self.camera_extra: dict = info  #: other camera.json keys (``name``)
         self._rgb_files = sorted((self.folder / "rgb").glob("*.png"))
         self._mp4: _Mp4Frames | None = None
         if not self._rgb_files:
@@ -195,7 +203,7 @@ class Recording:
 
     def depth(self, index: int) -> np.ndarray:
         """(H, W) float32 metres (``depth_scale`` applied); 0 where there is no reading."""
-        return self.depth_raw(index).astype(np.float32) * np.float32(self.camera.depth_scale)
+        return self.depth_raw(index).astype(np.float32) * np.float32(self.depth_scale)
 
     def mask(self, index: int) -> np.ndarray:
         """(H, W) uint8 part-class ids."""
@@ -223,9 +231,18 @@ class Recording:
 class RecordingWriter:
     """Writes frames into a recording folder (use inside :func:`staged_directory`)."""
 
-    def __init__(self, folder: str | os.PathLike, camera: CameraInfo, masks: bool = True) -> None:
+    def __init__(
+        self,
+        folder: str | os.PathLike,
+        camera: PinholeCamera,
+        fps: float,
+        depth_scale: float = DEFAULT_DEPTH_SCALE,
+        masks: bool = True,
+        **camera_extra,
+    ) -> None:
         self.folder = Path(folder)
-        self.camera = camera
+        self.camera, self.fps, self.depth_scale = camera, fps, depth_scale
+        self.camera_extra = camera_extra
         for name in ("rgb", "depth") + (("masks",) if masks else ()):
             (self.folder / name).mkdir(parents=True, exist_ok=True)
         self.count = 0
@@ -236,14 +253,15 @@ class RecordingWriter:
         """Write the next frame; depth in metres is stored as uint16 at ``depth_scale``."""
         name = FRAME_NAME.format(self.count)
         _write_png(self.folder / "rgb" / name, np.ascontiguousarray(rgb[:, :, :3], dtype=np.uint8))
-        _write_png(self.folder / "depth" / name, encode_depth(depth_m, self.camera.depth_scale))
+        _write_png(self.folder / "depth" / name, encode_depth(depth_m, self.depth_scale))
         if mask is not None:
             _write_png(self.folder / "masks" / name, np.ascontiguousarray(mask, dtype=np.uint8))
         self.count += 1
         return self.count - 1
 
     def write_camera(self) -> None:
-        write_json(self.folder / "camera.json", self.camera.to_json())
+        data = camera_to_json(self.camera, self.fps, self.depth_scale, **self.camera_extra)
+        write_json(self.folder / "camera.json", data)
 
 
 def encode_depth(depth_m: np.ndarray, depth_scale: float = DEFAULT_DEPTH_SCALE) -> np.ndarray:

@@ -26,8 +26,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..decode.track import Track
 from ..errors import InputError
+from ..schema.track import Track
+
+
+def track_segments(track: Track) -> list[tuple[str, int, int]]:
+    """(label, start, end inclusive) of each run of a track's labels (ground truth form)."""
+    starts, ends, lab = track.runs()
+    return [
+        (track.labels[int(c)], int(s), int(e)) for s, e, c in zip(starts, ends, lab, strict=True)
+    ]
 
 
 def rasterise(segments, n_frames: int, index: dict[str, int], official: bool = True) -> np.ndarray:

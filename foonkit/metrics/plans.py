@@ -17,6 +17,7 @@ from __future__ import annotations
 from collections import Counter
 
 import networkx as nx
+import numpy as np
 
 from ..schema.plan import Plan
 
@@ -127,3 +128,16 @@ def compare_plans(
     row["edit_score"] = edit_score(unit_sequence(ref), unit_sequence(pred))
     row["ged"] = normalised_ged(ref, pred, max_nodes=ged_max_nodes, timeout=ged_timeout)
     return row
+
+
+def mean_scores(rows: list[dict]) -> dict:
+    """The mean of per-plan ``compare_plans`` rows: unit precision, recall and F1 and edit
+    score over all plans; GED over the plans small enough to have one (``ged_plans``)."""
+    geds = [r["ged"] for r in rows if r.get("ged") is not None]
+    out = {
+        key: float(np.mean([r[key] for r in rows])) if rows else 0.0
+        for key in ("unit_precision", "unit_recall", "unit_f1", "edit_score")
+    }
+    out["ged"] = float(np.mean(geds)) if geds else None
+    out["ged_plans"] = len(geds)
+    return out

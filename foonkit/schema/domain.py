@@ -92,3 +92,44 @@ class Domain(StrictModel):
     foreign: list[str] = Field(
         default_factory=list, description="dataset labels of other furniture (ignored)"
     )
+
+
+# --------------------------------------------------------------------------- domain facts
+# The one place the domain's semantics are read: the checkers, the decoder, the assembler and
+# the synthetic ground truth all ask these.
+
+
+def state_labels(domain: Domain, cls: str) -> list[str]:
+    """The declared states of object class ``cls``, in file order."""
+    return [s.label for s in domain.objects[cls].states]
+
+
+def related_of(domain: Domain, cls: str, state: str) -> str | None:
+    """The class a state of ``cls`` relates to (``aligned`` -> ``table_top``), or None."""
+    for s in domain.objects[cls].states:
+        if s.label == state:
+            return s.related
+    return None
+
+
+def effect_map(schema: ActionSchema, role: str, cls: str) -> dict[str, str] | None:
+    """The {pre: post} map of ``role`` when it binds class ``cls``; None if the role is
+    unchanged by the action."""
+    per_class = schema.class_effects.get(cls, {})
+    if role in per_class:
+        return per_class[role]
+    return schema.effects.get(role)
+
+
+def canonical_effect(domain: Domain, action: str, role: str, cls: str) -> tuple[str, str] | None:
+    """(pre-state, post-state) of the action's canonical step for ``role`` bound to ``cls``
+    (the first entry of its effect that applies to the class); None when the role is
+    unchanged."""
+    emap = effect_map(domain.actions[action], role, cls)
+    if emap is None:
+        return None
+    names = state_labels(domain, cls)
+    for pre, post in emap.items():
+        if pre in names:
+            return pre, post
+    return None

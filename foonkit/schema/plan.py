@@ -92,6 +92,12 @@ class FunctionalUnit(StrictModel):
     action: str = Field(min_length=1, description="action node id")
     outputs: list[UnitObject]
 
+    def produced(self) -> list[str]:
+        """Ids of the objects this unit makes: its outputs that are not also inputs (a tool or
+        a base the action leaves unchanged is kept by the unit, not made by it)."""
+        inputs = {r.object for r in self.inputs}
+        return [r.object for r in self.outputs if r.object not in inputs]
+
 
 class Metadata(StrictModel):
     """Where a plan came from."""
@@ -115,3 +121,12 @@ class Plan(StrictModel):
     objects: list[ObjectNode] = Field(default_factory=list)
     actions: list[ActionNode] = Field(default_factory=list)
     units: list[FunctionalUnit] = Field(default_factory=list)
+
+
+def producers(plan: Plan) -> dict[str, list[int]]:
+    """Object id -> positions (in ``plan.units``) of the units that make it, in plan order."""
+    made_by: dict[str, list[int]] = {}
+    for i, unit in enumerate(plan.units):
+        for object_id in unit.produced():
+            made_by.setdefault(object_id, []).append(i)
+    return made_by

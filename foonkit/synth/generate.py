@@ -20,7 +20,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import InputError, UnknownName
+from ..camera import PinholeCamera, scene_camera
+from ..check import load_document
+from ..errors import InputError
 from ..geometry import (
     look_at,
     make_transform,
@@ -31,11 +33,11 @@ from ..geometry import (
 )
 from ..io.ikea_asm import ACTION_CLASSES as IKEA_ASM_ACTIONS
 from ..io.plan_json import write_plan_json
-from ..io.recording import CameraInfo, RecordingWriter, staged_directory, write_json
-from ..scene import load_scene
+from ..io.recording import RecordingWriter, staged_directory, write_json
+from ..resources import bundled_furniture, default_scene
 from ..schema.scene import Scene
 from .parts import Furniture, load_furniture
-from .render import CameraModel, Light, Renderer
+from .render import Light, Renderer
 from .script import Demonstration, run_script
 from .truth import PART_CLASS_NAMES, annotations_document, frame_objects, true_plan
 
@@ -53,30 +55,11 @@ PALETTE = [
 ]
 
 
-def examples_dir() -> Path:
-    """``examples/ikea`` of the source checkout (where the bundled furniture lives)."""
-    return Path(__file__).resolve().parents[2] / "examples" / "ikea"
-
-
-def known_furniture() -> list[str]:
-    folder = examples_dir()
-    return (
-        sorted(p.name for p in folder.iterdir() if (p / "scene.json").is_file())
-        if folder.is_dir()
-        else []
-    )
-
-
 def default_scene_path(furniture: str) -> Path:
-    known = known_furniture()
-    if not known:
-        raise InputError(
-            f"no bundled furniture found (expected {examples_dir()}, which a source checkout "
-            "has); pass --scene SCENE.json"
-        )
-    if furniture not in known:
-        raise UnknownName("furniture", furniture, known)
-    return examples_dir() / furniture / "scene.json"
+    """The bundled scene of ``furniture`` (``side_table``, ``coffee_table``)."""
+    if not bundled_furniture():
+        raise InputError("no bundled furniture is installed; pass --scene SCENE.json")
+    return default_scene(furniture)
 
 
 @dataclass
@@ -84,7 +67,7 @@ class Variant:
     """The random choices of one recording."""
 
     T_world_init: dict[str, np.ndarray]
-    camera: CameraModel
+    camera: PinholeCamera
     light: Light
     colors: dict[str, tuple[float, float, float, float]]
     T_world_hand_rest: np.ndarray
@@ -107,8 +90,6 @@ def sample_variant(
             T_world_init[sp.id] = T
     # camera: the scene's, scaled to the image size, moved within its jitter
     cam = scene.cameras[0]
-    k = cam.intrinsics
-    sx, sy = size[0] / k.width, size[1] / k.height
     T_wc = pose_to_matrix(cam.T_world_camera)
     eye = T_wc[:3, 3] + rng.uniform(-cam.position_jitter, cam.position_jitter, 3)
     if cam.target is not None:
@@ -117,17 +98,7 @@ def sample_variant(
     else:
         T_wc = T_wc.copy()
         T_wc[:3, 3] = eye
-    camera = CameraModel(
-        width=size[0],
-        height=size[1],
-        fx=k.fx * sx,
-        fy=k.fy * sy,
-        cx=(k.cx + 0.5) * sx - 0.5,
-        cy=(k.cy + 0.5) * sy - 0.5,
-        T_world_camera=T_wc,
-        near=cam.near,
-        far=cam.far,
-    )
+    camera = scene_camera(cam).scaled(*size).with_pose(T_wc)
     # lighting
     lt = scene.lighting
     direction = np.asarray(lt.direction) + rng.uniform(-lt.direction_jitter, lt.direction_jitter, 3)
@@ -155,7 +126,7 @@ def sample_variant(
 
 
 def _scene_and_furniture(scene_path: Path) -> tuple[Scene, Furniture]:
-    scene = load_scene(scene_path)
+    scene = load_document(scene_path, "scene")
     furniture = load_furniture(scene_path.parent / scene.furniture.parts_file)
     in_scene = {p.id for p in scene.parts}
     furniture.parts = [p for p in furniture.parts if p.id in in_scene]
@@ -196,15 +167,7 @@ def render_recording(
         min_action_frames,
     )
     cam = variant.camera
-    info = CameraInfo(
-        width=cam.width,
-        height=cam.height,
-        K=cam.K,
-        fps=fps,
-        T_world_camera=matrix_to_pose(cam.T_world_camera, "world", 6),
-        extra={"near": cam.near, "far": cam.far, "name": scene.cameras[0].name},
-    )
-    writer = RecordingWriter(out, info)
+    writer = RecordingWriter(out, cam, fps, name=scene.cameras[0].name)
     objects_per_frame = []
     started = time.perf_counter()
     render_seconds = 0.0

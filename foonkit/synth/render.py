@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..camera import PinholeCamera
 from ..errors import InputError
 from ..geometry import T_GL_CV, invert, matrix_to_quat
 from .parts import Furniture
@@ -70,43 +71,26 @@ def import_pybullet():
     return pybullet
 
 
-@dataclass
-class CameraModel:
-    """Pinhole camera: intrinsics in pixels, ``T_world_camera`` (OpenCV axes), clips."""
+def gl_projection(camera: PinholeCamera) -> list[float]:
+    """OpenGL projection (column-major, as pybullet wants it) equal to the camera's K."""
+    w, h, n, f = camera.width, camera.height, camera.near, camera.far
+    P = np.zeros((4, 4))
+    P[0, 0] = 2.0 * camera.fx / w
+    # TinyRenderer samples each pixel half a pixel off the OpenGL pixel centre (measured with
+    # boxes at known points, tests/synth/test_render.py): these offsets put pixel centres at
+    # integer (u, v) as K assumes.
+    P[0, 2] = 1.0 - 2.0 * camera.cx / w
+    P[1, 1] = 2.0 * camera.fy / h
+    P[1, 2] = 2.0 * (camera.cy + 1.0) / h - 1.0
+    P[2, 2] = -(f + n) / (f - n)
+    P[2, 3] = -2.0 * f * n / (f - n)
+    P[3, 2] = -1.0
+    return P.T.flatten().tolist()
 
-    width: int
-    height: int
-    fx: float
-    fy: float
-    cx: float
-    cy: float
-    T_world_camera: np.ndarray
-    near: float = 0.1
-    far: float = 4.0
 
-    @property
-    def K(self) -> np.ndarray:
-        return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
-
-    def projection_gl(self) -> list[float]:
-        """OpenGL projection (column-major, as pybullet wants it) equal to K."""
-        w, h, n, f = self.width, self.height, self.near, self.far
-        P = np.zeros((4, 4))
-        P[0, 0] = 2.0 * self.fx / w
-        # TinyRenderer samples each pixel half a pixel off the OpenGL pixel centre (measured
-        # with boxes at known points, tests/synth/test_render.py): these offsets put pixel
-        # centres at integer (u, v) as K assumes.
-        P[0, 2] = 1.0 - 2.0 * self.cx / w
-        P[1, 1] = 2.0 * self.fy / h
-        P[1, 2] = 2.0 * (self.cy + 1.0) / h - 1.0
-        P[2, 2] = -(f + n) / (f - n)
-        P[2, 3] = -2.0 * f * n / (f - n)
-        P[3, 2] = -1.0
-        return P.T.flatten().tolist()
-
-    def view_gl(self) -> list[float]:
-        """OpenGL view matrix (column-major): world -> OpenGL camera axes."""
-        return (T_GL_CV @ invert(self.T_world_camera)).T.flatten().tolist()
+def gl_view(camera: PinholeCamera) -> list[float]:
+    """OpenGL view matrix (column-major): world -> OpenGL camera axes."""
+    return (T_GL_CV @ invert(camera.T_world_camera)).T.flatten().tolist()
 
 
 @dataclass
@@ -179,7 +163,7 @@ class Renderer:
         )
 
     def render(
-        self, camera: CameraModel, light: Light
+        self, camera: PinholeCamera, light: Light
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """RGB (H, W, 3) uint8, depth (H, W) float metres (0 where nothing is within the far
         clip) and segmentation (H, W) int32 body ids (-1 = nothing)."""
@@ -187,8 +171,8 @@ class Renderer:
         _, _, rgba, zbuf, seg = p.getCameraImage(
             camera.width,
             camera.height,
-            viewMatrix=camera.view_gl(),
-            projectionMatrix=camera.projection_gl(),
+            viewMatrix=gl_view(camera),
+            projectionMatrix=gl_projection(camera),
             renderer=p.ER_TINY_RENDERER,
             lightDirection=list(light.direction),
             lightColor=list(light.color),

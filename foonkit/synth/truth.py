@@ -1,11 +1,12 @@
 """Ground truth of a synthetic demonstration: the true plan and the annotations document.
 
-The plan uses the fixed IKEA vocabulary (domain ``ikea_lack_side_table`` /
+The plan follows the furniture's domain (``ikea_lack_side_table`` /
 ``ikea_lack_coffee_table``): one functional unit per labelled segment, with the frame span it
 was performed in (frames and FOON times), confidence 1.0, the domain's executor primitive in
-``params["primitive"]``, and on ``tighten`` (and ``attach`` for the shelf) the
-assembled pose relative to the table top. The annotations document is a detections file
-(per-frame action labels in the IKEA ASM vocabulary, objects with bbox and camera-frame pose).
+``params["primitive"]``, and on the step that leaves a part assembled (its class's last state:
+a leg ``attached``) the assembled pose relative to the anchor, the table top. The annotations
+document is a detections file (per-frame action labels in the IKEA ASM vocabulary, objects
+with bbox and camera-frame pose).
 """
 
 from __future__ import annotations
@@ -13,7 +14,10 @@ from __future__ import annotations
 import numpy as np
 
 from ..domains import load_domain
-from ..geometry import invert, matrix_to_pose
+from ..errors import InputError
+from ..geometry import invert, matrix_to_pose, object_frame
+from ..ids import IdMinter
+from ..schema.domain import canonical_effect, related_of, state_labels
 from ..schema.plan import (
     ActionNode,
     FunctionalUnit,
@@ -25,22 +29,6 @@ from ..schema.plan import (
     frame_time,
 )
 from .script import Demonstration
-
-#: (pre-state, post-state) of the moved part per domain action; None: the state is unchanged.
-STATE_CHANGES = {
-    "flip_top": ("upright", "upside down"),
-    "pick_up": ("free", "in hand"),
-    "align": ("in hand", "aligned"),
-    "spin": ("aligned", "inserted"),
-    "tighten": ("inserted", "attached"),
-    "lay_down": ("in hand", "free"),
-    "attach_shelf": ("in hand", "attached"),
-    "flip_table": ("upside down", "upright"),
-}
-#: Actions with a ``base`` role (the table top, unchanged).
-WITH_BASE = {"align", "spin", "tighten", "attach_shelf"}
-#: Post-states related to the table top.
-RELATED_TO_TOP = {"aligned", "inserted", "attached"}
 
 #: IKEA ASM part classes in class-id order (id = index + 1; 0 = background).
 PART_CLASS_NAMES = [
@@ -62,17 +50,25 @@ def _split(part_id: str) -> tuple[str, int | None]:
 def true_plan(
     demo: Demonstration, name: str | None = None, source: str | None = None, extra=None
 ) -> Plan:
-    """The plan the script performed, as :class:`foonkit.schema.plan.Plan`."""
+    """The plan the script performed, as :class:`foonkit.schema.plan.Plan`.
+
+    Every state change is the domain's canonical effect of the action on the moved part; the
+    action's other roles bind the current node of the part their class names (the table top).
+    Objects start in their class's default initial state.
+    """
     domain = load_domain(demo.furniture.domain)
     objects: list[ObjectNode] = []
     actions: list[ActionNode] = []
     units: list[FunctionalUnit] = []
     current: dict[str, str] = {}  # part id -> object node id of its current state
+    state_of: dict[str, str] = {}  # object node id -> its state
+    object_ids, action_ids, unit_ids = IdMinter("o"), IdMinter("a"), IdMinter("u")
+    anchor = domain.anchor
 
     def node(part_id: str, state: str, pose=None) -> str:
         label, instance = _split(part_id)
-        oid = f"o{len(objects) + 1}"
-        related = "table_top" if state in RELATED_TO_TOP else None
+        oid = object_ids.next()
+        related = related_of(domain, label, state)
         objects.append(
             ObjectNode(
                 id=oid,
@@ -82,33 +78,44 @@ def true_plan(
                 pose=pose,
             )
         )
-        current[part_id] = oid
+        current[part_id], state_of[oid] = oid, state
         return oid
 
     for part in demo.furniture.parts:
-        node(part.id, "upright" if part.id == "table_top" else "free")
+        node(part.id, domain.objects[part.label].initial[0])
 
     for seg in demo.segments:
         if seg.action is None:
             continue
-        pre, post = STATE_CHANGES[seg.action]
+        schema = domain.actions[seg.action]
         part = demo.furniture.part(seg.part)
+        role = next(r for r in schema.moving if part.label in schema.roles[r])
+        pre, post = canonical_effect(domain, seg.action, role, part.label)
         before = current[seg.part]
+        if state_of[before] != pre:
+            raise InputError(
+                f"the script's {seg.action!r} on {seg.part} starts from {state_of[before]!r}; "
+                f"domain {domain.name!r} expects {pre!r}"
+            )
         pose = None
-        params = {"primitive": domain.actions[seg.action].primitive}
-        if seg.action in {"tighten", "attach_shelf"}:
-            pose = matrix_to_pose(part.T_top_part, "object:table_top", 6)
+        params = {"primitive": schema.primitive}
+        assembled = post == state_labels(domain, part.label)[-1]
+        if anchor is not None and part.label != anchor and assembled:
+            # the step that leaves the part assembled: its pose relative to the anchor
+            pose = matrix_to_pose(part.T_top_part, object_frame(anchor), 6)
             params["target_pose"] = pose.model_dump(mode="json")
         after = node(seg.part, post, pose)
-        aid = f"a{len(actions) + 1}"
-        roles = {"part": before}
+        roles = {role: before}
         inputs = [UnitObject(object=before, moving=True)]
         outputs = [UnitObject(object=after, moving=True)]
-        if seg.action in WITH_BASE:
-            base = current["table_top"]
-            roles["base"] = base
-            inputs.append(UnitObject(object=base, moving=False))
-            outputs.append(UnitObject(object=base, moving=False))
+        for other, classes in schema.roles.items():
+            if other == role:
+                continue
+            (held,) = [p.id for p in demo.furniture.parts if p.label in classes]
+            roles[other] = current[held]
+            inputs.append(UnitObject(object=current[held], moving=other in schema.moving))
+            outputs.append(UnitObject(object=current[held], moving=other in schema.moving))
+        aid = action_ids.next()
         actions.append(
             ActionNode(
                 id=aid,
@@ -121,10 +128,7 @@ def true_plan(
                 params=params,
             )
         )
-        units.append(
-            FunctionalUnit(id=f"u{len(units) + 1}", inputs=inputs, action=aid, outputs=outputs)
-        )
-        assert objects[int(before[1:]) - 1].states[0].label == pre, (seg, pre)
+        units.append(FunctionalUnit(id=unit_ids.next(), inputs=inputs, action=aid, outputs=outputs))
 
     return Plan(
         metadata=Metadata(

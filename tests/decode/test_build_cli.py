@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 
-from conftest import shared_path
+from tests.support import shared_path
 
 
 def detections(tmp_path, labels):
@@ -222,7 +222,7 @@ def test_bad_detections_leave_no_output(cli, tmp_path):
     empty = tmp_path / "empty.json"
     empty.write_text(json.dumps({"schema_version": "1.0", "kind": "detections", "frames": []}))
     res = cli("build", empty, "-o", out, "--domain", "ikea_lack_side_table")
-    assert res.code == 2 and "FK416" in res.err and "empty" in res.err
+    assert res.code == 1 and "FK416" in res.err and "empty" in res.err
     disorder = tmp_path / "disorder.json"
     disorder.write_text(
         json.dumps(
@@ -235,7 +235,7 @@ def test_bad_detections_leave_no_output(cli, tmp_path):
         )
     )
     res = cli("build", disorder, "-o", out, "--domain", "ikea_lack_side_table")
-    assert res.code == 2 and "FK411" in res.err
+    assert res.code == 1 and "FK411" in res.err
     assert not out.exists()
 
 

@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from foonkit.check import check_plan_against_domain
 from foonkit.decode import build_plan
-from foonkit.decode.track import Track
 from foonkit.domains import load_domain
-from foonkit.domains.check import check_plan_against_domain
 from foonkit.io.ikea_asm import ACTION_CLASSES
+from foonkit.schema.track import Track
 
 SIDE = "ikea_lack_side_table"
 IDX = {label: i for i, label in enumerate(ACTION_CLASSES)}

@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import pytest
-from conftest import shared_path
 
+from foonkit.check import check_plan_against_domain
 from foonkit.decode import build_plan
 from foonkit.domains import domain_for_video, load_domain
-from foonkit.domains.check import check_plan_against_domain
 from foonkit.io.ikea_asm import read_ikea
 from foonkit.metrics.plans import unit_prf
+from tests.support import shared_path
 
 
 def decoded_errors(model, videos_per_type=None):

@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from foonkit.check import check_plan_against_domain
 from foonkit.decode import build_plan
-from foonkit.decode.track import Track
 from foonkit.domains import load_domain
-from foonkit.domains.check import check_plan_against_domain
 from foonkit.io.ikea_asm import ACTION_CLASSES, CLASS_INDEX
 from foonkit.schema.common import Pose
 from foonkit.schema.detections import ObjectDetection
+from foonkit.schema.track import Track
 
 SIDE = load_domain("ikea_lack_side_table")
 

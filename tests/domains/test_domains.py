@@ -5,13 +5,14 @@ from __future__ import annotations
 import json
 
 import pytest
-from conftest import shared_path
 
+from foonkit.check import check_plan_against_domain, document_from_data
 from foonkit.decode import build_plan
 from foonkit.domains import domain_for_video, load_domain, shipped_domains
-from foonkit.domains.check import check_plan_against_domain, validate_domain_data
 from foonkit.errors import InputError, UnknownName
 from foonkit.io.ikea_asm import ACTION_CLASSES
+from tests.plans import make_plan, obj
+from tests.support import shared_path
 
 NAMES = [
     "ikea_kallax_drawer",
@@ -19,6 +20,10 @@ NAMES = [
     "ikea_lack_side_table",
     "ikea_lack_tv_bench",
 ]
+
+
+def validate_domain_data(data, where):
+    return document_from_data({**data, "kind": "domain"}, where).diagnostics
 
 
 def test_four_domains_ship_and_each_knows_all_33_labels():
@@ -62,38 +67,18 @@ def test_domain_file_problems(tmp_path):
 
 
 def test_plan_check_reports_unknown_action_class_and_precondition():
-    from foonkit.schema.plan import ActionNode, FunctionalUnit, ObjectNode, Plan, State, UnitObject
-
     d = load_domain("ikea_lack_side_table")
-    plan = Plan(
-        objects=[
-            ObjectNode(id="o1", label="leg", instance=1, states=[State(label="free")]),
-            ObjectNode(
-                id="o2",
-                label="leg",
-                instance=1,
-                states=[State(label="aligned", related="table_top")],
-            ),
-            ObjectNode(id="o3", label="table_top", states=[State(label="upright")]),
-            ObjectNode(id="o4", label="bolt", states=[State(label="free")]),
-        ],
-        actions=[
-            ActionNode(id="a1", label="align", roles={"part": "o1", "base": "o3"}),
-            ActionNode(id="a2", label="dance", roles={"part": "o4"}),
-        ],
-        units=[
-            FunctionalUnit(
-                id="u1",
-                inputs=[UnitObject(object="o1"), UnitObject(object="o3")],
-                action="a1",
-                outputs=[UnitObject(object="o2"), UnitObject(object="o3")],
-            ),
-            FunctionalUnit(
-                id="u2",
-                inputs=[UnitObject(object="o4")],
-                action="a2",
-                outputs=[UnitObject(object="o4")],
-            ),
+    objects = [
+        obj("o1", "leg", "free", instance=1),
+        obj("o2", "leg", "aligned", instance=1, related="table_top"),
+        obj("o3", "table_top", "upright"),
+        obj("o4", "bolt", "free"),
+    ]
+    plan = make_plan(
+        objects,
+        [
+            (["o1", "o3"], "align", ["o2", "o3"], {"part": "o1", "base": "o3"}),
+            (["o4"], "dance", ["o4"], {"part": "o4"}),
         ],
     )
     codes = sorted(d.code for d in check_plan_against_domain(plan, d))
@@ -120,10 +105,10 @@ def test_all_117_ground_truth_plans_validate_against_their_domains():
 def test_shipped_domain_files_validate_clean_and_json_form_loads(tmp_path):
     import yaml
 
-    from foonkit.domains import DOMAIN_DIR
+    from foonkit.resources import domain_file
 
     for name in NAMES:
-        path = DOMAIN_DIR / f"{name}.yaml"
+        path = domain_file(name)
         data = yaml.safe_load(path.read_text())
         assert data["kind"] == "domain" and data["schema_version"] == "1.0"
         assert validate_domain_data(data, str(path)) == []

@@ -2,22 +2,22 @@
 
 import json
 
-from foonkit.diff import diff_plans
+from foonkit.check import check_plan, load_document, normalised
 from foonkit.graph import merge_plans, retrieve_task_tree
+from foonkit.graph.diff import diff_plans
 from foonkit.graph.export import to_graphml, to_mermaid
-from foonkit.io.plan_json import load_plan_json, write_plan_json
+from foonkit.io.plan_json import write_plan_json
 from foonkit.schema import Pose
-from foonkit.validate import normalised, validate_plan
-from tests.conftest import REPO
 from tests.plans import make_plan, obj
+from tests.support import REPO
 
 DEMO = REPO / "examples" / "ikea" / "demo" / "plan.json"
 
 
 def test_merging_one_plan_gives_a_network_that_validates():
-    merged = merge_plans([load_plan_json(DEMO)])
+    merged = merge_plans([load_document(DEMO, "plan")])
     assert merged.kind == "network"
-    assert [d for d in validate_plan(merged) if d.is_error] == []
+    assert [d for d in check_plan(merged) if d.is_error] == []
 
 
 def test_retrieved_tree_with_a_side_output_validates_as_a_plan():
@@ -30,7 +30,7 @@ def test_retrieved_tree_with_a_side_output_validates_as_a_plan():
     )
     tree = retrieve_task_tree(plan, ["y"])
     assert [u.id for u in tree.units] == ["u1", "u2", "u3"]
-    assert tree.kind == "plan" and validate_plan(tree) == []
+    assert tree.kind == "plan" and check_plan(tree) == []
     assert {n.id for n in tree.objects} == {"k1", "k2", "q", "p", "y", "q.2"}
 
 
@@ -78,7 +78,7 @@ def test_level_1_merge_lists_an_object_once_per_side():
     )
     merged = merge_plans([plan], level=1)
     assert len(merged.units[0].inputs) == 1
-    assert not any(d.code == "FK111" for d in validate_plan(merged))
+    assert not any(d.code == "FK111" for d in check_plan(merged))
 
 
 def test_mermaid_ids_never_collide():
@@ -100,12 +100,12 @@ def test_normalising_reaches_poses_in_action_params(tmp_path):
     data["actions"][0]["params"]["target_pose"]["quaternion"] = [1.005, 0, 0, 0]
     path = tmp_path / "p.json"
     path.write_text(json.dumps(data))
-    plan = normalised(load_plan_json(path))
+    plan = normalised(load_document(path, "plan"))
     assert plan.actions[0].params["target_pose"]["quaternion"] == [1.0, 0.0, 0.0, 0.0]
 
 
 def test_foonkit_times_read_back_from_foon_text(cli, tmp_path):
-    plan = load_plan_json(DEMO)
+    plan = load_document(DEMO, "plan")
     out = tmp_path / "demo.txt"
     assert cli("convert", DEMO, "-o", out).code == 0
     res = cli("validate", out)
@@ -114,7 +114,7 @@ def test_foonkit_times_read_back_from_foon_text(cli, tmp_path):
 
 
 def test_folder_scans_skip_files_that_are_not_plans(cli, tmp_path):
-    write_plan_json(load_plan_json(DEMO), tmp_path / "a.json")
+    write_plan_json(load_document(DEMO, "plan"), tmp_path / "a.json")
     (tmp_path / "plan.schema.json").write_text((REPO / "schemas" / "plan.schema.json").read_text())
     (tmp_path / "motion.txt").write_text("chop\t0.10\npour\t0.90\n")
     res = cli("info", "--format", "json", tmp_path)

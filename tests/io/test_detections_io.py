@@ -6,8 +6,17 @@ import json
 
 import pytest
 
-from foonkit.errors import InputError
-from foonkit.io.detections import read_detections, validate_detections_data
+from foonkit.check import document_from_data, load_tracks
+from foonkit.errors import ValidationFailed
+
+
+def validate_detections_data(data, where=""):
+    return document_from_data(data, where).diagnostics
+
+
+def read_detections(path):
+    return load_tracks(path)
+
 
 CLASSES = ["NA", "pick up leg", "spin leg"]
 
@@ -69,7 +78,7 @@ def test_bad_detections(tmp_path, mutate, code):
     assert code in {d.code for d in validate_detections_data(doc, "x.json")}
     path = tmp_path / "bad.json"
     path.write_text(json.dumps(doc))  # json.dumps writes NaN, which Python reads back
-    with pytest.raises(InputError, match=code):
+    with pytest.raises(ValidationFailed, match=code):
         read_detections(path)
 
 

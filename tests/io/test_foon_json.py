@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 
 import pytest
-from conftest import TEST_DATA, shared_path
 from test_foon_text import FOON111, signature
 
 from foonkit.errors import InputError
@@ -14,6 +13,7 @@ from foonkit.io.foon_json import is_foon_json, read_foon_json, write_foon_api_js
 from foonkit.io.foon_text import read_foon_text
 from foonkit.io.plan_json import plan_to_data
 from foonkit.schema import Plan, State
+from tests.support import TEST_DATA, shared_path
 
 FOON = TEST_DATA / "foon"
 SADMAN = ("foon", "sadman3-consolidating-task-trees")

@@ -7,7 +7,6 @@ import time
 from pathlib import Path
 
 import pytest
-from conftest import TEST_DATA, shared_path
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -16,14 +15,14 @@ from foonkit.graph.identity import object_key
 from foonkit.io.foon_text import parse_foon_text, read_foon_text, write_foon_text
 from foonkit.io.plan_json import plan_to_json
 from foonkit.schema import (
-    ActionNode,
     FunctionalUnit,
-    Metadata,
-    ObjectNode,
     Plan,
     State,
     UnitObject,
 )
+from tests.plans import one_unit_plan
+from tests.strategies import plans
+from tests.support import TEST_DATA, shared_path
 
 FOON = TEST_DATA / "foon"
 MALFORMED = FOON / "malformed"
@@ -422,33 +421,18 @@ def test_determinism_on_real_data():
     assert write_foon_text(a).encode() == write_foon_text(b).encode()
 
 
-def _plan_with(label="bowl", state=State(label="empty"), action="stir", **action_fields) -> Plan:
-    return Plan(
-        objects=[ObjectNode(id="o1", label=label, states=[state])],
-        actions=[ActionNode(id="a1", label=action, **action_fields)],
-        units=[
-            FunctionalUnit(
-                id="u1",
-                inputs=[UnitObject(object="o1")],
-                action="a1",
-                outputs=[UnitObject(object="o1")],
-            )
-        ],
-    )
-
-
 @pytest.mark.parametrize(
     "plan, where",
     [
-        (_plan_with(label="bo\twl"), "/objects/0/label"),
+        (one_unit_plan(label="bo\twl"), "/objects/0/label"),
         (
-            _plan_with(state=State(label="contains", contents=["salt,pepper"])),
+            one_unit_plan(state=State(label="contains", contents=["salt,pepper"])),
             "/objects/0/states/0/contents/0",
         ),
-        (_plan_with(state=State(label="in", related="bowl\n")), "/objects/0/states/0/related"),
-        (_plan_with(label="size#2"), "/objects/0/label"),
-        (_plan_with(action="pour*"), "/actions/0/label"),
-        (_plan_with(start_time="1:00", end_time="<1:05"), "/actions/0"),
+        (one_unit_plan(state=State(label="in", related="bowl\n")), "/objects/0/states/0/related"),
+        (one_unit_plan(label="size#2"), "/objects/0/label"),
+        (one_unit_plan(action="pour*"), "/actions/0/label"),
+        (one_unit_plan(start_time="1:00", end_time="<1:05"), "/actions/0"),
     ],
 )
 def test_writer_refuses_what_would_not_read_back(plan, where):
@@ -458,7 +442,7 @@ def test_writer_refuses_what_would_not_read_back(plan, where):
 
 
 def test_writer_refuses_dangling_ids():
-    plan = _plan_with()
+    plan = one_unit_plan()
     bad = plan.model_copy(
         update={
             "units": [
@@ -481,87 +465,12 @@ def test_times_entity_and_rate_combinations_round_trip():
         dict(start_time="0:01", end_time="0:02", entity="human", success_rate=1.0),
     ]
     for fields in cases:
-        plan = _plan_with(**fields)
+        plan = one_unit_plan(**fields)
         again, _ = parse_foon_text(write_foon_text(plan))
         assert signature(again) == signature(plan), fields
 
 
 # -- property: random plans survive the text round trip ----------------------------------------
-
-_words = (
-    st.text(
-        alphabet=st.sampled_from("abcdefgOhijklmnoprstuvwxyzO0123456789 -()'/&.:!*#"),
-        min_size=1,
-        max_size=12,
-    )
-    .map(str.strip)
-    .filter(bool)
-)
-_labels = _words.filter(lambda s: not s.endswith("*") and not s.startswith(("[", "{")))
-_items = _words.filter(lambda s: "," not in s)
-_times = st.none() | st.sampled_from(["Assumed", "0:01", "1:10:25", "9.205", "Assume", "3:0s7"])
-
-
-@st.composite
-def _plans(draw) -> Plan:
-    n_objects = draw(st.integers(1, 5))
-    objects = []
-    for i in range(n_objects):
-        states = draw(
-            st.lists(
-                st.builds(
-                    State,
-                    label=_labels,
-                    related=st.none() | _labels,
-                    contents=st.none() | st.lists(_items, max_size=3),
-                ),
-                max_size=3,
-            )
-        )
-        label = draw(_labels)
-        instance = draw(st.none() | st.integers(1, 4))
-        if instance is None and "#" in label:
-            label = label.replace("#", "")
-            if not label.strip():
-                label = "x"
-            label = label.strip()
-        objects.append(
-            ObjectNode(
-                id=f"o{i + 1}",
-                label=label,
-                instance=instance,
-                states=states,
-                goal=draw(st.booleans()),
-                category=draw(st.none() | st.sampled_from(["0", "8", "23"])),
-            )
-        )
-    n_units = draw(st.integers(1, 4))
-    actions, units = [], []
-    refs = st.builds(
-        UnitObject, object=st.sampled_from([o.id for o in objects]), moving=st.booleans()
-    )
-    for i in range(n_units):
-        start, end = draw(_times), draw(_times)
-        actions.append(
-            ActionNode(
-                id=f"a{i + 1}",
-                label=draw(_labels),
-                composite=draw(st.booleans()),
-                start_time=start,
-                end_time=end,
-                entity=draw(st.none() | st.sampled_from(["robot", "human"])),
-                success_rate=draw(st.none() | st.floats(0, 1)),
-            )
-        )
-        units.append(
-            FunctionalUnit(
-                id=f"u{i + 1}",
-                inputs=draw(st.lists(refs, min_size=1, max_size=3)),
-                action=f"a{i + 1}",
-                outputs=draw(st.lists(refs, min_size=1, max_size=3)),
-            )
-        )
-    return Plan(kind="network", metadata=Metadata(), objects=objects, actions=actions, units=units)
 
 
 def _canonical(plan: Plan) -> Plan:
@@ -571,7 +480,7 @@ def _canonical(plan: Plan) -> Plan:
 
 
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(_plans())
+@given(plans(free_text=True, max_objects=5, max_units=4))
 def test_random_plans_round_trip_losslessly(plan):
     text = write_foon_text(plan)
     again, diagnostics = parse_foon_text(text, "random.txt")

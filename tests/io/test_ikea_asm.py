@@ -7,7 +7,6 @@ import json
 
 import numpy as np
 import pytest
-from conftest import shared_path
 
 from foonkit.errors import InputError
 from foonkit.io.ikea_asm import (
@@ -17,6 +16,7 @@ from foonkit.io.ikea_asm import (
     read_ikea,
     read_predictions_csv,
 )
+from tests.support import shared_path
 
 
 def test_action_classes_match_the_shared_list():

@@ -3,23 +3,21 @@ import json
 import numpy as np
 import pytest
 
+from foonkit.camera import PinholeCamera
 from foonkit.errors import InputError
-from foonkit.geometry import matrix_to_pose
 from foonkit.io.recording import (
-    CameraInfo,
     Recording,
     RecordingWriter,
+    camera_to_json,
     encode_depth,
     staged_directory,
     write_mp4,
 )
 
 
-def camera(depth_scale=0.001):
+def camera():
     K = np.array([[50.0, 0, 15.5], [0, 50.0, 11.5], [0, 0, 1]])
-    return CameraInfo(
-        32, 24, K, fps=10.0, depth_scale=depth_scale, T_world_camera=matrix_to_pose(np.eye(4))
-    )
+    return PinholeCamera.from_K(K, 32, 24, T_world_camera=np.eye(4))
 
 
 def frames(n=4):
@@ -36,13 +34,16 @@ def frames(n=4):
 def test_round_trip(tmp_path, scale):
     written = list(frames())
     with staged_directory(tmp_path / "rec") as stage:
-        w = RecordingWriter(stage, camera(scale))
+        w = RecordingWriter(stage, camera(), fps=10.0, depth_scale=scale)
         for rgb, depth, mask in written:
             w.write_frame(rgb, depth, mask)
         w.write_camera()
     rec = Recording(tmp_path / "rec")
     assert len(rec) == 4 and rec.has_depth and rec.has_masks
-    assert rec.camera.depth_scale == scale and rec.camera.T_world_camera.frame == "world"
+    assert rec.depth_scale == scale and rec.fps == 10.0
+    assert np.allclose(rec.camera.T_world_camera, np.eye(4)) and np.allclose(
+        rec.camera.K, camera().K
+    )
     for i, (rgb, depth, mask) in enumerate(written):
         assert np.array_equal(rec.rgb(i), rgb)
         assert np.array_equal(rec.mask(i), mask)
@@ -64,7 +65,7 @@ def test_depth_encoding_clips_out_of_range():
 
 def test_lazy_reading(tmp_path):
     with staged_directory(tmp_path / "rec") as stage:
-        w = RecordingWriter(stage, camera(), masks=False)
+        w = RecordingWriter(stage, camera(), fps=10.0, masks=False)
         for rgb, depth, _ in frames(3):
             w.write_frame(rgb, depth)
         w.write_camera()
@@ -86,7 +87,7 @@ def test_bad_recordings(tmp_path):
     (tmp_path / "r" / "camera.json").write_text(json.dumps({"width": 3}))
     with pytest.raises(InputError, match="expected key 'K'"):
         Recording(tmp_path / "r")
-    (tmp_path / "r" / "camera.json").write_text(json.dumps(camera().to_json()))
+    (tmp_path / "r" / "camera.json").write_text(json.dumps(camera_to_json(camera(), fps=10.0)))
     with pytest.raises(InputError, match="no RGB frames"):
         Recording(tmp_path / "r")
 
@@ -105,7 +106,7 @@ def test_mp4_rgb(tmp_path):
     )
     folder = tmp_path / "rec"
     folder.mkdir()
-    (folder / "camera.json").write_text(json.dumps(camera().to_json()))
+    (folder / "camera.json").write_text(json.dumps(camera_to_json(camera(), fps=10.0)))
     solid = [np.full((24, 32, 3), (40 * i, 100, 200 - 40 * i), dtype=np.uint8) for i in range(5)]
     write_mp4(solid, folder / "rgb.mp4", fps=10)
     rec = Recording(folder)

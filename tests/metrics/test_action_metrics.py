@@ -6,10 +6,10 @@ import json
 
 import numpy as np
 import pytest
-from conftest import shared_path
 
-from foonkit.decode.track import Track
 from foonkit.metrics.actions import action_metrics, classification_map, interpolated_ap, rasterise
+from foonkit.schema.track import Track
+from tests.support import shared_path
 
 CLASSES = ["NA", "a", "b", "c"]
 

@@ -9,7 +9,7 @@ import pytest
 
 from foonkit.metrics.plans import compare_plans, edit_score, levenshtein, normalised_ged, unit_prf
 from foonkit.metrics.segmentation import confusion_matrix, segmentation_scores
-from foonkit.schema.plan import ActionNode, FunctionalUnit, ObjectNode, Plan, State, UnitObject
+from tests.plans import make_plan, obj
 
 
 def test_confusion_matrix_mean_accuracy_and_miou():
@@ -33,23 +33,15 @@ def test_levenshtein_and_edit_score():
 
 def plan(steps):
     """steps = [(action, leg instance)]: pick_up-like units on legs, one object node per state."""
-    objects, actions, units = [], [], []
+    objects, units = [], []
     for i, (label, k) in enumerate(steps):
-        a = ObjectNode(id=f"o{2 * i + 1}", label="leg", instance=k, states=[State(label=f"s{i}")])
-        b = ObjectNode(
-            id=f"o{2 * i + 2}", label="leg", instance=k, states=[State(label=f"s{i + 1}")]
-        )
-        objects += [a, b]
-        actions.append(ActionNode(id=f"a{i + 1}", label=label, roles={"part": a.id}))
-        units.append(
-            FunctionalUnit(
-                id=f"u{i + 1}",
-                inputs=[UnitObject(object=a.id, moving=True)],
-                action=f"a{i + 1}",
-                outputs=[UnitObject(object=b.id, moving=True)],
-            )
-        )
-    return Plan(objects=objects, actions=actions, units=units)
+        before, after = f"o{2 * i + 1}", f"o{2 * i + 2}"
+        objects += [
+            obj(before, "leg", f"s{i}", instance=k),
+            obj(after, "leg", f"s{i + 1}", instance=k),
+        ]
+        units.append(([before], label, [after], {"part": before}))
+    return make_plan(objects, units)
 
 
 def test_unit_precision_recall_f1():

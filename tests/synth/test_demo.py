@@ -5,8 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from foonkit.geometry import pose_to_matrix
-from foonkit.io.plan_json import load_plan_json
+from foonkit.check import load_document
 from foonkit.io.recording import Recording
 
 DEMO = Path(__file__).resolve().parents[2] / "examples" / "ikea" / "demo"
@@ -25,13 +24,13 @@ def test_demo_is_small_and_complete():
     assert rec.rgb(len(rec) - 1).shape == (240, 320, 3)
     depth = rec.depth(0)
     assert 0.5 < np.median(depth[depth > 0]) < 3.0
-    plan = load_plan_json(DEMO / "plan.json")
+    plan = load_document(DEMO / "plan.json", "plan")
     assert plan.metadata.domain == "ikea_lack_side_table" and len(plan.units) == 18
 
 
 def test_demo_camera_is_placed_like_the_paper():
     """About 1 m from the front-right corner of the workbench, facing it (paper section 4.3)."""
-    T = pose_to_matrix(Recording(DEMO).camera.T_world_camera)
+    T = Recording(DEMO).camera.T_world_camera
     corner = np.array([0.45, -0.30, 0.0])  # the side-table workbench is 0.9 x 0.6 m
     assert 0.85 < np.linalg.norm(T[:3, 3] - corner) < 1.2
     assert np.dot(T[:3, 2], corner - T[:3, 3]) > 0  # looking towards it
@@ -47,19 +46,17 @@ def test_demo_regenerates_byte_for_byte(cli, tmp_path):
 
 
 def test_build_recovers_the_true_plan_from_the_demo_annotations():
-    """[build] decodes the demo's ground-truth labels back into the true plan (after the merge)."""
-    try:
-        from foonkit.decode import build_plan
-        from foonkit.domains import load_domain
-        from foonkit.io.detections import read_any
-    except ImportError:
-        pytest.skip("foonkit build ([build]) is not on this branch yet")
-    true = load_plan_json(DEMO / "plan.json")
+    """The decoder turns the demo's ground-truth labels back into the true plan."""
+    from foonkit.check import load_tracks
+    from foonkit.decode import build_plan
+    from foonkit.domains import load_domain
+
+    true = load_document(DEMO / "plan.json", "plan")
     want = [
         (a.label, a.span.start, a.span.end)
         for a in sorted(true.actions, key=lambda a: a.span.start)
     ]
-    (track,) = read_any(DEMO / "annotations.json").values()
+    (track,) = load_tracks(DEMO / "annotations.json").values()
     for mode in ("viterbi", "none"):
         plan = build_plan(track, load_domain(true.metadata.domain), decode_mode=mode).plan
         got = [

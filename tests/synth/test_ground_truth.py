@@ -158,7 +158,7 @@ def test_final_table_stands_assembled(tiny_recording):
 
 def test_annotation_poses_are_camera_frame_world_poses(tiny_recording):
     rec, ann, synth, _ = _load(tiny_recording[0])
-    T_world_camera = pose_to_matrix(rec.camera.T_world_camera)
+    T_world_camera = rec.camera.T_world_camera
     for i in (0, len(rec) // 2, len(rec) - 1):
         for obj in ann["frames"][i]["objects"]:
             assert obj["pose"]["frame"] == "demo_camera" and obj["score"] == 1.0
@@ -172,7 +172,7 @@ def test_annotation_poses_are_camera_frame_world_poses(tiny_recording):
 def test_annotations_shape(tiny_recording):
     rec, ann, _, _ = _load(tiny_recording[0])
     assert ann["kind"] == "detections" and ann["schema_version"] == "1.0"
-    assert ann["fps"] == rec.camera.fps and ann["n_frames"] == len(rec) == len(ann["frames"])
+    assert ann["fps"] == rec.fps and ann["n_frames"] == len(rec) == len(ann["frames"])
     classes = ann["classes"]
     assert len(classes["actions"]) == 33 and classes["actions"][0] == "NA"
     assert classes["objects"][:3] == ["table_top", "leg", "shelf"]
@@ -184,15 +184,12 @@ def test_annotations_shape(tiny_recording):
             assert o["id"] == "table_top" or o["id"] == f"leg#{o['instance']}"
 
 
-def test_annotations_match_the_detections_schema(tiny_recording):
-    """Checked against the [build] detections schema once it is registered (at the merge)."""
-    from foonkit.io.plan_json import schema_diagnostics
-    from foonkit.schema.registry import SCHEMA_MODELS
+def test_annotations_are_a_valid_detections_document(tiny_recording):
+    from foonkit.check import document_from_data
 
-    if "detections" not in SCHEMA_MODELS:
-        pytest.skip("the detections schema ([build]) is not registered on this branch yet")
     ann = json.loads((tiny_recording[0] / "annotations.json").read_text())
-    assert schema_diagnostics(ann, "detections") == []
+    doc = document_from_data(ann, "annotations.json")
+    assert doc.kind == "detections" and doc.diagnostics == []
 
 
 @pytest.mark.parametrize("unused", [None])

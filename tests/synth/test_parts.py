@@ -6,7 +6,7 @@ import numpy as np
 
 from foonkit.synth.parts import LACK_SCALE, load_furniture, write_coffee_table, write_side_table
 from foonkit.synth.scenes import DEFAULT_SCENES, scene_json
-from tests.conftest import shared_path
+from tests.support import shared_path
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples" / "ikea"
 

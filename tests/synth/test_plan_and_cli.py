@@ -8,7 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from foonkit.io.plan_json import load_plan_json, plan_to_json, schema_diagnostics
+from foonkit.check import check_plan_against_domain, document_from_data, load_document
+from foonkit.domains import load_domain
+from foonkit.io.plan_json import plan_to_json
 from foonkit.synth.generate import default_scene_path
 from foonkit.synth.parts import load_furniture
 
@@ -51,13 +53,7 @@ def check_plan_continuity(plan) -> list[str]:
 
 
 def domain_errors(plan) -> list[str]:
-    """Errors of the [build] domain check once it is on the branch (after the merge); until
-    then ``check_plan_continuity`` stands in and this returns no errors."""
-    try:
-        from foonkit.domains import load_domain
-        from foonkit.domains.check import check_plan_against_domain
-    except ImportError:
-        return []
+    """Errors of the domain check of ``plan`` against the domain it names."""
     found = check_plan_against_domain(plan, load_domain(plan.metadata.domain))
     return [d.render() for d in found if d.is_error]
 
@@ -65,8 +61,8 @@ def domain_errors(plan) -> list[str]:
 def test_true_plan(tiny_recording):
     folder, _ = tiny_recording
     data = json.loads((folder / "plan.json").read_text())
-    assert schema_diagnostics(data, "plan") == []
-    plan = load_plan_json(folder / "plan.json")
+    assert document_from_data(data, "plan.json").diagnostics == []
+    plan = load_document(folder / "plan.json", "plan")
     assert plan.metadata.domain == "ikea_lack_side_table"
     labels = [a.label for a in sorted(plan.actions, key=lambda a: a.span.start)]
     text = " ".join(labels).replace("pick_up lay_down ", "")
@@ -120,7 +116,7 @@ def test_lay_down_and_pick_up_again():
 
 
 def test_coffee_table_has_the_shelf(tiny_coffee):
-    plan = load_plan_json(tiny_coffee / "plan.json")
+    plan = load_document(tiny_coffee / "plan.json", "plan")
     assert plan.metadata.domain == "ikea_lack_coffee_table"
     labels = [a.label for a in sorted(plan.actions, key=lambda a: a.span.start)]
     assert labels[-3:] == ["pick_up", "attach_shelf", "flip_table"]

@@ -4,8 +4,9 @@ pixels whose centres its projection covers."""
 import numpy as np
 import pytest
 
+from foonkit.camera import PinholeCamera
 from foonkit.geometry import invert, look_at, transform_points
-from foonkit.synth.render import CameraModel
+from foonkit.synth.render import gl_projection, gl_view
 
 
 @pytest.mark.parametrize("offset", [(0.0, 0.0), (7.3, -4.2)])
@@ -15,7 +16,7 @@ def test_box_covers_the_pixels_its_projection_covers(offset):
     client = p.connect(p.DIRECT)
     try:
         W, H = 160, 120
-        cam = CameraModel(
+        cam = PinholeCamera(
             W,
             H,
             150,
@@ -30,8 +31,8 @@ def test_box_covers_the_pixels_its_projection_covers(offset):
             *_, seg = p.getCameraImage(
                 W,
                 H,
-                cam.view_gl(),
-                cam.projection_gl(),
+                gl_view(cam),
+                gl_projection(cam),
                 renderer=p.ER_TINY_RENDERER,
                 physicsClientId=client,
             )

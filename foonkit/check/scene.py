@@ -1,38 +1,20 @@
-"""Scene checks: the JSON Schema and model first, then the rules a schema cannot express
-(files that must exist, part ids the furniture declares, non-empty ranges, unique names)."""
+"""Scene checks: the rules a schema cannot express (files that must exist, part ids the
+furniture declares, non-empty ranges, unique names)."""
 
 from __future__ import annotations
 
 import json
 from pathlib import Path
 
-from pydantic import ValidationError
-
 from ..diagnostics import Diagnostic, diag
-from ..io.plan_json import model_diagnostics, pointer, schema_diagnostics
+from ..diagnostics import json_pointer as pointer
 from ..schema.scene import Scene
 
 
-def scene_from_data(data: object, path: str = "") -> tuple[Scene | None, list[Diagnostic]]:
-    """The scene model of ``data``, or None with FK004/FK005 diagnostics."""
-    problems = schema_diagnostics(data, "scene", path)
-    if problems:
-        return None, problems
-    try:
-        return Scene.model_validate(data), []
-    except ValidationError as exc:
-        return None, model_diagnostics(exc, path)
-
-
-def validate_scene_data(data: object, path: str = "") -> list[Diagnostic]:
-    """All diagnostics of a scene document; relative file names resolve against ``path``."""
-    scene, problems = scene_from_data(data, path)
-    if scene is None:
-        return problems
-    return check_scene(scene, Path(path).parent if path else Path("."), path)
-
-
-def check_scene(scene: Scene, folder: Path, path: str = "") -> list[Diagnostic]:
+def check_scene(scene: Scene, *, path: str = "", folder: Path | None = None) -> list[Diagnostic]:
+    """Scene rules (the scene checker of the kinds table); file names resolve in ``folder``
+    (the scene file's folder)."""
+    folder = folder if folder is not None else (Path(path).parent if path else Path("."))
     out: list[Diagnostic] = []
     where = {"path": path}
 

@@ -19,46 +19,42 @@ from pathlib import Path
 from rich.console import Console
 from rich.progress import Progress
 
-from .commands.info import plan_counts
+from .check import check_plan, check_plan_against_domain, load_document, load_tracks
+from .decode import build_plan
 from .diagnostics import Severity
+from .domains import load_domain
 from .errors import InputError, UnknownName
+from .graph.diff import diff_plans
 from .graph.export import to_dot, to_mermaid
-from .graph.identity import object_key
+from .graph.identity import object_key, plan_counts
 from .graph.merge import merge_plans
 from .graph.retrieve import default_kitchen, goal_nodes, parse_goal, retrieve_task_tree
 from .io.atomic import write_text_atomic
 from .io.foon_text import read_foon_text
 from .io.formats import write_plan
 from .io.plan_json import plan_to_json
-from .validate import validate_plan
-
-EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+from .metrics.plans import compare_plans
+from .resources import examples_dir
 
 
 def run_ikea_demo(out: Path, console: Console | None = None) -> dict:
     """Build, validate and score the plan of the bundled synthetic side-table demonstration."""
-    from .decode import build_plan
-    from .diff import diff_plans
-    from .domains import load_domain
-    from .io.detections import read_detections
-    from .io.plan_json import load_plan_json
-    from .metrics.plans import compare_plans
-
     console = console or Console(stderr=True)
-    demo = EXAMPLES / "ikea" / "demo"
+    demo = examples_dir() / "ikea" / "demo"
     if not (demo / "annotations.json").is_file():
         raise InputError(
             "expected the bundled IKEA demonstration here, found no annotations.json",
             where=str(demo),
         )
     out.mkdir(parents=True, exist_ok=True)
-    truth = load_plan_json(demo / "plan.json")
+    truth = load_document(demo / "plan.json", "plan")
     domain = load_domain(truth.metadata.domain)
-    ((video, track),) = read_detections(demo / "annotations.json").items()
+    ((video, track),) = load_tracks(demo / "annotations.json").items()
     start = time.perf_counter()
     built = build_plan(track, domain, recognizer="annotations (ground truth)").plan
     elapsed = time.perf_counter() - start
-    problems = validate_plan(built, path=str(out / "plan.json"), domain=domain)
+    where = str(out / "plan.json")
+    problems = check_plan(built, path=where) + check_plan_against_domain(built, domain, where)
     errors = sum(d.is_error for d in problems)
     scores = compare_plans(truth, built)
     changes = diff_plans(truth, built)
@@ -97,7 +93,7 @@ def run_foon_demo(
 ) -> dict:
     """Load, merge, validate and search the bundled FOON example; write results under ``out``."""
     console = console or Console(stderr=True)
-    folder = EXAMPLES / "foon" / "subgraphs"
+    folder = examples_dir() / "foon" / "subgraphs"
     files = sorted(folder.glob("*.txt"))
     if not files:
         raise InputError(
@@ -115,7 +111,7 @@ def run_foon_demo(
             progress.advance(task)
     network = merge_plans(plans, level=3, name="bundled FOON network")
     elapsed = time.perf_counter() - start
-    diagnostics = validate_plan(network)
+    diagnostics = check_plan(network)
     errors = sum(d.is_error for d in diagnostics)
     write_text_atomic(out / "network.json", plan_to_json(network))
     counts = plan_counts(plans)
@@ -152,9 +148,3 @@ def run_foon_demo(
         "tree_units": len(tree.units),
         "errors": errors,
     }
-
-
-if __name__ == "__main__":  # python -m foonkit.demo
-    from .cli import main
-
-    raise SystemExit(main(["demo"]))

@@ -4,10 +4,19 @@ from pathlib import Path
 
 import pytest
 
+from foonkit.check import document_from_data, load_document, read_document
 from foonkit.errors import InputError, ValidationFailed
-from foonkit.scene import load_scene, read_scene, validate_scene_data
+from foonkit.resources import examples_dir
 
-EXAMPLES = Path(__file__).resolve().parents[2] / "examples" / "ikea"
+EXAMPLES = examples_dir() / "ikea"
+
+
+def validate_scene_data(data, path):
+    return document_from_data(data, str(path), Path(path).parent).diagnostics
+
+
+def load_scene(path):
+    return load_document(path, "scene")
 
 
 def codes(diagnostics):
@@ -65,8 +74,8 @@ def test_missing_furniture_file(side_scene, tmp_path):
     data, _ = side_scene
     path = tmp_path / "scene.json"
     path.write_text(json.dumps(data))
-    scene, problems = read_scene(path)
-    assert scene is None and codes(problems) == ["FK501"]
+    doc = read_document(path)
+    assert codes(doc.diagnostics) == ["FK501"]
     with pytest.raises(ValidationFailed, match="FK501"):
         load_scene(path)
 
@@ -86,12 +95,10 @@ def test_schema_file_is_current(cli):
 
 
 def test_foonkit_validate_dispatches_scenes(cli, tmp_path):
-    """``foonkit validate`` ([main]) hands documents with kind 'scene' to validate_scene_data."""
+    """``foonkit validate`` checks documents of kind 'scene' with the scene rules."""
     import shutil
 
     res = cli("validate", EXAMPLES / "side_table" / "scene.json")
-    if res.code == 2 and ("not available yet" in res.err or "No such command" in res.err):
-        pytest.skip("'foonkit validate' is not on this branch yet (the lead's main brings it)")
     assert res.code == 0, res
     folder = tmp_path / "side_table"
     shutil.copytree(EXAMPLES / "side_table", folder)

@@ -12,8 +12,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from .graph.identity import check_level, object_key, object_name
-from .schema import FunctionalUnit, Plan
+from ..schema import FunctionalUnit, Plan
+from .identity import check_level, object_key, object_name
 
 FORMAT_VERSION = 1
 #: Numbers (poses, confidences, params) closer than this count as equal; q and -q are one

@@ -1,51 +1,24 @@
 """Checks that involve a domain: a domain file itself, and a plan against a domain.
 
-``validate_domain_data(data, path)`` checks a parsed domain file (schema, then references:
-every class, state, role and action it names must be declared). ``check_plan_against_domain``
-checks a plan's units against the domain's action schemas: known actions (FK401) and classes
-(FK402), roles bound to allowed classes (FK403), preconditions (FK404), instance counts (FK405),
-declared states (FK406), effects (FK407) and initial states (FK408).
+``check_domain`` checks a domain's references (every class, state, role and action it names
+must be declared: FK409; a dataset label both mapped and ignored: FK410).
+``check_plan_against_domain`` checks a plan's units against the domain's action schemas: known
+actions (FK401) and classes (FK402), roles bound to allowed classes (FK403), preconditions
+(FK404), instance counts (FK405), declared states (FK406), effects (FK407) and initial states
+(FK408).
 """
 
 from __future__ import annotations
 
-from pydantic import ValidationError
+from pathlib import Path
 
 from ..diagnostics import Diagnostic, diag
-from ..schema.domain import ActionSchema, Domain
-from ..schema.plan import ObjectNode, Plan
+from ..schema.domain import Domain, effect_map, state_labels
+from ..schema.plan import ObjectNode, Plan, producers
 
 
-def effect_map(schema: ActionSchema, role: str, cls: str) -> dict[str, str] | None:
-    """The {pre: post} map of ``role`` when it binds class ``cls``; None if the role is unchanged."""
-    per_class = schema.class_effects.get(cls, {})
-    if role in per_class:
-        return per_class[role]
-    return schema.effects.get(role)
-
-
-def state_labels(domain: Domain, cls: str) -> list[str]:
-    return [s.label for s in domain.objects[cls].states]
-
-
-def related_of(domain: Domain, cls: str, state: str) -> str | None:
-    for s in domain.objects[cls].states:
-        if s.label == state:
-            return s.related
-    return None
-
-
-def validate_domain_data(data: object, path: str = "") -> list[Diagnostic]:
-    """Diagnostics for a parsed domain file (YAML or JSON): schema, model, references."""
-    from ..io.plan_json import model_diagnostics, schema_diagnostics
-
-    problems = schema_diagnostics(data, "domain", path)
-    if problems:
-        return problems
-    try:
-        domain = Domain.model_validate(data)
-    except ValidationError as exc:
-        return model_diagnostics(exc, path)
+def check_domain(domain: Domain, *, path: str = "", folder: Path | None = None) -> list[Diagnostic]:
+    """Reference problems of a domain file (the domain checker of the kinds table)."""
     return _reference_diagnostics(domain, path)
 
 
@@ -121,7 +94,8 @@ def _reference_diagnostics(domain: Domain, path: str) -> list[Diagnostic]:
         if set(mapping.roles) != set(schema.roles):
             bad(
                 at,
-                f"roles {sorted(mapping.roles)} differ from the action's roles {sorted(schema.roles)}",
+                f"roles {sorted(mapping.roles)} differ from the action's roles "
+                f"{sorted(schema.roles)}",
             )
         for role, cls in mapping.roles.items():
             if role in schema.roles and cls not in schema.roles[role]:
@@ -156,8 +130,7 @@ def check_plan_against_domain(plan: Plan, domain: Domain, path: str = "") -> lis
     out: list[Diagnostic] = []
     objects = {o.id: o for o in plan.objects}
     actions = {a.id: a for a in plan.actions}
-    produced = {ref.object for u in plan.units for ref in u.outputs}
-    consumed_changed: set[str] = set()
+    made = producers(plan)  # an object a unit only holds (a base) is not made by it
 
     for i, node in enumerate(plan.objects):
         at = f"/objects/{i}"
@@ -166,7 +139,8 @@ def check_plan_against_domain(plan: Plan, domain: Domain, path: str = "") -> lis
             out.append(
                 diag(
                     "FK402",
-                    f"object class {node.label!r} is not in domain {domain.name!r}; classes: {sorted(domain.objects)}",
+                    f"object class {node.label!r} is not in domain {domain.name!r}; classes: "
+                    f"{sorted(domain.objects)}",
                     pointer=at,
                     path=path,
                 )
@@ -176,7 +150,8 @@ def check_plan_against_domain(plan: Plan, domain: Domain, path: str = "") -> lis
             out.append(
                 diag(
                     "FK405",
-                    f"{node.name}: domain {domain.name!r} has {decl.count} {node.label} instance(s)",
+                    f"{node.name}: domain {domain.name!r} has {decl.count} {node.label} "
+                    "instance(s)",
                     pointer=f"{at}/instance",
                     path=path,
                 )
@@ -203,7 +178,8 @@ def check_plan_against_domain(plan: Plan, domain: Domain, path: str = "") -> lis
             out.append(
                 diag(
                     "FK401",
-                    f"action {action.label!r} is not in domain {domain.name!r}; actions: {sorted(domain.actions)}",
+                    f"action {action.label!r} is not in domain {domain.name!r}; actions: "
+                    f"{sorted(domain.actions)}",
                     pointer=f"{at}/action",
                     path=path,
                 )
@@ -215,7 +191,8 @@ def check_plan_against_domain(plan: Plan, domain: Domain, path: str = "") -> lis
                 out.append(
                     diag(
                         "FK403",
-                        f"action {action.label!r} has no {role!r} role (roles: {sorted(schema.roles)})",
+                        f"action {action.label!r} has no {role!r} role (roles: "
+                        f"{sorted(schema.roles)})",
                         pointer=f"{at}/action",
                         path=path,
                     )
@@ -226,7 +203,8 @@ def check_plan_against_domain(plan: Plan, domain: Domain, path: str = "") -> lis
                 out.append(
                     diag(
                         "FK403",
-                        f"action {action.label!r} has no role {role!r}; roles: {sorted(schema.roles)}",
+                        f"action {action.label!r} has no role {role!r}; roles: "
+                        f"{sorted(schema.roles)}",
                         pointer=rat,
                         path=path,
                     )
@@ -239,7 +217,8 @@ def check_plan_against_domain(plan: Plan, domain: Domain, path: str = "") -> lis
                 out.append(
                     diag(
                         "FK403",
-                        f"role {role!r} of {action.label!r} binds {node.name}, expected one of {schema.roles[role]}",
+                        f"role {role!r} of {action.label!r} binds {node.name}, expected one of "
+                        f"{schema.roles[role]}",
                         pointer=rat,
                         path=path,
                     )
@@ -247,7 +226,7 @@ def check_plan_against_domain(plan: Plan, domain: Domain, path: str = "") -> lis
                 continue
             pre = _state(node)
             emap = effect_map(schema, role, node.label)
-            if object_id not in produced:
+            if object_id not in made:
                 if pre not in domain.objects[node.label].initial:
                     out.append(
                         diag(
@@ -264,7 +243,8 @@ def check_plan_against_domain(plan: Plan, domain: Domain, path: str = "") -> lis
                     out.append(
                         diag(
                             "FK404",
-                            f"{action.label!r} needs {role} {node.name} in {allowed}, found {pre!r}",
+                            f"{action.label!r} needs {role} {node.name} in {allowed}, found "
+                            f"{pre!r}",
                             pointer=rat,
                             path=path,
                         )
@@ -299,10 +279,10 @@ def check_plan_against_domain(plan: Plan, domain: Domain, path: str = "") -> lis
                 out.append(
                     diag(
                         "FK407",
-                        f"{action.label!r} should turn {node.name} {pre!r} into {want!r}, found {_state(post[0])!r}",
+                        f"{action.label!r} should turn {node.name} {pre!r} into {want!r}, found "
+                        f"{_state(post[0])!r}",
                         pointer=f"{at}/outputs",
                         path=path,
                     )
                 )
-            consumed_changed.add(object_id)
     return out

@@ -1,7 +1,7 @@
-"""Semantic validation of plans: the rules JSON Schema cannot express.
+"""Semantic checks of plans: the rules JSON Schema cannot express.
 
-Structure (JSON Schema and the pydantic model) is checked when a file is read
-(``foonkit.io.plan_json``); this module checks a ``Plan`` that was read:
+Structure (JSON Schema and the pydantic model) is checked first (``foonkit.check.structure``);
+this checks a ``Plan`` that was read:
 
 - ids: unique across objects, actions and units (FK101); references resolve (FK102) to a node
   of the right kind, so edges run object -> action -> object (FK103);
@@ -14,18 +14,22 @@ Structure (JSON Schema and the pydantic model) is checked when a file is read
   or made by an earlier unit in the plan's order;
 - cycles: an error in a ``plan`` (FK108), a warning in a ``network`` (FK109), where merged FOONs
   hold legitimate state cycles (a mixer turned on and off).
+
+Checks against a domain are ``foonkit.check.domain.check_plan_against_domain``.
 """
 
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import networkx as nx
 
-from .diagnostics import Diagnostic, diag
-from .graph.identity import object_name
-from .graph.plan_graph import PlanGraph
-from .schema import Plan, Pose
+from ..diagnostics import Diagnostic, diag
+from ..graph.identity import object_name
+from ..graph.plan_graph import PlanGraph
+from ..schema import Plan, Pose
+from ..schema.plan import producers
 
 #: |norm - 1| up to this is normalised with a warning; beyond it the quaternion is an error.
 QUATERNION_TOLERANCE = 1e-2
@@ -33,8 +37,8 @@ QUATERNION_TOLERANCE = 1e-2
 QUATERNION_EXACT = 1e-6
 
 
-def validate_plan(plan: Plan, path: str = "", domain=None) -> list[Diagnostic]:
-    """Every semantic problem of ``plan``; with ``domain``, also the domain's rules."""
+def check_plan(plan: Plan, *, path: str = "", folder: Path | None = None) -> list[Diagnostic]:
+    """Every semantic problem of ``plan`` (the plan checker of the kinds table)."""
     out: list[Diagnostic] = []
     where = {"path": path}
     out += _check_ids(plan, where)
@@ -44,10 +48,6 @@ def validate_plan(plan: Plan, path: str = "", domain=None) -> list[Diagnostic]:
         out += _check_cycles(plan, where)
         if plan.kind == "plan":
             out += _check_continuity(plan, where)
-    if domain is not None:
-        from .domains.check import check_plan_against_domain
-
-        out += check_plan_against_domain(plan, domain, path=path)
     return out
 
 
@@ -303,16 +303,11 @@ def _check_cycles(plan: Plan, where) -> list[Diagnostic]:
 
 def _check_continuity(plan: Plan, where) -> list[Diagnostic]:
     out = []
-    producers: dict[str, list[int]] = {}
-    for i, unit in enumerate(plan.units):
-        ins = {r.object for r in unit.inputs}
-        for ref in unit.outputs:
-            if ref.object not in ins:
-                producers.setdefault(ref.object, []).append(i)
+    made_by_units = producers(plan)
     names = {n.id: object_name(n) for n in plan.objects}
     for i, unit in enumerate(plan.units):
         for j, ref in enumerate(unit.inputs):
-            made_by = producers.get(ref.object)
+            made_by = made_by_units.get(ref.object)
             if made_by and min(made_by) > i:
                 later = plan.units[min(made_by)].id
                 out.append(

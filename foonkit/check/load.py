@@ -1,0 +1,322 @@
+"""Reading any foonkit input, checked: plan JSON, FOON text, FOON JSON variants, domains,
+scenes, detections, programs, traces, and folders of them.
+
+``read_document`` never raises on bad content: it returns what it could read and every
+diagnostic (structure and semantics, one pass). ``load_document`` is for code that needs the
+model: it raises the first error (:func:`raise_first`, the one way foonkit turns diagnostics
+into an exception). ``load_plans`` reads the plans a command works on and refuses inputs too
+broken to compute with; ``load_tracks`` reads action evidence (detections or IKEA ASM files).
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from pydantic import BaseModel
+
+from ..diagnostics import Diagnostic, Severity, diag
+from ..errors import InputError, ValidationFailed
+from ..io.foon_json import is_foon_json, read_foon_json
+from ..io.foon_text import read_foon_text
+from ..io.ikea_asm import is_ikea_json, read_activitynet, read_ikea, read_text_maybe_gz
+from ..io.jsonfile import read_json, read_text, read_yaml
+from ..schema.detections import Detections
+from ..schema.plan import Plan
+from ..schema.track import Track, track_from_recording
+from .kinds import KINDS
+from .plan import check_plan, normalised
+from .structure import structured
+
+#: Extensions read as FOON text.
+FOON_TEXT_SUFFIXES = {".txt", ".foon"}
+#: Codes meaning "could not be read or parsed at all" (``validate`` exits 2 on them).
+UNREADABLE = {"FK001", "FK002", "FK003", "FK006"}
+#: Codes meaning "the document's structure is wrong": loading raises ``InputError`` (exit 2);
+#: any other error is a broken rule: ``ValidationFailed`` (exit 1).
+STRUCTURAL = UNREADABLE | {"FK004", "FK005", "FK010"}
+#: Findings that make a plan unusable as input to convert, merge, diff, retrieve or info: what
+#: they would compute from it would be wrong. Other findings (a FOON unit without outputs, a
+#: cycle in a plan, a state used before it is made) are reported and the command goes on,
+#: since real FOON corpora contain them.
+BLOCKING = {"FK101", "FK102", "FK103", "FK201", "FK203"}
+
+
+@dataclass
+class Document:
+    """What was read from one file."""
+
+    path: str
+    kind: str  # plan, network, domain, scene, detections, program, trace, foon-text, ...
+    model: BaseModel | None = None
+    data: object = None
+    diagnostics: list[Diagnostic] = field(default_factory=list)
+
+    @property
+    def plan(self) -> Plan | None:
+        return self.model if isinstance(self.model, Plan) else None
+
+    @property
+    def unreadable(self) -> bool:
+        return any(d.code in UNREADABLE for d in self.diagnostics)
+
+    @property
+    def errors(self) -> list[Diagnostic]:
+        return [d for d in self.diagnostics if d.is_error]
+
+
+def raise_first(diagnostics: Iterable[Diagnostic], hint: str = "") -> None:
+    """Raise the first error of ``diagnostics`` as one line (``InputError`` for an input that
+    cannot be read or has the wrong structure, ``ValidationFailed`` for a broken rule), noting
+    how many more there are; do nothing when there is no error."""
+    errors = [d for d in diagnostics if d.is_error]
+    if not errors:
+        return
+    first = errors[0]
+    more = f" (and {len(errors) - 1} more{hint})" if len(errors) > 1 else ""
+    error = InputError if first.code in STRUCTURAL else ValidationFailed
+    raise error(f"{first.code} {first.message}{more}", where=first.location())
+
+
+# --------------------------------------------------------------------------- documents
+
+
+def read_document(path: Path) -> Document:
+    """Read and check one file of any supported kind; never raises on bad content."""
+    where = str(path)
+    suffix = path.suffix.lower()
+    if suffix in FOON_TEXT_SUFFIXES:
+        text, problems = read_text(path)
+        if text is None:
+            return Document(where, "foon-text", diagnostics=problems)
+        plan, problems = read_foon_text(path, text=text, path=where)
+        return Document(
+            where, "foon-text", plan, diagnostics=problems + check_plan(plan, path=where)
+        )
+    if suffix in (".yaml", ".yml"):
+        data, problems = read_yaml(path)
+        if isinstance(data, dict) and data.get("kind") is None:
+            data = {**data, "kind": "domain"}  # YAML files are domains unless they say otherwise
+    else:
+        data, problems = read_json(path)
+    if problems:
+        return Document(where, "unknown", diagnostics=problems)
+    return document_from_data(data, where, path.parent)
+
+
+def document_from_data(data: object, where: str = "", folder: Path | None = None) -> Document:
+    """Check parsed ``data`` as the kind it declares (or FOON JSON)."""
+    kind = data.get("kind") if isinstance(data, dict) else None
+    if isinstance(data, dict) and "units" in data and kind not in KINDS:
+        kind = "plan"  # plan files may leave the default kind out; a wrong one is reported
+    if isinstance(kind, str) and kind in KINDS:
+        spec = KINDS[kind]
+        model, problems = structured(data, spec.schema, spec.model, where)
+        if model is not None:
+            problems = spec.check(model, path=where, folder=folder)
+        return Document(where, kind, model, data, problems)
+    if is_foon_json(data):
+        plan, problems = read_foon_json(data, where)
+        return Document(where, "foon-json", plan, data, problems + check_plan(plan, path=where))
+    found = f"kind {kind!r}" if kind else f"a JSON {type(data).__name__} without 'kind'"
+    return Document(
+        where,
+        "unknown",
+        data=data,
+        diagnostics=[
+            diag(
+                "FK006",
+                "expected a foonkit document (kind " + ", ".join(KINDS) + ") or FOON JSON, "
+                f"found {found}",
+                path=where,
+            )
+        ],
+    )
+
+
+def load_document(path: str | Path, kind: str | None = None) -> BaseModel:
+    """The checked model of the file at ``path``; raises its first error. With ``kind``, a
+    document of another kind is an error too."""
+    doc = read_document(Path(path))
+    raise_first(doc.diagnostics, "; 'foonkit validate' lists them")
+    if doc.model is None:
+        raise InputError("holds no foonkit document", where=str(path))
+    if kind is not None and doc.kind != kind and not (kind == "plan" and doc.kind == "network"):
+        raise InputError(f"expected a {kind} document, found a {doc.kind}", where=str(path))
+    return doc.model
+
+
+def load_data(data: object, kind: str, where: str, folder: Path | None = None) -> BaseModel:
+    """The checked model of parsed ``data`` that must be of ``kind``; raises its first error."""
+    if not isinstance(data, dict) or data.get("kind", kind) != kind:
+        found = data.get("kind") if isinstance(data, dict) else type(data).__name__
+        raise InputError(f"expected a {kind} document, found {found!r}", where=where)
+    doc = document_from_data({**data, "kind": kind}, where, folder)
+    raise_first(doc.diagnostics)
+    return doc.model
+
+
+# --------------------------------------------------------------------------- plans
+
+
+def expand_paths(paths: list[Path]) -> list[tuple[Path, bool]]:
+    """(file, found in a folder) for the files named and the plan-like files inside named
+    folders (sorted, recursive, hidden files left out)."""
+    files = []
+    for path in paths:
+        if path.is_dir():
+            found = sorted(
+                p
+                for p in path.rglob("*")
+                if p.is_file()
+                and p.suffix.lower() in FOON_TEXT_SUFFIXES | {".json"}
+                and not p.name.startswith(".")
+            )
+            if not found:
+                raise InputError("folder holds no .json or FOON .txt files", where=str(path))
+            files.extend((p, True) for p in found)
+        else:
+            files.append((path, False))
+    return files
+
+
+_FOON_LINE = re.compile(r"(//|[OSM]\d*\t)")
+
+
+def looks_like_foon_text(path: Path) -> bool:
+    """Whether the file's first meaningful line is a FOON line (for folder scans: a folder may
+    also hold weights or index files, which are not FOON graphs)."""
+    try:
+        with open(path, encoding="utf-8", errors="replace") as handle:
+            for line in handle:
+                if line.strip() and not line.startswith("#"):
+                    return _FOON_LINE.match(line) is not None
+    except OSError:
+        return True  # let the reader report it
+    return True
+
+
+def is_foreign(doc: Document) -> bool:
+    """A file found in a folder that is neither a foonkit document nor FOON (a JSON Schema,
+    a config file): folder scans skip it."""
+    return doc.kind == "unknown" and any(d.code == "FK006" for d in doc.diagnostics)
+
+
+def scan(paths: list[Path]) -> tuple[list[tuple[Document, bool]], list[str]]:
+    """(document, found in a folder) for every document in the given files and folders, read
+    and checked, and the files in folders that were skipped as neither foonkit documents nor
+    FOON."""
+    docs, skipped = [], []
+    for path, in_folder in expand_paths(paths):
+        if (
+            in_folder
+            and path.suffix.lower() in FOON_TEXT_SUFFIXES
+            and not looks_like_foon_text(path)
+        ):
+            skipped.append(str(path))
+            continue
+        doc = read_document(path)
+        if in_folder and is_foreign(doc):
+            skipped.append(str(path))
+            continue
+        docs.append((doc, in_folder))
+    return docs, skipped
+
+
+@dataclass
+class LoadedPlans:
+    """The plans a command works on, what reading them found, and what was skipped."""
+
+    plans: list[Plan]
+    paths: list[str]
+    diagnostics: list[Diagnostic]
+    skipped: list[str]
+
+    @property
+    def errors(self) -> int:
+        return sum(d.severity is Severity.ERROR for d in self.diagnostics)
+
+    @property
+    def warnings(self) -> int:
+        return sum(d.severity is Severity.WARNING for d in self.diagnostics)
+
+
+def load_plans(paths: list[Path]) -> LoadedPlans:
+    """Plans from files and folders, checked once; quaternions within tolerance normalised.
+
+    Raises ``InputError`` for a named file that cannot be read or holds no plan, and
+    ``ValidationFailed`` for a plan with a ``BLOCKING`` finding. Files in folders that are
+    not plans (JSON Schemas, domains, weights) are skipped and listed.
+    """
+    plans, where, problems = [], [], []
+    docs, skipped = scan(paths)
+    for doc, in_folder in docs:
+        if doc.plan is None:
+            if in_folder and doc.kind in KINDS:  # a domain or scene beside the plans
+                skipped.append(doc.path)
+                continue
+            raise_first(doc.diagnostics)
+            raise InputError(f"expected a plan, found a {doc.kind} document", where=doc.path)
+        blocking = [d for d in doc.diagnostics if d.code in BLOCKING]
+        raise_first(blocking, "; 'foonkit validate' lists them")
+        plan = doc.plan
+        if plan.metadata.source is None:
+            metadata = plan.metadata.model_copy(update={"source": doc.path})
+            plan = plan.model_copy(update={"metadata": metadata})
+        plans.append(normalised(plan))
+        where.append(doc.path)
+        problems.extend(doc.diagnostics)
+    if not plans:
+        raise InputError(
+            "no plans found: the folders hold no plan or FOON files",
+            where=", ".join(map(str, paths)),
+        )
+    return LoadedPlans(plans, where, problems, skipped)
+
+
+# --------------------------------------------------------------------------- evidence
+
+
+def tracks_from_detections(doc: Detections, path: str) -> dict[str, Track]:
+    """``{video: Track}`` of a checked detections document (one or several recordings)."""
+    stem = Path(path).name
+    for suffix in (".gz", ".json", ".detections"):
+        stem = stem[: -len(suffix)] if stem.endswith(suffix) else stem
+    if doc.recordings is not None:
+        return {
+            rec.video or f"{stem}_{i}": track_from_recording(rec, rec.video or f"{stem}_{i}", path)
+            for i, rec in enumerate(doc.recordings)
+        }
+    name = doc.video or stem
+    return {name: track_from_recording(doc, name, path)}
+
+
+def load_tracks(path: str | Path) -> dict[str, Track]:
+    """Action evidence from a detections file or any IKEA ASM file, told apart by content."""
+    path = Path(path)
+    if not path.exists():
+        raise InputError("no such file", where=str(path))
+    if path.is_dir():
+        raise InputError("is a directory, expected a detections or IKEA ASM file", where=str(path))
+    if path.name.lower().endswith((".csv", ".csv.gz")):
+        return read_ikea(path)
+    text = read_text_maybe_gz(path)
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise InputError(
+            f"expected JSON: {exc.msg} (line {exc.lineno}, column {exc.colno})", where=str(path)
+        ) from None
+    if is_ikea_json(data):
+        return read_activitynet(path, data)
+    if isinstance(data, dict) and data.get("kind") == "detections":
+        return tracks_from_detections(load_data(data, "detections", str(path)), str(path))
+    kind = data.get("kind") if isinstance(data, dict) else type(data).__name__
+    raise InputError(
+        "expected a detections file (kind: detections) or IKEA ASM segments JSON; "
+        f"found kind {kind!r}",
+        where=str(path),
+    )
