@@ -1,3 +1,6 @@
-"""foonkit: demonstrations to FOON plan graphs, checked, compared and executed."""
+"""foonkit: demonstrations to FOON plan graphs, checked, compared and executed.
 
-__version__ = "0.1.0"
+The version is written here only; the package metadata reads it from here.
+"""
+
+__version__ = "0.2.0"

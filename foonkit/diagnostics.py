@@ -62,7 +62,7 @@ CODES: dict[str, tuple[Severity, str]] = {
     "FK205": (Severity.ERROR, "confidence or success rate outside [0, 1] or not finite"),
     # semantics
     "FK301": (Severity.ERROR, "object state not available: neither initial nor produced earlier"),
-    # domain checks (the [build] issue)
+    # domains and detections
     "FK401": (Severity.ERROR, "action not declared in the domain"),
     "FK402": (Severity.ERROR, "object class not declared in the domain"),
     "FK403": (Severity.ERROR, "role missing or bound to an object of the wrong class"),
@@ -79,7 +79,7 @@ CODES: dict[str, tuple[Severity, str]] = {
     "FK414": (Severity.ERROR, "detections: segments out of order or overlapping"),
     "FK415": (Severity.ERROR, "detections: a label not in the class list"),
     "FK416": (Severity.ERROR, "detections: no frames or segments"),
-    # scenes (the [synth] issue)
+    # scenes
     "FK501": (
         Severity.ERROR,
         "scene: a file it names (furniture, part model) is missing or unreadable",

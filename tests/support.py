@@ -29,3 +29,13 @@ class CliResult:
 
     def __repr__(self) -> str:  # shown by pytest on failure
         return f"CliResult(code={self.code}, out={self.out[-2000:]!r}, err={self.err[-2000:]!r})"
+
+
+FOON111 = ("foon", "davidpaulius-foon_api", "FOON-111")
+
+
+def foon111_files() -> list[Path]:
+    """The 111 FOON-111 subgraph files (a loop over them can then never pass by being empty)."""
+    files = sorted(shared_path(*FOON111).glob("*.txt"))
+    assert len(files) == 111, f"expected the 111 FOON-111 files, found {len(files)}"
+    return files

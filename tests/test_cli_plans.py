@@ -37,9 +37,10 @@ def test_help_lists_every_command(cli):
         assert name in res.out
 
 
-def test_placeholder_commands_exit_2_naming_their_issue(cli):
+def test_placeholder_commands_exit_2_with_one_line(cli):
     res = cli("execute", "plan.json", "--sim", "pybullet")
-    assert res.code == 2 and "[execute] issue" in res.err
+    assert res.code == 2 and "not available in this version of foonkit" in res.err
+    assert len(res.err.strip().splitlines()) == 1
 
 
 def test_info_json_counts(cli, tmp_path):

@@ -72,7 +72,7 @@ def build(
             params=params,
             min_frames=min_frames,
             where=str(input),
-            on_built=lambda done, total: progress.update(task, completed=done),
+            on_built=(lambda done, total: progress.update(task, completed=done)) if many else None,
         )
     if many:
         out.mkdir(parents=True, exist_ok=True)

@@ -2,7 +2,7 @@
 
 A scene says where things are before an assembly starts. ``foonkit synth`` renders
 demonstrations in it (randomising what the ``*_range`` and ``jitter`` fields allow) and the
-executors ([execute]) set up the robot cell from it. Paths are relative to the scene file.
+executors set up the robot cell from it. Paths are relative to the scene file.
 Every pose is in the ``world`` frame: z up, the origin at the centre of the workbench top.
 """
 
@@ -99,7 +99,7 @@ class Lighting(StrictModel):
 
 
 class Robot(StrictModel):
-    """The robot arm of the cell ([execute])."""
+    """The robot arm of the cell (for the executors)."""
 
     model: str = Field(description="robot model: a URDF path or a known name such as 'ur5e'")
     gripper: str | None = Field(default=None, description="gripper model, e.g. 'robotiq_2f_85'")

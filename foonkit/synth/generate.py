@@ -41,8 +41,8 @@ from .render import Light, Renderer
 from .script import Demonstration, run_script
 from .truth import PART_CLASS_NAMES, annotations_document, frame_objects, true_plan
 
-#: Fewest frames of a labelled action: the longest ``min_frames`` of the IKEA domains ([build]
-#: decodes with these duration limits), so that low-fps recordings stay decodable.
+#: Fewest frames of a labelled action: the longest ``min_frames`` of the IKEA domains (the
+#: decoder's duration limits), so that low-fps recordings stay decodable.
 MIN_ACTION_FRAMES = 10
 
 #: Wood and lacquer colours of IKEA LACK furniture (RGB in [0, 1]).

@@ -181,7 +181,7 @@ def annotations_document(
     action_classes: list[str],
     video: str | None = None,
 ) -> dict:
-    """The ground truth as a detections document (frame form, the [build] detections model):
+    """The ground truth as a detections document (frame form of the detections model):
     per frame the IKEA ASM action label with score 1 and the visible parts."""
     frames = []
     for i, frame in enumerate(demo.frames):

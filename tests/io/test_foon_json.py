@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 
 import pytest
-from test_foon_text import FOON111, signature
+from test_foon_text import signature
 
 from foonkit.errors import InputError
 from foonkit.graph.identity import object_key
@@ -13,7 +13,7 @@ from foonkit.io.foon_json import is_foon_json, read_foon_json, write_foon_api_js
 from foonkit.io.foon_text import read_foon_text
 from foonkit.io.plan_json import plan_to_data
 from foonkit.schema import Plan, State
-from tests.support import TEST_DATA, shared_path
+from tests.support import TEST_DATA, foon111_files, shared_path
 
 FOON = TEST_DATA / "foon"
 SADMAN = ("foon", "sadman3-consolidating-task-trees")
@@ -132,7 +132,7 @@ def foon_api_key(node) -> tuple:
 
 def test_foon111_through_foon_api_json_keeps_every_unit():
     exact = 0
-    for path in sorted(shared_path(*FOON111).glob("*.txt")):
+    for path in foon111_files():
         plan, _ = read_foon_text(path)
         document = json.loads(json.dumps(write_foon_api_json(plan)))
         again, diagnostics = read_foon_json(document, "x.json")

@@ -22,7 +22,7 @@ from foonkit.schema import (
 )
 from tests.plans import one_unit_plan
 from tests.strategies import plans
-from tests.support import TEST_DATA, shared_path
+from tests.support import TEST_DATA, foon111_files, shared_path
 
 FOON = TEST_DATA / "foon"
 MALFORMED = FOON / "malformed"
@@ -66,9 +66,11 @@ def codes_at(diagnostics, code: str) -> list[int]:
 
 def foon_graph_files() -> list[Path]:
     root = shared_path("foon")
-    return sorted(
+    files = sorted(
         p for p in root.rglob("*.txt") if p.name not in NOT_GRAPHS and "info" not in p.parts
     )
+    assert len(files) > 111, f"expected FOON-111 and the other dialects, found {len(files)} files"
+    return files
 
 
 FOON111 = ("foon", "davidpaulius-foon_api", "FOON-111")
@@ -104,7 +106,7 @@ def test_unit_counts_of_every_dialect():
     def count(*parts):
         return len(read_foon_text(shared_path(*parts))[0].units)
 
-    total = sum(len(read_foon_text(p)[0].units) for p in shared_path(*FOON111).glob("*.txt"))
+    total = sum(len(read_foon_text(p)[0].units) for p in foon111_files())
     # 2,337 motion lines in 111 files; every unit with a motion is kept (0018's unit without
     # outputs too); the block in 0083 without a motion line is skipped and not counted.
     assert total == 2337
@@ -141,7 +143,7 @@ def test_known_quirks_of_foon111_are_reported_at_their_lines():
     _, d = diags("ACT-0053-lentil_kofta-1.txt")
     assert [x.line for x in d if "'1:116'" in x.message] == [117]
     total = []
-    for path in shared_path(*FOON111).glob("*.txt"):
+    for path in foon111_files():
         total += read_foon_text(path)[1]
     # ids in FOON-111 are consistent (no FK016); only the quirks above are errors
     assert not [x for x in total if x.code == "FK016"]
@@ -383,7 +385,7 @@ def round_trip(path: Path) -> None:
 
 
 def test_round_trip_foon111():
-    for path in sorted(shared_path(*FOON111).glob("*.txt")):
+    for path in foon111_files():
         round_trip(path)
 
 
@@ -502,7 +504,7 @@ def test_random_plans_round_trip_losslessly(plan):
 
 
 def test_reading_speed():
-    files = sorted(shared_path(*FOON111).glob("*.txt"))
+    files = foon111_files()
     start = time.perf_counter()
     for path in files:
         read_foon_text(path)

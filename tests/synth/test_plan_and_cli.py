@@ -8,48 +8,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from foonkit.check import check_plan_against_domain, document_from_data, load_document
+from foonkit.check import check_plan, check_plan_against_domain, document_from_data, load_document
 from foonkit.domains import load_domain
 from foonkit.io.plan_json import plan_to_json
+from foonkit.resources import examples_dir
 from foonkit.synth.generate import default_scene_path
 from foonkit.synth.parts import load_furniture
 
-EXAMPLES = Path(__file__).resolve().parents[2] / "examples" / "ikea"
-
-
-def check_plan_continuity(plan) -> list[str]:
-    """Minimal stand-in for the domain check until [build] lands: each unit's inputs are
-    initial objects or outputs of an earlier unit, in pre-states the vocabulary allows."""
-    problems = []
-    produced = {o.object for u in plan.units for o in u.outputs}
-    available = {o.id for o in plan.objects if o.id not in produced}
-    pre = {
-        "flip_top": "upright",
-        "pick_up": "free",
-        "align": "in hand",
-        "spin": "aligned",
-        "tighten": "inserted",
-        "attach_shelf": "in hand",
-        "lay_down": "in hand",
-        "flip_table": "upside down",
-    }
-    objects = {o.id: o for o in plan.objects}
-    actions = {a.id: a for a in plan.actions}
-    for unit in sorted(plan.units, key=lambda u: actions[u.action].span.start):
-        action = actions[unit.action]
-        for uo in unit.inputs:
-            if uo.object not in available:
-                problems.append(f"{unit.id}: input {uo.object} not available")
-        part = objects[action.roles["part"]]
-        if part.states[0].label != pre[action.label]:
-            problems.append(f"{unit.id}: {part.name} is {part.states[0].label}")
-        if (
-            "base" in action.roles
-            and objects[action.roles["base"]].states[0].label != "upside down"
-        ):
-            problems.append(f"{unit.id}: base not upside down")
-        available |= {o.object for o in unit.outputs}
-    return problems
+EXAMPLES = examples_dir() / "ikea"
 
 
 def domain_errors(plan) -> list[str]:
@@ -69,8 +35,7 @@ def test_true_plan(tiny_recording):
     assert text.split() == ["flip_top"] + ["pick_up", "align", "spin", "tighten"] * 4 + [
         "flip_table"
     ]
-    assert check_plan_continuity(plan) == []
-    assert domain_errors(plan) == []
+    assert check_plan(plan) == [] and domain_errors(plan) == []
     furniture = load_furniture(default_scene_path("side_table").parent)
     objects = {o.id: o for o in plan.objects}
     annotations = json.loads((folder / "annotations.json").read_text())
@@ -108,7 +73,7 @@ def test_lay_down_and_pick_up_again():
     labels = [a.label for a in sorted(plan.actions, key=lambda a: a.span.start)]
     assert labels.count("lay_down") >= 1
     assert labels.count("pick_up") == 4 + labels.count("lay_down")
-    assert check_plan_continuity(plan) == [] and domain_errors(plan) == []
+    assert check_plan(plan) == [] and domain_errors(plan) == []
     for seg in demo.segments:
         if seg.label == "lay down leg":  # back on the bench, lying
             T = demo.frames[seg.end].T_world[seg.part]
@@ -120,8 +85,7 @@ def test_coffee_table_has_the_shelf(tiny_coffee):
     assert plan.metadata.domain == "ikea_lack_coffee_table"
     labels = [a.label for a in sorted(plan.actions, key=lambda a: a.span.start)]
     assert labels[-3:] == ["pick_up", "attach_shelf", "flip_table"]
-    assert check_plan_continuity(plan) == []
-    assert domain_errors(plan) == []
+    assert check_plan(plan) == [] and domain_errors(plan) == []
     masks = json.loads((tiny_coffee / "synth.json").read_text())["mask_classes"]
     assert masks["3"] == "shelf"
 
