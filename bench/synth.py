@@ -39,7 +39,7 @@ def main() -> None:
         sample_variant,
         synthesize,
     )
-    from foonkit.synth.render import Renderer
+    from foonkit.synth.render import Renderer, gl_projection, gl_view
     from foonkit.synth.script import run_script
 
     size = parse_size(args.size)
@@ -52,7 +52,7 @@ def main() -> None:
 
     with Renderer(furniture, variant.colors, scene.workbench.size, scene.workbench.color) as r:
         cam, light = variant.camera, variant.light
-        view, proj = cam.view_gl(), cam.projection_gl()
+        view, proj = gl_view(cam), gl_projection(cam)
 
         def bare():
             p.getCameraImage(

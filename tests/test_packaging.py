@@ -55,6 +55,11 @@ def test_wheel_holds_the_backends_data_and_entry_points(wheel):
     assert "dryrun = foonkit.executors.dryrun:DryRunExecutor" in entry_points
 
 
+#: left out of the fresh environment: foonkit itself, and the optional ``fast`` extra (numba),
+#: so the wheel also runs its numpy decoder, as an install without that extra does
+NOT_LINKED = ("foonkit", "__editable__", "_foonkit", "numba", "llvmlite")
+
+
 def dependencies_only(target: Path) -> Path:
     """A folder of links to this environment's installed packages, without foonkit itself, so
     that a fresh environment can use them without downloading anything."""
@@ -62,7 +67,7 @@ def dependencies_only(target: Path) -> Path:
     target.mkdir()
     for entry in site.iterdir():
         name = entry.name.lower()
-        if name.startswith(("foonkit", "__editable__", "_foonkit")) or name.endswith(".pth"):
+        if name.startswith(NOT_LINKED) or name.endswith(".pth"):
             continue
         (target / entry.name).symlink_to(entry)
     return target

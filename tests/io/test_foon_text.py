@@ -3,6 +3,7 @@ malformed fixtures, and lossless round trips."""
 
 from __future__ import annotations
 
+import functools
 import time
 from pathlib import Path
 
@@ -64,6 +65,13 @@ def codes_at(diagnostics, code: str) -> list[int]:
     return [d.line for d in diagnostics if d.code == code]
 
 
+@functools.cache
+def read_once(path: Path):
+    """``read_foon_text`` of a shared file, parsed once per test session (the plans are not
+    modified by the tests that share them)."""
+    return read_foon_text(path)
+
+
 def foon_graph_files() -> list[Path]:
     root = shared_path("foon")
     files = sorted(
@@ -86,7 +94,7 @@ def test_every_foon_graph_file_loads_into_a_valid_plan():
     # + 6 olp_llm + 2 foon_to_pddl
     assert len(files) == 234
     for path in files:
-        plan, diagnostics = read_foon_text(path)
+        plan, diagnostics = read_once(path)
         assert plan.units, path
         assert plan.kind == "network"
         assert plan.metadata.source == str(path) and plan.metadata.name == path.stem
@@ -104,9 +112,9 @@ def test_every_foon_graph_file_loads_into_a_valid_plan():
 
 def test_unit_counts_of_every_dialect():
     def count(*parts):
-        return len(read_foon_text(shared_path(*parts))[0].units)
+        return len(read_once(shared_path(*parts))[0].units)
 
-    total = sum(len(read_foon_text(p)[0].units) for p in foon111_files())
+    total = sum(len(read_once(p)[0].units) for p in foon111_files())
     # 2,337 motion lines in 111 files; every unit with a motion is kept (0018's unit without
     # outputs too); the block in 0083 without a motion line is skipped and not counted.
     assert total == 2337
@@ -119,7 +127,7 @@ def test_unit_counts_of_every_dialect():
     sadman_txt = shared_path("foon", "sadman3-consolidating-task-trees", "foon_subgraphs", "TXT")
     # 2,487 units as sadman3's JSON twins have them, + 1: 0032-cheeseburger lacks a '//'
     # between two units (line 114); foonkit reads two units (FK010), sadman3 merged them.
-    assert sum(len(read_foon_text(p)[0].units) for p in sadman_txt.glob("*.txt")) == 2488
+    assert sum(len(read_once(p)[0].units) for p in sadman_txt.glob("*.txt")) == 2488
 
 
 def test_known_quirks_of_foon111_are_reported_at_their_lines():
@@ -374,7 +382,7 @@ def test_text_argument_and_path_override():
 
 
 def round_trip(path: Path) -> None:
-    plan, _ = read_foon_text(path)
+    plan, _ = read_once(path)
     text = write_foon_text(plan)
     again, diagnostics = parse_foon_text(text, str(path))
     assert signature(again) == signature(plan), path
