@@ -28,10 +28,11 @@ from .graph.diff import diff_plans
 from .graph.export import to_dot, to_mermaid
 from .graph.identity import object_key, plan_counts
 from .graph.merge import merge_plans
-from .graph.retrieve import default_kitchen, goal_nodes, parse_goal, retrieve_task_tree
+from .graph.retrieve import goal_nodes, retrieve_task_tree, starting_items
 from .io.atomic import write_text_atomic
 from .io.foon_text import read_foon_text
 from .io.formats import write_plan
+from .io.kitchen import parse_item
 from .io.plan_json import plan_to_json
 from .metrics.plans import compare_plans
 from .resources import examples_dir
@@ -123,11 +124,10 @@ def run_foon_demo(
     by_name = {p.metadata.name: p for p in plans}
     if recipe not in by_name:
         raise UnknownName("recipe", recipe, by_name)
-    starts_with = {
-        object_key(n) for n in by_name[recipe].objects if n.id in default_kitchen(by_name[recipe])
-    }
+    own = by_name[recipe]
+    starts_with = {object_key(n) for n in own.objects if n.id in starting_items(own)}
     kitchen = {n.id for n in network.objects if object_key(n) in starts_with}
-    tree = retrieve_task_tree(network, goal_nodes(network, parse_goal(goal)), kitchen=kitchen)
+    tree = retrieve_task_tree(network, goal_nodes(network, parse_item(goal)), kitchen=kitchen)
     stem = goal.split(":")[0].replace(" ", "_")
     write_text_atomic(out / f"{stem}_tree.json", plan_to_json(tree))
     write_text_atomic(out / f"{stem}_tree.mmd", to_mermaid(tree))

@@ -7,6 +7,11 @@ node or unit keeps its attributes (pose, times, confidence); later duplicates on
 provenance. Motion flags and goal marks are combined with "or" (moved, or a goal, in any of
 the duplicates). Merged ids are given in the sorted order of the keys, so the units and objects
 of the result do not depend on the order of the inputs at level 3.
+
+A merge keeps what each source started with: every object a source plan used before making it
+(its starting items, ``retrieve.starting_items``) lists that source in
+``attrs["starting_item_of"]``, so task-tree retrieval on the network can start from each
+recipe's own kitchen.
 """
 
 from __future__ import annotations
@@ -17,6 +22,7 @@ from pydantic import TypeAdapter
 
 from ..schema import ActionNode, FunctionalUnit, Metadata, ObjectNode, Plan, UnitObject
 from .identity import check_level, object_key
+from .retrieve import STARTING_ITEM_OF, starting_items
 
 _UNITS = TypeAdapter(list[FunctionalUnit])
 
@@ -32,14 +38,24 @@ def merge_plans(plans: Sequence[Plan], level: int = 3, name: str | None = None) 
     objects: dict[tuple, ObjectNode] = {}
     units: dict[tuple, tuple[ActionNode, dict[str, tuple], list, list]] = {}
     provenance: list[str] = []
+    starts: dict[tuple, set[str]] = {}
     for plan in plans:
         provenance.extend(
             plan.metadata.provenance or [plan.metadata.source or plan.metadata.name or ""]
         )
+        source = plan.metadata.name or plan.metadata.source or "(unnamed)"
+        marked = {
+            n.id: n.attrs[STARTING_ITEM_OF] for n in plan.objects if n.attrs.get(STARTING_ITEM_OF)
+        }
+        first_used = set() if marked else starting_items(plan)
         key_of = {}
         for node in plan.objects:
             key = object_key(node, level)
             key_of[node.id] = key
+            if node.id in marked:
+                starts.setdefault(key, set()).update(marked[node.id])
+            elif node.id in first_used:
+                starts.setdefault(key, set()).add(source)
             if key not in objects:
                 objects[key] = node
             elif node.goal and not objects[key].goal:
@@ -65,7 +81,8 @@ def merge_plans(plans: Sequence[Plan], level: int = 3, name: str | None = None) 
     object_keys = sorted(objects)
     new_object_id = {key: f"o{i}" for i, key in enumerate(object_keys, 1)}
     merged_objects = [
-        objects[key].model_copy(update={"id": new_object_id[key]}) for key in object_keys
+        _with_starts(objects[key].model_copy(update={"id": new_object_id[key]}), starts.get(key))
+        for key in object_keys
     ]
     merged_actions, unit_data = [], []
     for i, key in enumerate(sorted(units), 1):
@@ -94,6 +111,12 @@ def merge_plans(plans: Sequence[Plan], level: int = 3, name: str | None = None) 
     return Plan(kind="network", metadata=metadata).model_copy(
         update={"objects": merged_objects, "actions": merged_actions, "units": merged_units}
     )
+
+
+def _with_starts(node: ObjectNode, sources: set[str] | None) -> ObjectNode:
+    if not sources:
+        return node
+    return node.model_copy(update={"attrs": {**node.attrs, STARTING_ITEM_OF: sorted(sources)}})
 
 
 def _side(refs: list[UnitObject], key_of: dict[str, tuple]) -> dict[tuple, bool] | None:

@@ -22,73 +22,175 @@ validates as a plan.
 
 from __future__ import annotations
 
+import difflib
 import heapq
 import math
 from collections import deque
 from collections.abc import Iterable
+from dataclasses import dataclass
 
 from ..errors import NotFound, UnknownName
-from ..schema import Plan
+from ..schema import ObjectNode, Plan, State
+from .identity import object_name
 
-Goal = tuple[str, tuple[str, ...]]
-
-
-def parse_goal(text: str) -> Goal:
-    """``"label[:state,state]"`` -> (label, states)."""
-    label, _, states = text.partition(":")
-    label = label.strip()
-    if not label:
-        raise NotFound(f"expected a goal 'label[:state,...]', found {text!r}")
-    return label, tuple(s.strip() for s in states.split(",") if s.strip())
+#: FOON's base states (foon_api ``_isBaseState``): an object used in one of these is at hand in
+#: any kitchen (an empty bowl, a stove that is off, a whole onion).
+BASE_STATES = frozenset({"empty", "off", "off (ready)", "clean", "whole", "unpeeled", "clove"})
+#: Object attribute a merge sets: the sources (recipes) the object is a starting item of.
+STARTING_ITEM_OF = "starting_item_of"
 
 
-def goal_nodes(plan: Plan, goal: Goal) -> list[str]:
-    """Object ids matching the goal: same label, and every named state among the node's."""
-    label, states = goal
-    labelled = [n for n in plan.objects if n.label == label]
+@dataclass(frozen=True)
+class Item:
+    """An object a kitchen holds, or a goal to make: a label (and instance) in some states.
+
+    In a kitchen, an item is exact: a node matches when it has exactly these states (label,
+    related object and contents each). As a goal, an item names what the object must have: a
+    node matches when each of the goal's states is among its states (a goal state without a
+    related object or contents matches any). ``sadman3`` items (``{label, states, ingredients,
+    container}``) compare in that form: plain state labels, the contents of every ``contains``
+    state, and the first related object as the container.
+    """
+
+    label: str
+    instance: int | None = None
+    states: tuple[State, ...] = ()
+    sadman3: tuple[tuple[str, ...], tuple[str, ...], str | None] | None = None
+    where: str = ""
+
+    def text(self) -> str:
+        """The item as a ``label[#k][:state, ...]`` line."""
+        name = self.label if self.instance is None else f"{self.label}#{self.instance}"
+        if self.sadman3 is not None:
+            states, ingredients, container = self.sadman3
+            parts = list(states) + (
+                [f"contains {{{', '.join(ingredients)}}}"] if ingredients else []
+            )
+            parts += [f"in [{container}]"] if container else []
+        else:
+            parts = [_state_text(st) for st in self.states]
+        return name + (":" + ", ".join(parts) if parts else "")
+
+
+def _state_text(state: State) -> str:
+    text = state.label
+    if state.related:
+        text += f" [{state.related}]"
+    if state.contents is not None:
+        text += " {" + ", ".join(state.contents) + "}"
+    return text
+
+
+def _state_key(state: State) -> tuple:
+    return (state.label, state.related or "", tuple(sorted(state.contents or ())))
+
+
+def sadman3_view(node: ObjectNode) -> tuple[tuple[str, ...], tuple[str, ...], str | None]:
+    """A node as sadman3's JSON writes an object: (sorted plain state labels, sorted
+    ingredients, container)."""
+    plain, ingredients, container = set(), set(), None
+    for st in node.states:
+        if st.contents is not None:
+            ingredients.update(st.contents)
+        elif st.related:
+            container = container or st.related
+        else:
+            plain.add(st.label)
+    return tuple(sorted(plain)), tuple(sorted(ingredients)), container
+
+
+def holds(node: ObjectNode, item: Item) -> bool:
+    """Whether ``node`` is exactly the kitchen item ``item``."""
+    if node.label != item.label or (item.instance is not None and node.instance != item.instance):
+        return False
+    if item.sadman3 is not None:
+        states, ingredients, container = item.sadman3
+        return sadman3_view(node) == (tuple(sorted(states)), tuple(sorted(ingredients)), container)
+    return sorted(map(_state_key, node.states)) == sorted(map(_state_key, item.states))
+
+
+def fulfils(node: ObjectNode, goal: Item) -> bool:
+    """Whether ``node`` has everything the goal ``goal`` names."""
+    if node.label != goal.label or (goal.instance is not None and node.instance != goal.instance):
+        return False
+    for want in goal.states:
+        if not any(
+            st.label == want.label
+            and (want.related is None or st.related == want.related)
+            and (want.contents is None or sorted(st.contents or ()) == sorted(want.contents))
+            for st in node.states
+        ):
+            return False
+    return True
+
+
+def goal_nodes(plan: Plan, goal: Item) -> list[str]:
+    """Object ids matching the goal: goal-marked nodes first, then the fewest extra states,
+    then plan order."""
+    labelled = [n for n in plan.objects if n.label == goal.label]
     if not labelled:
-        raise UnknownName("goal object", label, {n.label for n in plan.objects})
-    matches = [n for n in labelled if set(states) <= {s.label for s in n.states}]
+        raise UnknownName("goal object", goal.label, {n.label for n in plan.objects})
+    matches = [n for n in labelled if fulfils(n, goal)]
     if not matches:
-        known = sorted({"; ".join(s.label for s in n.states) or "(no states)" for n in labelled})
+        known = sorted({object_name(n) for n in labelled})
         raise NotFound(
-            f"no {label!r} node has the states {list(states)}; its nodes have: "
-            + " | ".join(known[:10])
+            f"no {goal.label!r} node has {goal.text()!r}; its nodes are: " + " | ".join(known[:10])
         )
-    # goal-marked nodes first, then the fewest extra states, then plan order
     order = {n.id: i for i, n in enumerate(plan.objects)}
-    matches.sort(key=lambda n: (not n.goal, len(n.states) - len(states), order[n.id]))
+    matches.sort(key=lambda n: (not n.goal, len(n.states) - len(goal.states), order[n.id]))
     return [n.id for n in matches]
 
 
-def kitchen_from_items(plan: Plan, items: Iterable[dict]) -> set[str]:
-    """Object ids available, from items ``{label, states?, ingredients?, container?}``.
-
-    An item with neither states nor a container stands for every node of that label; otherwise
-    a node matches when it has the item's state labels, and a state related to the container.
-    """
-    by_label: dict[str, list] = {}
+def kitchen_from_items(plan: Plan, items: Iterable[Item]) -> tuple[set[str], list[Item]]:
+    """The object ids the kitchen items are, and the items that match no node."""
+    by_label: dict[str, list[ObjectNode]] = {}
     for node in plan.objects:
         by_label.setdefault(node.label, []).append(node)
-    available = set()
+    available, unmatched = set(), []
     for item in items:
-        states = set(item.get("states") or ())
-        container = item.get("container")
-        for node in by_label.get(item.get("label", ""), ()):
-            node_states = {s.label for s in node.states}
-            related = {s.related for s in node.states if s.related}
-            if states <= node_states and (not container or container in related):
-                available.add(node.id)
-    return available
+        found = [n.id for n in by_label.get(item.label, ()) if holds(n, item)]
+        available.update(found)
+        if not found:
+            unmatched.append(item)
+    return available, unmatched
+
+
+def starting_items(plan: Plan) -> set[str]:
+    """Objects the plan uses before any of its units makes them, in its unit order: what the
+    demonstration starts with (a cutting board used empty and made empty again later is one)."""
+    made: set[str] = set()
+    start: set[str] = set()
+    for unit in plan.units:
+        start.update(r.object for r in unit.inputs if r.object not in made)
+        made.update(unit.produced())
+    return start
+
+
+def base_state_items(plan: Plan) -> set[str]:
+    """Inputs whose states are all FOON base states (``BASE_STATES``)."""
+    base = set()
+    nodes = {n.id: n for n in plan.objects}
+    for unit in plan.units:
+        for ref in unit.inputs:
+            node = nodes.get(ref.object)
+            if node and node.states and all(s.label.lower() in BASE_STATES for s in node.states):
+                base.add(node.id)
+    return base
 
 
 def default_kitchen(plan: Plan) -> set[str]:
-    """Every object node that no unit produces (tools and bases kept by a unit do not count)."""
-    produced = set()
-    for unit in plan.units:
-        ins = {r.object for r in unit.inputs}
-        produced.update(r.object for r in unit.outputs if r.object not in ins)
-    return {n.id for n in plan.objects} - produced
+    """What retrieval may take as given when no kitchen is named:
+
+    * the starting items of each source recipe: a merge marks every object that a source used
+      before making it (``attrs["starting_item_of"]``); an unmerged plan uses its own
+      ``starting_items``;
+    * every object no unit makes;
+    * every input in FOON's base states (``BASE_STATES``).
+    """
+    marked = {n.id for n in plan.objects if n.attrs.get(STARTING_ITEM_OF)}
+    made = {o for unit in plan.units for o in unit.produced()}
+    never_made = {n.id for n in plan.objects} - made
+    return (marked or starting_items(plan)) | never_made | base_state_items(plan)
 
 
 def retrieve_task_tree(
@@ -148,12 +250,63 @@ def retrieve_task_tree(
                     requested.add(i)
                     needed.append(i)
         return _sub_plan(plan, list(dict.fromkeys(chosen)), goal, kitchen, rate)
-    labels = {n.id: n.label for n in plan.objects}
-    names = ", ".join(sorted({labels.get(g, g) for g in goals}))
-    raise NotFound(
-        f"no task tree makes {names} from the {len(kitchen)} available item(s): "
-        "some input on every path is neither available nor made by any unit"
-    )
+    raise NotFound(_why_no_tree(plan, goals, kitchen, cost, inputs, producers))
+
+
+def _why_no_tree(plan, goals, kitchen, cost, inputs, producers, limit: int = 4) -> str:
+    """What blocks the goal: the unavailable objects nearest to it (breadth first, backwards
+    over the units that could make what is needed) that no unit makes, with what needs them and
+    the closest objects that are at hand or can be made."""
+    nodes = {n.id: n for n in plan.objects}
+    units = {u.id: u for u in plan.units}
+    actions = {a.id: a for a in plan.actions}
+    needed_by: dict[str, str] = {}
+    frontier, seen, missing = list(goals), set(goals), []
+    while frontier and not missing:
+        deeper = []
+        for obj in frontier:
+            makers = producers.get(obj, [])
+            if not makers:
+                missing.append(obj)
+            for uid in makers:
+                for i in sorted(inputs[uid]):
+                    if i not in cost and i not in seen:
+                        seen.add(i)
+                        needed_by.setdefault(i, uid)
+                        deeper.append(i)
+        frontier = deeper
+    goal_name = object_name(nodes[goals[0]])
+    others = f" (nor {len(goals) - 1} other object(s) the goal names)" if len(goals) > 1 else ""
+    lines = [f"no task tree makes {goal_name!r}{others} from the {len(kitchen)} available item(s)"]
+    reachable = [n for n in plan.objects if n.id in cost]
+    for obj in missing[:limit]:
+        node = nodes[obj]
+        text = f"nothing makes {object_name(node)!r}"
+        if obj in needed_by:
+            action = actions.get(units[needed_by[obj]].action)
+            where = f" at {action.origin}" if action and action.origin else ""
+            text += f", which {action.label if action else '?'!r}{where} needs"
+        similar = _closest(node, reachable)
+        if similar is not None:
+            made = [u for u in producers.get(similar.id, []) if u in units]
+            action = actions.get(units[made[0]].action) if made else None
+            how = "at hand" if similar.id in kitchen else "made"
+            if action is not None and similar.id not in kitchen and action.origin:
+                how += f" at {action.origin}"
+            text += f"; closest that is {how}: {object_name(similar)!r}"
+        lines.append(text)
+    if len(missing) > limit:
+        lines.append(f"and {len(missing) - limit} more")
+    return "; ".join(lines) + "; pass --kitchen FILE to say what is at hand"
+
+
+def _closest(node: ObjectNode, candidates: list[ObjectNode]) -> ObjectNode | None:
+    """The candidate with the same label whose states read most alike, if any."""
+    same = [c for c in candidates if c.label == node.label]
+    if not same:
+        return None
+    want = object_name(node)
+    return max(same, key=lambda c: difflib.SequenceMatcher(None, want, object_name(c)).ratio())
 
 
 #: Cost of a unit beyond its motion's -log(success rate), so every step costs something.

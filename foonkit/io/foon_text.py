@@ -158,7 +158,7 @@ class FoonBuilder:
         self.header: list[str] = []
         self.extra: dict = {}
         self.node_ids: dict[tuple, str] = {}
-        self.nodes: list[dict] = []  # per node: id, label, instance, states, goal, category
+        self.nodes: dict[str, dict] = {}  # id -> id, label, instance, states, goal, category
         self.actions: list[ActionNode] = []
         self.units: list[FunctionalUnit] = []
 
@@ -185,7 +185,8 @@ class FoonBuilder:
         if not unit.outputs:
             self.report("FK013", line, f"{what} has no output objects", pointer)
         n = len(self.units) + 1
-        action = {"id": f"a{n}", **unit.motion}
+        origin = f"{self.path}:{pointer}" if pointer else f"{self.path}:{unit.first_line}"
+        action = {"id": f"a{n}", **unit.motion, "origin": origin if self.path else None}
         self.actions.append(action)
         self.units.append(
             {
@@ -201,18 +202,16 @@ class FoonBuilder:
         node_id = self.node_ids.get(key)
         if node_id is None:
             node_id = self.node_ids[key] = f"o{len(self.nodes) + 1}"
-            self.nodes.append(
-                {
-                    "id": node_id,
-                    "label": obj.label,
-                    "instance": obj.instance,
-                    "states": obj.states,
-                    "goal": obj.goal,
-                    "category": obj.category,
-                }
-            )
+            self.nodes[node_id] = {
+                "id": node_id,
+                "label": obj.label,
+                "instance": obj.instance,
+                "states": obj.states,
+                "goal": obj.goal,
+                "category": obj.category,
+            }
         else:
-            node = self.nodes[int(node_id[1:]) - 1]
+            node = self.nodes[node_id]
             if obj.goal:
                 node["goal"] = True
             if obj.category is not None:
@@ -241,7 +240,7 @@ class FoonBuilder:
                     for s in n["states"]
                 ],
             }
-            for n in self.nodes
+            for n in self.nodes.values()
         ]
         extra: dict = dict(self.extra)
         if self.sources:

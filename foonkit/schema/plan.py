@@ -75,6 +75,9 @@ class ActionNode(StrictModel):
     params: dict[str, Any] = Field(
         default_factory=dict, description="execution parameters (target poses, ...)"
     )
+    origin: str | None = Field(
+        default=None, description="where the unit was read from: file:line or file:/pointer"
+    )
 
 
 class UnitObject(StrictModel):

@@ -7,7 +7,8 @@ from foonkit.errors import NotFound, UnknownName, ValidationFailed
 from foonkit.graph import PlanGraph, merge_plans, retrieve_task_tree, unit_order
 from foonkit.graph.export import to_dot, to_graphml, to_mermaid
 from foonkit.graph.identity import object_key, plan_unit_keys
-from foonkit.graph.retrieve import default_kitchen, goal_nodes, kitchen_from_items, parse_goal
+from foonkit.graph.retrieve import default_kitchen, goal_nodes, kitchen_from_items
+from foonkit.io.kitchen import parse_item
 from tests.plans import make_plan, obj, salad
 
 
@@ -93,27 +94,24 @@ def test_merge_rejects_an_unknown_level():
 def test_retrieve_with_the_default_kitchen():
     plan = salad()
     assert default_kitchen(plan) == {"o1", "o2", "o4", "o6"}
-    tree = retrieve_task_tree(plan, goal_nodes(plan, parse_goal("bowl")))
+    tree = retrieve_task_tree(plan, goal_nodes(plan, parse_item("bowl")))
     assert [u.id for u in tree.units] == ["u1", "u2", "u3"]
     assert tree.kind == "plan" and tree.metadata.extra["goal"] == "o7"
 
 
 def test_retrieve_only_what_is_needed():
     plan = salad()
-    tree = retrieve_task_tree(plan, goal_nodes(plan, parse_goal("onion:chopped")))
+    tree = retrieve_task_tree(plan, goal_nodes(plan, parse_item("onion:chopped")))
     assert [u.id for u in tree.units] == ["u1"]
 
 
 def test_retrieve_uses_the_kitchen_and_fails_without_ingredients():
     plan = salad()
-    kitchen = kitchen_from_items(
+    kitchen, unmatched = kitchen_from_items(
         plan,
-        [
-            {"label": "onion", "states": ["chopped"]},
-            {"label": "tomato", "states": ["chopped"]},
-            {"label": "bowl", "states": ["empty"]},
-        ],
+        [parse_item("onion:chopped"), parse_item("tomato:chopped"), parse_item("bowl:empty")],
     )
+    assert unmatched == []
     tree = retrieve_task_tree(plan, ["o7"], kitchen=kitchen)
     assert [u.id for u in tree.units] == ["u3"]
     with pytest.raises(NotFound, match="no task tree"):
@@ -149,13 +147,13 @@ def test_retrieve_avoids_dead_ends_and_cycles():
 
 def test_unknown_goal_names_the_closest_labels():
     with pytest.raises(UnknownName) as err:
-        goal_nodes(salad(), parse_goal("bowel"))
+        goal_nodes(salad(), parse_item("bowel"))
     assert "'bowl'" in str(err.value)
 
 
 def test_goal_with_missing_state_lists_the_states_there_are():
     with pytest.raises(NotFound, match="whole"):
-        goal_nodes(salad(), parse_goal("onion:fried"))
+        goal_nodes(salad(), parse_item("onion:fried"))
 
 
 def test_exports_are_deterministic_and_complete():
