@@ -13,7 +13,7 @@ from __future__ import annotations
 import json
 import re
 from collections.abc import Iterable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from pydantic import BaseModel
@@ -25,7 +25,7 @@ from ..io.foon_text import read_foon_text
 from ..io.ikea_asm import is_ikea_json, read_activitynet, read_ikea, read_text_maybe_gz
 from ..io.jsonfile import read_json, read_text, read_yaml
 from ..schema.detections import Detections
-from ..schema.plan import Plan
+from ..schema.plan import ActionNode, Plan
 from ..schema.track import Track, track_from_recording
 from .kinds import KINDS
 from .plan import check_plan, normalised
@@ -93,9 +93,7 @@ def read_document(path: Path) -> Document:
         if text is None:
             return Document(where, "foon-text", diagnostics=problems)
         plan, problems = read_foon_text(path, text=text, path=where)
-        return Document(
-            where, "foon-text", plan, diagnostics=problems + check_plan(plan, path=where)
-        )
+        return Document(where, "foon-text", plan, diagnostics=problems + foon_checks(plan, where))
     if suffix in (".yaml", ".yml"):
         data, problems = read_yaml(path)
         if isinstance(data, dict) and data.get("kind") is None:
@@ -105,6 +103,33 @@ def read_document(path: Path) -> Document:
     if problems:
         return Document(where, "unknown", diagnostics=problems)
     return document_from_data(data, where, path.parent)
+
+
+def foon_checks(plan: Plan, where: str) -> list[Diagnostic]:
+    """The plan checks of a FOON file, located as its reader locates: a unit is named by the
+    line (or JSON pointer) it was read from. A unit without inputs or outputs is left to the
+    reader's own finding (FK013 / FK014), so one fault is reported once. A FOON file is a
+    demonstration in its order: a state it revisits (a bowl empty, filled, and emptied again)
+    is expected there, so dependency cycles (FK109) are not reported (``foonkit validate
+    --all-cycles`` does)."""
+    out = []
+    actions = {a.id: a for a in plan.actions}
+    for d in check_plan(plan, path=where):
+        if d.code in ("FK104", "FK105", "FK109"):
+            continue
+        m = re.match(r"/units/(\d+)", d.pointer)
+        if m and int(m.group(1)) < len(plan.units):
+            unit = plan.units[int(m.group(1))]
+            origin = (actions.get(unit.action) or ActionNode(id="?", label="?")).origin or ""
+            place = origin.rpartition(":")[2]
+            name = f"the unit at line {place}" if place.isdigit() else f"the unit at {place}"
+            message = d.message.replace(f"unit {unit.id!r}", name)
+            if place.isdigit():
+                d = replace(d, line=int(place), pointer="", message=message)
+            elif place:
+                d = replace(d, pointer=place, message=message)
+        out.append(d)
+    return out
 
 
 def document_from_data(data: object, where: str = "", folder: Path | None = None) -> Document:
@@ -120,7 +145,7 @@ def document_from_data(data: object, where: str = "", folder: Path | None = None
         return Document(where, kind, model, data, problems)
     if is_foon_json(data):
         plan, problems = read_foon_json(data, where)
-        return Document(where, "foon-json", plan, data, problems + check_plan(plan, path=where))
+        return Document(where, "foon-json", plan, data, problems + foon_checks(plan, where))
     found = f"kind {kind!r}" if kind else f"a JSON {type(data).__name__} without 'kind'"
     return Document(
         where,

@@ -23,11 +23,9 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-import networkx as nx
-
 from ..diagnostics import Diagnostic, diag
 from ..graph.identity import object_name
-from ..graph.plan_graph import PlanGraph
+from ..graph.retrieve import STARTING_ITEM_OF
 from ..schema import Plan, Pose
 from ..schema.plan import producers
 
@@ -45,7 +43,7 @@ def check_plan(plan: Plan, *, path: str = "", folder: Path | None = None) -> lis
     out += _check_units(plan, where)
     out += _check_values(plan, where)
     if not any(d.code in ("FK101", "FK102", "FK103") for d in out):
-        out += _check_cycles(plan, where)
+        out += cycle_diagnostics(plan, path)
         if plan.kind == "plan":
             out += _check_continuity(plan, where)
     return out
@@ -73,7 +71,7 @@ def _check_ids(plan: Plan, where) -> list[Diagnostic]:
 
 def _check_units(plan: Plan, where) -> list[Diagnostic]:
     out = []
-    objects = {n.id for n in plan.objects}
+    objects = {n.id: n for n in plan.objects}
     actions = {a.id for a in plan.actions}
     units = {u.id for u in plan.units}
     action_users: dict[str, list[int]] = {}
@@ -121,7 +119,8 @@ def _check_units(plan: Plan, where) -> list[Diagnostic]:
                     out.append(
                         diag(
                             "FK111",
-                            f"object {ref.object!r} is listed twice in {side}",
+                            f"object {object_name(objects[ref.object])!r} is listed twice "
+                            f"in {side}",
                             pointer=pointer,
                             **where,
                         )
@@ -273,32 +272,71 @@ def _check_values(plan: Plan, where) -> list[Diagnostic]:
     return out
 
 
-def _check_cycles(plan: Plan, where) -> list[Diagnostic]:
-    deps = PlanGraph(plan).unit_dependency_graph()
-    try:
-        edges = nx.find_cycle(deps)
-    except nx.NetworkXNoCycle:
+def unit_cycle(plan: Plan, at_hand: frozenset[str] = frozenset()) -> list[int] | None:
+    """Positions of units that form a dependency cycle (the first closing unit repeated at
+    the end), or None. A unit depends on every other unit that makes one of its inputs, except
+    inputs ``at_hand``. Linear in units and edges (an iterative depth-first search)."""
+    made_by = producers(plan)
+    after: list[list[int]] = [[] for _ in plan.units]  # unit -> units that depend on it
+    for i, unit in enumerate(plan.units):
+        for ref in unit.inputs:
+            if ref.object in at_hand:
+                continue
+            for j in made_by.get(ref.object, ()):
+                if j != i:
+                    after[j].append(i)
+    state = [0] * len(plan.units)  # 0 new, 1 on the stack, 2 done
+    for root in range(len(plan.units)):
+        if state[root]:
+            continue
+        stack, path = [(root, iter(after[root]))], [root]
+        state[root] = 1
+        while stack:
+            node, children = stack[-1]
+            child = next(children, None)
+            if child is None:
+                state[node] = 2
+                stack.pop()
+                path.pop()
+            elif state[child] == 1:
+                return path[path.index(child) :] + [child]
+            elif state[child] == 0:
+                state[child] = 1
+                stack.append((child, iter(after[child])))
+                path.append(child)
+    return None
+
+
+def cycle_diagnostics(plan: Plan, path: str = "", revisits: bool = False) -> list[Diagnostic]:
+    """FK108 for a cycle in a ``plan`` (a demonstration must be acyclic); FK109 for a cycle in
+    a ``network`` that is more than a revisited state.
+
+    In a network, a recipe's starting items (``attrs["starting_item_of"]``, set by a merge) are
+    at hand: a bowl a recipe starts with empty and empties again later closes no cycle; a cycle
+    among the states units make is reported (a mixer turned on and off). A FOON file read on
+    its own is a demonstration in its order, where such revisits are expected: its reader
+    leaves FK109 out (``foonkit.check.load.foon_checks``). ``revisits=True`` reports every
+    cycle of the dependency graph.
+    """
+    where = {"path": path}
+    at_hand: frozenset[str] = frozenset()
+    if plan.kind == "network" and not revisits:
+        at_hand = frozenset(n.id for n in plan.objects if n.attrs.get(STARTING_ITEM_OF))
+    cycle = unit_cycle(plan, at_hand)
+    if cycle is None:
         return []
-    cycle = [u for u, _ in edges] + [edges[0][0]]
-    index = {u.id: i for i, u in enumerate(plan.units)}
+    ids = " -> ".join(plan.units[i].id for i in cycle)
     if plan.kind == "plan":
         return [
             diag(
                 "FK108",
-                "units form a cycle: " + " -> ".join(cycle) + "; a plan must be "
-                "acyclic (use kind 'network' for merged FOONs)",
-                pointer=f"/units/{index[cycle[0]]}",
+                f"units form a cycle: {ids}; a plan must be acyclic (use kind 'network' for "
+                "merged FOONs)",
+                pointer=f"/units/{cycle[0]}",
                 **where,
             )
         ]
-    return [
-        diag(
-            "FK109",
-            "units form a cycle: " + " -> ".join(cycle),
-            pointer=f"/units/{index[cycle[0]]}",
-            **where,
-        )
-    ]
+    return [diag("FK109", f"units form a cycle: {ids}", pointer=f"/units/{cycle[0]}", **where)]
 
 
 def _check_continuity(plan: Plan, where) -> list[Diagnostic]:

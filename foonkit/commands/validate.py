@@ -21,9 +21,16 @@ def validate(
         help="Also check plans against this domain "
         "(a shipped name or a file); 'auto': the domain each plan names.",
     ),
+    all_cycles: bool = typer.Option(
+        False,
+        "--all-cycles",
+        help="Report every dependency cycle in networks, also a state revisited in its "
+        "recipe (a bowl emptied again), which is allowed and not reported by default.",
+    ),
 ) -> None:
     """Check files; exit 0 when no errors (warnings allowed), 1 on errors, 2 when a file
     cannot be read or parsed at all."""
+    from ..check.plan import cycle_diagnostics
     from ..domains import load_domain, named_domain
 
     fixed = load_domain(domain) if domain and domain != "auto" else None
@@ -32,6 +39,9 @@ def validate(
     for doc, _ in docs:
         diagnostics = list(doc.diagnostics)
         plan = doc.plan
+        if plan is not None and all_cycles and plan.kind == "network":
+            diagnostics = [d for d in diagnostics if d.code != "FK109"]
+            diagnostics += cycle_diagnostics(plan, doc.path, revisits=True)
         if plan is not None and domain:
             if fixed is not None:
                 against = fixed

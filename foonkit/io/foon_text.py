@@ -29,10 +29,11 @@ Lines
       composite unit (``ActionNode.composite``). ``times`` is ``start\\tend`` (FOON-111, 2017,
       MPII decimal seconds) or one field ``<start,end>``, ``<start-end>`` or ``<Assumed>``
       (foon_to_pddl, olp_llm, sadman3). ``<X>`` without a separator means start = end = X.
-      Times are kept exactly as written (``Assumed`` too); a value that is not ``Assumed``,
-      ``m:ss``, ``m:ss:cc``, ``h:mm:ss`` or decimal seconds (``Assume``, ``1:116``, ``3:0s7``)
-      gets an FK011 warning. A bracket field that is not one interval (``<1:00-1:04,1:05-1:07>``
-      or an unclosed ``<Assumed``) is kept whole in ``start_time`` (``end_time`` = None).
+      Times are kept exactly as written (``Assumed`` too); a value that is not ``Assumed`` (in any
+      case), ``m:ss``, ``m:ss:cc``, ``h:mm:ss`` or decimal seconds (``Assume``, ``1:116``,
+      ``3:0s7``) gets an FK011 warning. Several intervals (``<1:00-1:04,1:05-1:07>``) are kept
+      whole in ``start_time`` (``end_time`` = None); so is a bracket field that is not an
+      interval at all (an unclosed ``<Assumed``), with an FK011 warning.
       ``entity`` and ``success_rate`` (weighted FOON) go to the action node.
     * ``//``: ends a unit. ``#...``: a comment; ``# Source:\\t<url>`` lines are collected in
       ``metadata.extra["sources"]``, other comments in ``metadata.extra["header"]``.
@@ -76,7 +77,12 @@ from ..errors import InputError
 from ..schema import ActionNode, FunctionalUnit, Metadata, ObjectNode, Plan
 from .jsonfile import read_text
 
-_TIME = re.compile(r"Assumed|\d+(?::\d\d){1,2}(?:\.\d+)?|\d+(?:\.\d+)?", re.ASCII)
+_TIME = re.compile(r"(?i:assumed)|\d+(?::\d\d){1,2}(?:\.\d+)?|\d+(?:\.\d+)?", re.ASCII)
+_CLOCK = r"\d+(?::\d\d){1,2}(?:\.\d+)?"
+#: several intervals of one motion, ``<0:46-0:48,0:52-0:54>`` (FOON-111 writes them so)
+_INTERVALS = re.compile(
+    rf"\s*{_CLOCK}\s*-\s*{_CLOCK}\s*(?:,\s*{_CLOCK}\s*-\s*{_CLOCK}\s*)+", re.ASCII
+)
 _INSTANCE = re.compile(r"(.+)#([1-9]\d*)", re.ASCII | re.DOTALL)
 
 
@@ -551,6 +557,8 @@ class _Reader(FoonBuilder):
 
     def bracket_times(self, field: str, line: int) -> tuple[str | None, str | None]:
         inner = field[1:-1].strip() if field.endswith(">") else None
+        if inner is not None and _INTERVALS.fullmatch(inner):
+            return field, None  # several intervals: kept whole, as written
         parts: list[str] | None = None
         if inner is not None:
             if "," in inner and "-" not in inner:

@@ -244,13 +244,19 @@ def test_bracket_times_goals_and_assumed():
     assert (plan.actions[0].start_time, plan.actions[0].end_time) == ("1:10", "1:11")  # <a,b>
 
 
-def test_irregular_bracket_times_are_kept_whole():
+def test_several_intervals_and_irregular_bracket_times_are_kept_whole():
     text = "O\tbowl\t0\nM\tmix\t<1:00-1:04,1:05-1:07>\nO\tbowl\t1\n//\n"
     plan, d = parse_foon_text(text, "x.txt")
     assert (plan.actions[0].start_time, plan.actions[0].end_time) == ("<1:00-1:04,1:05-1:07>", None)
-    assert codes_at(d, "FK011") == [2]
+    assert codes_at(d, "FK011") == []  # several intervals of one motion: a FOON form
     again, _ = parse_foon_text(write_foon_text(plan), "x.txt")
     assert signature(again) == signature(plan)
+    for odd in ("<1:00-1:04,1:05>", "<Assumed", "<1:00-1:04,>"):
+        plan, d = parse_foon_text(text.replace("<1:00-1:04,1:05-1:07>", odd), "x.txt")
+        assert plan.actions[0].start_time == odd and codes_at(d, "FK011") == [2], odd
+    for case in ("assumed", "ASSUMED", "<assumed>"):
+        _, d = parse_foon_text(text.replace("<1:00-1:04,1:05-1:07>", case), "x.txt")
+        assert codes_at(d, "FK011") == [], case
 
 
 def test_weighted_fixture_entity_success_rate_capital_o_and_instances():
