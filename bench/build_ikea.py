@@ -21,8 +21,9 @@ from pathlib import Path
 
 import numpy as np
 
-from foonkit.check import check_plan_against_domain
-from foonkit.decode import DecodeParams, build_plan
+from foonkit.check.domain import check_plan_against_domain
+from foonkit.decode.build import build_plan
+from foonkit.decode.params import DecodeParams
 from foonkit.domains import domain_for_video, load_domain
 from foonkit.io.ikea_asm import ACTION_CLASSES, read_ikea, segments_from_json
 from foonkit.metrics.actions import action_metrics

@@ -16,7 +16,7 @@ import time
 from functools import partial
 from pathlib import Path
 
-from foonkit.check import check_plan
+from foonkit.check.plan import check_plan
 from foonkit.graph.identity import object_key
 from foonkit.graph.merge import merge_plans
 from foonkit.io.foon_text import read_foon_text

@@ -4,46 +4,52 @@ Exit codes (every command):
 
 ====  ==============================================================================
 0     success (``diff``: the plans are the same)
-1     the input was read but is invalid, or differs (``diff``), or has no answer
+1     the input was read but breaks a rule, or differs (``diff``), or has no answer
       (``retrieve``: no task tree)
 2     usage error, or an input that cannot be read or parsed at all, or a command not
       available yet
 ====  ==============================================================================
 
-Errors print one line on stderr; ``--debug`` shows the traceback instead.
+Errors print one line on stderr; ``--debug`` shows the traceback instead. Command modules are
+imported when the CLI starts but import the stages they use only when they run, so
+``foonkit --help`` and small commands start fast.
 """
 
 from __future__ import annotations
 
 import importlib
+import re
 import sys
 
 import typer
 
+from . import __version__
 from .errors import FoonkitError
 
 EXIT_CODES = {0: "success / same", 1: "invalid, different or not found", 2: "usage or input error"}
 
 #: Modules under foonkit.commands that register commands, in --help order.
 COMMAND_MODULES = [
+    "demo",
     "validate",
     "info",
     "convert",
     "diff",
     "retrieve",
-    "schema",
     "build",
     "eval",
     "synth",
-    "train",
     "recognize",
+    "train",
     "backends",
-    "demo",
+    "domains",
+    "schema",
 ]
 
 app = typer.Typer(
     name="foonkit",
-    help="Turn demonstrations into FOON plan graphs; check, compare, merge and execute them.",
+    help="Turn demonstrations into FOON plan graphs; check, compare, merge and execute them. "
+    "'foonkit COMMAND --help' shows a command's options and examples.",
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
@@ -53,9 +59,37 @@ app = typer.Typer(
 _state = {"debug": False}
 
 
+def _readable_list_types() -> None:
+    """Help text: typer (0.29) labels an argument that takes several paths ``<list[Path]>``;
+    show ``<path...>`` instead. Only the label of the help text changes."""
+    argument = getattr(getattr(typer, "core", None), "TyperArgument", None)
+    original = getattr(argument, "display_type", None)
+    if original is None:
+        return
+
+    def display_type(self, ctx) -> str:
+        text = original(self, ctx)
+        m = re.fullmatch(r"<list\[(\w+)\]>", text)
+        return f"<{m.group(1).lower()}...>" if m else text
+
+    argument.display_type = display_type
+
+
+_readable_list_types()
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"foonkit {__version__}")
+        raise typer.Exit(0)
+
+
 @app.callback()
 def _root(
     debug: bool = typer.Option(False, "--debug", help="Show tracebacks for errors."),
+    version: bool = typer.Option(
+        False, "--version", callback=_version, is_eager=True, help="Print the version and exit."
+    ),
 ) -> None:
     _state["debug"] = debug
 

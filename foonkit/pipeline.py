@@ -19,8 +19,10 @@ from pathlib import Path
 from rich.console import Console
 from rich.progress import Progress
 
-from .check import check_plan, check_plan_against_domain, load_document, load_tracks
-from .decode import build_plan
+from .check.domain import check_plan_against_domain
+from .check.load import load_document, load_tracks
+from .check.plan import check_plan
+from .decode.build import build_plan
 from .diagnostics import Severity
 from .domains import load_domain
 from .errors import InputError, UnknownName

@@ -1,4 +1,5 @@
-"""Bundled data, found through ``importlib.resources``: domains, JSON Schemas, examples, models.
+"""Bundled data, found through importlib's package finders: domains, JSON Schemas, examples,
+models.
 
 The same calls work in a source checkout (editable install) and in an installed wheel:
 
@@ -7,12 +8,14 @@ The same calls work in a source checkout (editable install) and in an installed 
 * ``examples/``: the FOON subgraphs, the IKEA furniture, scenes, the bundled demonstration and
   the bundled trained models (installed as ``foonkit.examples``).
 
-Nothing here imports a stage: every layer may use it.
+Each data package is located with ``importlib.util.find_spec`` (what ``importlib.resources``
+does, without running the package's ``__init__``: listing the domains must not load the
+checkers). Nothing here imports a stage: every layer may use it.
 """
 
 from __future__ import annotations
 
-from importlib import resources
+import importlib.util
 from pathlib import Path
 
 from .errors import InputError, UnknownName
@@ -26,12 +29,14 @@ def _folder(package: str) -> Path:
     """The folder of a data package as a real path (wheels and editable installs unpack files,
     so no temporary extraction is needed)."""
     try:
-        root = resources.files(package)
+        spec = importlib.util.find_spec(package)
     except ModuleNotFoundError:
+        spec = None
+    if spec is None or not spec.submodule_search_locations:
         raise InputError(
             f"foonkit's bundled data package {package!r} is not installed; reinstall foonkit"
-        ) from None
-    path = Path(str(root))
+        )
+    path = Path(next(iter(spec.submodule_search_locations)))
     if not path.is_dir():
         raise InputError(f"bundled data of {package!r} is not a folder on disk", where=str(path))
     return path

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..check import load_document
+from ..check.load import load_document
 from ..errors import InputError
 from ..plugins import Progress, Recognizer
 from ..schema.detections import Detections

@@ -5,7 +5,7 @@ from pathlib import Path
 
 import networkx as nx
 
-from foonkit.check import load_document
+from foonkit.check.load import load_document
 from foonkit.io.plan_json import plan_to_json, write_plan_json
 from tests.plans import make_plan, obj, salad
 
@@ -56,7 +56,12 @@ def test_info_json_counts(cli, tmp_path):
 
 def test_info_text(cli):
     res = cli("info", POUR)
-    assert res.code == 0 and "level 3: 2 units" in res.out
+    assert res.code == 0 and "1 file(s): 2 units, 6 objects, 2 actions" in res.out
+    assert [ln.split() for ln in res.out.splitlines()[-3:]] == [
+        ["1", "2", "3"],
+        ["2", "2", "6"],
+        ["3", "2", "6"],
+    ]
 
 
 def test_convert_to_every_format(cli, tmp_path):
@@ -142,7 +147,7 @@ def test_merge_dedupes_and_levels(cli, tmp_path):
 
 def test_merge_bad_level(cli, tmp_path):
     res = cli("merge", POUR, POUR, "-o", tmp_path / "m.json", "--level", "5")
-    assert res.code == 2 and "identity level" in res.err
+    assert res.code == 2 and "'--level'" in res.err and "less than or equal to 3" in res.err
 
 
 def test_diff_same_and_different(cli, tmp_path):
@@ -189,7 +194,7 @@ def test_diff_level_1_ignores_states(cli, tmp_path):
     )
     assert cli("diff", a, b).code == 1
     res = cli("diff", "--level", "1", a, b)
-    assert res.code == 1 and "inputs: ['bowl (empty)'] -> ['bowl (dirty)']" in res.out
+    assert res.code == 1 and "inputs: [bowl (empty)] -> [bowl (dirty)]" in res.out
     assert cli("diff", "--level", "1", a, a).code == 0
 
 

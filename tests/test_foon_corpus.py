@@ -2,7 +2,8 @@
 
 import json
 
-from foonkit.check import check_plan, load_document
+from foonkit.check.load import load_document
+from foonkit.check.plan import check_plan
 from tests.support import REPO, shared_path
 
 

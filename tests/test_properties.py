@@ -2,9 +2,10 @@
 
 from hypothesis import given, settings
 
-from foonkit.check import document_from_data
-from foonkit.graph import merge_plans, object_key, plan_unit_keys
+from foonkit.check.load import document_from_data
 from foonkit.graph.diff import diff_plans
+from foonkit.graph.identity import object_key, plan_unit_keys
+from foonkit.graph.merge import merge_plans
 from foonkit.io.plan_json import plan_to_data, plan_to_json
 from tests.strategies import plans
 

@@ -18,8 +18,8 @@ from pathlib import Path
 
 import pytest
 
-from foonkit.check import load_tracks
-from foonkit.decode import build_plans
+from foonkit.check.load import load_tracks
+from foonkit.decode.build import build_plans
 from foonkit.io.plan_json import plan_file_name, plan_to_json
 from tests.support import REPO, TEST_DATA, shared_path
 

@@ -5,7 +5,8 @@ from pathlib import Path
 
 import pytest
 
-from foonkit.check import check_plan, normalised, read_document
+from foonkit.check.load import read_document
+from foonkit.check.plan import check_plan, normalised
 
 FIXTURES = Path(__file__).parent / "fixtures"
 

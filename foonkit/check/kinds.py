@@ -17,47 +17,105 @@ from pydantic import BaseModel
 
 from ..diagnostics import Diagnostic
 from ..errors import UnknownName
-from ..schema.detections import Detections
-from ..schema.domain import Domain
-from ..schema.plan import Plan
-from ..schema.program import Program
-from ..schema.scene import Scene
-from ..schema.trace import Trace
-from .detections import check_detections
-from .domain import check_domain
-from .plan import check_plan
-from .scene import check_scene
 
 Checker = Callable[..., list[Diagnostic]]
 
 
 @dataclass(frozen=True)
 class Kind:
-    """One document kind."""
+    """One document kind. Its model and checker are loaded when a document of the kind is
+    first read (reading a plan needs neither the scene model nor the detections checker)."""
 
     name: str  #: the ``kind`` value files write
-    model: type[BaseModel]  #: the pydantic model (source of truth)
     schema: str  #: name of the published JSON Schema, ``schemas/<schema>.schema.json``
-    checker: Checker | None  #: semantic checks after the structural ones
+    load_model: Callable[[], type[BaseModel]]  #: the pydantic model (source of truth)
+    load_checker: Callable[[], Checker | None]  #: semantic checks after the structural ones
     description: str
+
+    @property
+    def model(self) -> type[BaseModel]:
+        return self.load_model()
 
     def check(self, model: BaseModel, path: str = "", folder: Path | None = None):
         """The kind's semantic diagnostics of ``model`` (none when it has no checker)."""
-        if self.checker is None:
-            return []
-        return self.checker(model, path=path, folder=folder)
+        checker = self.load_checker()
+        return [] if checker is None else checker(model, path=path, folder=folder)
+
+
+def _plan():
+    from ..schema.plan import Plan
+
+    return Plan
+
+
+def _plan_checker():
+    from .plan import check_plan
+
+    return check_plan
+
+
+def _domain():
+    from ..schema.domain import Domain
+
+    return Domain
+
+
+def _domain_checker():
+    from .domain import check_domain
+
+    return check_domain
+
+
+def _scene():
+    from ..schema.scene import Scene
+
+    return Scene
+
+
+def _scene_checker():
+    from .scene import check_scene
+
+    return check_scene
+
+
+def _detections():
+    from ..schema.detections import Detections
+
+    return Detections
+
+
+def _detections_checker():
+    from .detections import check_detections
+
+    return check_detections
+
+
+def _program():
+    from ..schema.program import Program
+
+    return Program
+
+
+def _trace():
+    from ..schema.trace import Trace
+
+    return Trace
+
+
+def _none():
+    return None
 
 
 KINDS: dict[str, Kind] = {
     kind.name: kind
     for kind in (
-        Kind("plan", Plan, "plan", check_plan, "a FOON plan: one demonstration, acyclic"),
-        Kind("network", Plan, "plan", check_plan, "a merged FOON network (cycles allowed)"),
-        Kind("domain", Domain, "domain", check_domain, "object classes, states, action schemas"),
-        Kind("scene", Scene, "scene", check_scene, "a workbench scene: parts, cameras, robot"),
-        Kind("detections", Detections, "detections", check_detections, "recognizer output"),
-        Kind("program", Program, "program", None, "a plan compiled into motion primitives"),
-        Kind("trace", Trace, "trace", None, "what an executor did, unit by unit"),
+        Kind("plan", "plan", _plan, _plan_checker, "a FOON plan: one demonstration, acyclic"),
+        Kind("network", "plan", _plan, _plan_checker, "a merged FOON network (cycles allowed)"),
+        Kind("domain", "domain", _domain, _domain_checker, "object classes, states, actions"),
+        Kind("scene", "scene", _scene, _scene_checker, "a workbench scene: parts, cameras, robot"),
+        Kind("detections", "detections", _detections, _detections_checker, "recognizer output"),
+        Kind("program", "program", _program, _none, "a plan compiled into motion primitives"),
+        Kind("trace", "trace", _trace, _none, "what an executor did, unit by unit"),
     )
 }
 

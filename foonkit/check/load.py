@@ -15,6 +15,7 @@ import re
 from collections.abc import Iterable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from pydantic import BaseModel
 
@@ -22,14 +23,16 @@ from ..diagnostics import Diagnostic, Severity, diag
 from ..errors import InputError, ValidationFailed
 from ..io.foon_json import is_foon_json, read_foon_json
 from ..io.foon_text import read_foon_text
-from ..io.ikea_asm import is_ikea_json, read_activitynet, read_ikea, read_text_maybe_gz
-from ..io.jsonfile import read_json, read_text, read_yaml
-from ..schema.detections import Detections
+from ..io.formats import WRITE_ONLY
+from ..io.jsonfile import parse_json, read_text, read_yaml
 from ..schema.plan import ActionNode, Plan
-from ..schema.track import Track, track_from_recording
 from .kinds import KINDS
 from .plan import check_plan, normalised
 from .structure import structured
+
+if TYPE_CHECKING:
+    from ..schema.detections import Detections
+    from ..schema.track import Track
 
 #: Extensions read as FOON text.
 FOON_TEXT_SUFFIXES = {".txt", ".foon"}
@@ -88,6 +91,12 @@ def read_document(path: Path) -> Document:
     """Read and check one file of any supported kind; never raises on bad content."""
     where = str(path)
     suffix = path.suffix.lower()
+    if suffix in WRITE_ONLY:
+        message = (
+            f"foonkit writes {suffix} files but does not read them; expected a plan (.json), "
+            "a FOON file (.txt) or another foonkit document"
+        )
+        return Document(where, "unknown", diagnostics=[diag("FK006", message, path=where)])
     if suffix in FOON_TEXT_SUFFIXES:
         text, problems = read_text(path)
         if text is None:
@@ -98,11 +107,14 @@ def read_document(path: Path) -> Document:
         data, problems = read_yaml(path)
         if isinstance(data, dict) and data.get("kind") is None:
             data = {**data, "kind": "domain"}  # YAML files are domains unless they say otherwise
+        text = None
     else:
-        data, problems = read_json(path)
+        text, problems = read_text(path)
+        if text is not None:
+            data, problems = parse_json(text, path)
     if problems:
         return Document(where, "unknown", diagnostics=problems)
-    return document_from_data(data, where, path.parent)
+    return document_from_data(data, where, path.parent, text)
 
 
 def foon_checks(plan: Plan, where: str) -> list[Diagnostic]:
@@ -132,14 +144,20 @@ def foon_checks(plan: Plan, where: str) -> list[Diagnostic]:
     return out
 
 
-def document_from_data(data: object, where: str = "", folder: Path | None = None) -> Document:
-    """Check parsed ``data`` as the kind it declares (or FOON JSON)."""
+def document_from_data(
+    data: object, where: str = "", folder: Path | None = None, text: str | None = None
+) -> Document:
+    """Check parsed ``data`` (read from ``text``, when given) as the kind it declares (or FOON
+    JSON)."""
     kind = data.get("kind") if isinstance(data, dict) else None
     if isinstance(data, dict) and "units" in data and kind not in KINDS:
         kind = "plan"  # plan files may leave the default kind out; a wrong one is reported
     if isinstance(kind, str) and kind in KINDS:
         spec = KINDS[kind]
-        model, problems = structured(data, spec.schema, spec.model, where)
+        if "kind" not in data or data.get("kind") != kind:
+            text = None  # the default kind was filled in: validate the data as completed
+            data = {**data, "kind": kind} if "kind" not in data else data
+        model, problems = structured(data, spec.schema, spec.model, where, text)
         if model is not None:
             problems = spec.check(model, path=where, folder=folder)
         return Document(where, kind, model, data, problems)
@@ -307,6 +325,8 @@ def load_plans(paths: list[Path]) -> LoadedPlans:
 
 def tracks_from_detections(doc: Detections, path: str) -> dict[str, Track]:
     """``{video: Track}`` of a checked detections document (one or several recordings)."""
+    from ..schema.track import track_from_recording  # numpy: only when tracks are read
+
     stem = Path(path).name
     for suffix in (".gz", ".json", ".detections"):
         stem = stem[: -len(suffix)] if stem.endswith(suffix) else stem
@@ -321,6 +341,8 @@ def tracks_from_detections(doc: Detections, path: str) -> dict[str, Track]:
 
 def load_tracks(path: str | Path) -> dict[str, Track]:
     """Action evidence from a detections file or any IKEA ASM file, told apart by content."""
+    from ..io.ikea_asm import is_ikea_json, read_activitynet, read_ikea, read_text_maybe_gz
+
     path = Path(path)
     if not path.exists():
         raise InputError("no such file", where=str(path))

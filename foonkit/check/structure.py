@@ -1,15 +1,19 @@
-"""Structural checks, the same for every document kind: the published JSON Schema (FK004,
-checked by jsonschema, independently of pydantic) and then the pydantic model (FK005).
+"""Structural checks, the same for every document kind: the pydantic model, validated strictly
+as JSON (a string is never read as a number, an array only where the schema has one), which
+accepts exactly what the published JSON Schema accepts; when it refuses a document, jsonschema
+(independent of pydantic) says where and why (FK004), or pydantic does (FK005).
 
-For ``anyOf`` failures (optional fields) the most specific sub-error is reported, so the
-message names the field that is wrong rather than "not valid under any of the schemas".
+Valid documents never load jsonschema: checking a small file starts fast, and a large one is
+validated once. For ``anyOf`` failures (optional fields) the most specific sub-error is
+reported, so the message names the field that is wrong rather than "not valid under any of
+the schemas".
 """
 
 from __future__ import annotations
 
+import json
 from functools import cache
 
-import jsonschema
 from pydantic import BaseModel, ValidationError
 
 from ..diagnostics import Diagnostic, diag, json_pointer
@@ -17,7 +21,9 @@ from ..schema.export import json_schema
 
 
 @cache
-def _validator(name: str, model: type[BaseModel]) -> jsonschema.protocols.Validator:
+def _validator(name: str, model: type[BaseModel]):
+    import jsonschema  # only to explain a document the model refused
+
     schema = json_schema(name, model)
     return jsonschema.validators.validator_for(schema)(schema)
 
@@ -78,14 +84,13 @@ def model_diagnostics(exc: ValidationError, path: str = "") -> list[Diagnostic]:
 
 
 def structured(
-    data: object, name: str, model: type[BaseModel], path: str = ""
+    data: object, name: str, model: type[BaseModel], path: str = "", text: str | None = None
 ) -> tuple[BaseModel | None, list[Diagnostic]]:
-    """``data`` checked against the schema and built into ``model``; None with the
-    diagnostics when either fails."""
-    problems = schema_diagnostics(data, name, model, path)
-    if problems:
-        return None, problems
+    """``data`` (parsed from ``text`` when given) built into ``model`` and checked like the
+    published schema ``name``; None with the diagnostics when it is not valid."""
+    if text is None:
+        text = json.dumps(data, ensure_ascii=False)
     try:
-        return model.model_validate(data), []
+        return model.model_validate_json(text, strict=True), []
     except ValidationError as exc:
-        return None, model_diagnostics(exc, path)
+        return None, schema_diagnostics(data, name, model, path) or model_diagnostics(exc, path)

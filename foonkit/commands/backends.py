@@ -6,7 +6,7 @@ from __future__ import annotations
 import typer
 
 from ..plugins import describe
-from ._common import OutputFormat, print_json
+from ._common import OutputFormat, examples, print_json
 
 
 def _list(kind: str, output: OutputFormat) -> None:
@@ -53,6 +53,10 @@ def executors(
 
 
 def register(app: typer.Typer) -> set[str]:
-    app.command("recognizers")(recognizers)
-    app.command("executors")(executors)
+    app.command(
+        "recognizers", epilog=examples("foonkit recognizers", "foonkit recognizers --format json")
+    )(recognizers)
+    app.command(
+        "executors", epilog=examples("foonkit executors", "foonkit executors --format json")
+    )(executors)
     return {"recognizers", "executors"}

@@ -1,29 +1,49 @@
-"""``foonkit build``: detections (or IKEA ASM files) -> plan(s)."""
+"""``foonkit build``: detections (or IKEA ASM files, or a recording's ground truth) -> plan(s)."""
 
 from __future__ import annotations
 
+from enum import Enum
 from pathlib import Path
 
 import typer
 
-from ..decode import DECODERS, DecodeParams, build_plans
+from ..decode.params import DecodeParams
+from ..resources import shipped_domains
+from ._common import check_out, examples, overwrite_option
+
+
+class Decoder(str, Enum):
+    viterbi = "viterbi"
+    none = "none"
 
 
 def build(
     input: Path = typer.Argument(
-        ..., help="detections JSON, IKEA ASM segments JSON or predictions CSV(.gz)"
+        ...,
+        metavar="INPUT",
+        help="detections JSON, IKEA ASM segments JSON or predictions CSV(.gz), or a recording "
+        "folder (its annotations.json: the ground truth)",
     ),
     out: Path = typer.Option(
-        ..., "--out", "-o", help="plan file, or a folder when the input holds many videos"
+        ...,
+        "--out",
+        "-o",
+        metavar="FILE|FOLDER",
+        help="plan file, or a folder when the input holds many videos",
     ),
     domain: str = typer.Option(
-        None, "--domain", help="domain name or file (default: from the video name)"
+        None,
+        "--domain",
+        metavar="NAME|PATH",
+        help="domain: "
+        + ", ".join(shipped_domains())
+        + ", or a domain file (default: the one the detections or the video name give)",
     ),
-    decode: str = typer.Option(
-        None, "--decode", help="viterbi (default with scores) or none (the paper's method)"
+    decode: Decoder = typer.Option(
+        None, "--decode", help="viterbi (the default with scores) or none (the paper's method)"
     ),
     min_frames: int = typer.Option(
-        None, "--min-frames", help="--decode none: drop runs shorter than this"
+        None, "--min-frames", min=1, help="--decode none: drop runs shorter than this"
     ),
     switch_penalty: float = typer.Option(
         DecodeParams.switch_penalty, "--switch-penalty", help="viterbi: nats per segment boundary"
@@ -36,50 +56,77 @@ def build(
     beam: float = typer.Option(
         None, "--beam", help="viterbi: prune states this many nats behind the best (default: exact)"
     ),
+    overwrite: bool = overwrite_option(),
 ) -> None:
     """Build FOON plans from per-frame or per-run action scores (see foonkit.decode)."""
+    from rich.console import Console
     from rich.progress import Progress
 
-    from ..check import load_tracks
+    from ..check.load import load_tracks
+    from ..decode.build import build_plans
+    from ..decode.viterbi import announce_compilation
     from ..domains import load_domain
-    from ..errors import InputError, UnknownName
+    from ..errors import InputError
     from ..io.plan_json import plan_file_name, write_plan_json
 
-    if decode is not None and decode not in DECODERS:
-        raise UnknownName("decoder", decode, DECODERS)
     if beam is not None and not beam > 0:
         raise InputError(f"--beam must be positive, found {beam}")
-    if min_frames is not None and min_frames < 1:
-        raise InputError(f"--min-frames must be at least 1, found {min_frames}")
-    tracks = load_tracks(input)
+    source = input
+    if input.is_dir():
+        source = input / "annotations.json"
+        if not source.is_file():
+            raise InputError(
+                "a recording folder without annotations.json: run 'foonkit recognize' on it and "
+                "build from the detections it writes",
+                where=str(input),
+            )
+        typer.echo(f"note: building from {source} (the recording's ground truth)", err=True)
+    tracks = load_tracks(source)
     if not tracks:
-        raise InputError("empty detections: the input holds no recordings", where=str(input))
-    params = DecodeParams(
-        switch_penalty=switch_penalty, irregular_penalty=irregular_penalty, beam=beam
-    )
+        raise InputError("empty detections: the input holds no recordings", where=str(source))
     many = len(tracks) > 1
     if many and out.suffix.lower() == ".json":
         raise InputError(
             f"the input holds {len(tracks)} videos: -o must name a folder, not a .json file",
-            where=str(input),
+            where=str(source),
         )
-    with Progress(transient=True, disable=not many) as progress:
+    if not many and out.suffix.lower() != ".json":
+        raise InputError(f"expected -o to name a .json file, found {out.name!r}", where=str(out))
+    check_out(out, overwrite, folder=many)
+    params = DecodeParams(
+        switch_penalty=switch_penalty, irregular_penalty=irregular_penalty, beam=beam
+    )
+    mode = decode.value if decode is not None else None
+    announce_compilation(lambda text: typer.echo(f"note: {text}", err=True))
+    console = Console(stderr=True)
+    with Progress(console=console, transient=True, disable=not many) as progress:
         task = progress.add_task("building plans", total=len(tracks))
         results = build_plans(
             tracks,
             load_domain(domain) if domain else None,
-            decode_mode=decode,
+            decode_mode=mode,
             params=params,
             min_frames=min_frames,
-            where=str(input),
+            where=str(source),
             on_built=(lambda done, total: progress.update(task, completed=done)) if many else None,
         )
     if many:
-        out.mkdir(parents=True, exist_ok=True)
-        for video, res in results:
-            target = out / plan_file_name(video)
-            target.parent.mkdir(parents=True, exist_ok=True)
-            write_plan_json(res.plan, target)
+        from ..io.recording import staged_directory
+
+        targets: dict[Path, str] = {}
+        for video, _ in results:
+            name = plan_file_name(video)
+            if name in targets:
+                raise InputError(
+                    f"videos {targets[name]!r} and {video!r} would both be written to {name}",
+                    where=str(source),
+                )
+            targets[name] = video
+        with staged_directory(out, overwrite=True) as stage:
+            for video, res in results:
+                target = stage / plan_file_name(video)
+                target.parent.mkdir(parents=True, exist_ok=True)
+                write_plan_json(res.plan, target)
         typer.echo(f"wrote {len(results)} plans to {out}/")
     else:
         video, res = results[0]
@@ -90,6 +137,14 @@ def build(
         typer.echo(f"{warned} plan(s) break their domain (see metadata.extra.warnings)", err=True)
 
 
+EXAMPLES = examples(
+    "foonkit build detections.json -o plan.json",
+    "foonkit build examples/ikea/demo -o plan.json",
+    "foonkit build gt_segments_test_derived.json -o plans/",
+    "foonkit build p3d_pred.csv.gz --decode none -o naive/",
+)
+
+
 def register(app: typer.Typer) -> set[str]:
-    app.command("build")(build)
+    app.command("build", epilog=EXAMPLES)(build)
     return {"build"}

@@ -6,17 +6,18 @@ from pathlib import Path
 
 import typer
 
-from ..graph.identity import check_level
-from ..graph.merge import merge_plans
-from ..io.formats import FORMATS, dropped_by, write_plan
-from .plans import load_input_plans
+from ..io.formats import FORMATS
+from ._common import check_out, examples, overwrite_option
 
 OUT_HELP = "Output file; its extension picks the format: " + ", ".join(
     f"{ext} ({desc})" for ext, desc in FORMATS.items()
 )
+LEVEL_HELP = "FOON identity level units are matched at: 1 labels, 2 +states, 3 +contents."
 
 
 def _write(plan, out: Path) -> None:
+    from ..io.formats import dropped_by, write_plan
+
     write_plan(plan, out)
     dropped = dropped_by(plan, out)
     if dropped:
@@ -29,33 +30,54 @@ def _write(plan, out: Path) -> None:
 
 
 def convert(
-    inputs: list[Path] = typer.Argument(..., help="Plans, FOON files or folders."),
-    out: Path = typer.Option(..., "--out", "-o", help=OUT_HELP),
-    level: int = typer.Option(3, "--level", help="Identity level used when merging (1, 2, 3)."),
+    inputs: list[Path] = typer.Argument(..., metavar="INPUT", help="Plans, FOON files or folders."),
+    out: Path = typer.Option(..., "--out", "-o", metavar="FILE", help=OUT_HELP),
+    level: int = typer.Option(3, "--level", min=1, max=3, help=LEVEL_HELP + " (when merging)"),
+    overwrite: bool = overwrite_option(),
 ) -> None:
     """Convert a plan to another format; several inputs or a folder are merged into one."""
-    check_level(level)
+    from ..graph.merge import merge_plans
+    from ..io.formats import check_format
+    from .plans import load_input_plans
+
+    check_format(out)
+    check_out(out, overwrite)
     plans = load_input_plans(inputs)
-    if len(plans) == 1:
-        plan = plans[0]
-    else:
-        plan = merge_plans(plans, level=level)
-    _write(plan, out)
+    _write(plans[0] if len(plans) == 1 else merge_plans(plans, level=level), out)
 
 
 def merge(
-    inputs: list[Path] = typer.Argument(..., help="Plans, FOON files or folders to merge."),
-    out: Path = typer.Option(..., "--out", "-o", help=OUT_HELP),
-    level: int = typer.Option(
-        3, "--level", help="Identity level: 1 label, 2 +states, 3 +contents."
+    inputs: list[Path] = typer.Argument(
+        ..., metavar="INPUT", help="Plans, FOON files or folders to merge."
     ),
+    out: Path = typer.Option(..., "--out", "-o", metavar="FILE", help=OUT_HELP),
+    level: int = typer.Option(3, "--level", min=1, max=3, help=LEVEL_HELP),
+    overwrite: bool = overwrite_option(),
 ) -> None:
     """Merge plans into one network, removing duplicate units at the given level."""
-    check_level(level)
+    from ..graph.merge import merge_plans
+    from ..io.formats import check_format
+    from .plans import load_input_plans
+
+    check_format(out)
+    check_out(out, overwrite)
     _write(merge_plans(load_input_plans(inputs), level=level), out)
 
 
 def register(app: typer.Typer) -> set[str]:
-    app.command("convert")(convert)
-    app.command("merge")(merge)
+    app.command(
+        "convert",
+        epilog=examples(
+            "foonkit convert recipe.txt -o recipe.json",
+            "foonkit convert plan.json -o plan.mmd",
+            "foonkit convert examples/foon/subgraphs -o network.txt",
+        ),
+    )(convert)
+    app.command(
+        "merge",
+        epilog=examples(
+            "foonkit merge examples/foon/subgraphs -o network.json",
+            "foonkit merge a.json b.txt --level 2 -o merged.json",
+        ),
+    )(merge)
     return {"convert", "merge"}

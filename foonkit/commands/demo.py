@@ -6,18 +6,28 @@ from pathlib import Path
 
 import typer
 
-from ..pipeline import run_foon_demo, run_ikea_demo
+from ._common import check_out, examples, overwrite_option
 
 
 def demo(
-    out: Path = typer.Option(Path("out/demo"), "--out", "-o", help="Folder for the results."),
-    goal: str = typer.Option("whipped cream", "--goal", help="Goal of the task-tree search."),
+    out: Path = typer.Option(
+        Path("out/demo"), "--out", "-o", metavar="FOLDER", help="Folder for the results."
+    ),
+    goal: str = typer.Option(
+        "whipped cream", "--goal", help="Goal of the task-tree search ('label[:states]')."
+    ),
+    overwrite: bool = overwrite_option(),
 ) -> None:
     """Run the main job end to end on the bundled examples (IKEA demonstration, FOON)."""
+    from ..pipeline import run_foon_demo, run_ikea_demo
+
+    check_out(out, overwrite, folder=True)
     run_ikea_demo(out / "ikea")
     run_foon_demo(out / "foon", goal)
 
 
 def register(app: typer.Typer) -> set[str]:
-    app.command("demo")(demo)
+    app.command("demo", epilog=examples("foonkit demo", "foonkit demo -o results --overwrite"))(
+        demo
+    )
     return {"demo"}

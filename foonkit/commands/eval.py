@@ -6,34 +6,67 @@ from pathlib import Path
 
 import typer
 
-from ..errors import InputError
-from ._common import OutputFormat, print_json
+from ._common import FORMAT_OPTION, OutputFormat, examples, print_json, print_table
 
 eval_app = typer.Typer(
-    help="Evaluate action recognition or built plans against ground truth.", no_args_is_help=True
+    help="Evaluate action recognition or built plans against ground truth.",
+    no_args_is_help=True,
+    rich_markup_mode=None,
 )
 
 
-@eval_app.command("actions")
+def _check_action_inputs(gt_tracks: dict, pred_tracks: dict, gt: Path, pred: Path) -> None:
+    """Ground truth has one label a frame; predictions carry class scores. An input of the
+    other kind on either side means the two are swapped or wrong: say so before scoring."""
+    from ..errors import InputError
+
+    def soft(track) -> bool:
+        probs = track.frame_probs if track.frame_probs is not None else track.probs
+        return probs is not None and bool(((probs > 0) & (probs < 1)).any())
+
+    if any(soft(t) for t in gt_tracks.values()):
+        raise InputError(
+            "expected ground truth (one label per frame) for --gt, found class scores; "
+            "are --gt and --pred swapped?",
+            where=str(gt),
+        )
+    if not any(t.has_scores for t in pred_tracks.values()):
+        raise InputError(
+            "expected predictions with class scores for --pred, found labels only (ground "
+            "truth?); are --gt and --pred swapped?",
+            where=str(pred),
+        )
+
+
+@eval_app.command(
+    "actions",
+    epilog=examples(
+        "foonkit eval actions --gt gt_segments.json --pred p3d_pred.csv.gz",
+        "foonkit eval actions --gt rec/annotations.json --pred detections.json --format json",
+    ),
+)
 def actions(
-    gt: Path = typer.Option(..., "--gt", help="ground truth: IKEA ASM segments JSON or detections"),
+    gt: Path = typer.Option(
+        ..., "--gt", metavar="FILE", help="ground truth: IKEA ASM segments JSON or detections"
+    ),
     pred: Path = typer.Option(
-        ..., "--pred", help="predictions: IKEA ASM CSV(.gz)/JSON or detections"
+        ..., "--pred", metavar="FILE", help="predictions: IKEA ASM CSV(.gz)/JSON or detections"
     ),
     official: bool = typer.Option(
         True,
         "--official/--plain",
         help="IKEA ASM's last-frame-NA rasterisation and one-frame-run rule",
     ),
-    fmt: OutputFormat = typer.Option(OutputFormat.text, "--format", help="text or json"),
+    fmt: OutputFormat = FORMAT_OPTION,
 ) -> None:
     """Frame top-1/top-3 accuracy, macro recall and mAP (IKEA ASM protocol, percent)."""
-    from ..check import load_tracks
+    from ..check.load import load_tracks
     from ..io.ikea_asm import ACTION_CLASSES
     from ..metrics.actions import action_metrics, track_segments
 
     gt_tracks = load_tracks(gt)
     pred_tracks = load_tracks(pred)
+    _check_action_inputs(gt_tracks, pred_tracks, gt, pred)
     labels = {lab for t in [*gt_tracks.values(), *pred_tracks.values()] for lab in t.labels}
     classes = ACTION_CLASSES if labels <= set(ACTION_CLASSES) else sorted(labels)
     result = action_metrics(
@@ -45,15 +78,20 @@ def actions(
     if fmt is OutputFormat.json:
         print_json(result)
         return
-    typer.echo(f"videos        {len(result['videos'])}")
-    for key in ("top1", "top3", "macro_recall", "mAP"):
-        typer.echo(f"{key:<13} {result[key]:.2f}")
+    print_table(
+        ["videos", "top-1 %", "top-3 %", "macro recall %", "mAP %"],
+        [[len(result["videos"]), result["top1"], result["top3"], result["macro_recall"],
+          result["mAP"]]],
+    )  # fmt: skip
     typer.echo(
-        "rasterisation " + ("official (last frame of each segment = NA)" if official else "plain")
+        "rasterisation: "
+        + ("official (the last frame of each segment counts as NA)" if official else "plain")
     )
 
 
 def _plan_files(path: Path) -> dict[str, Path]:
+    from ..errors import InputError
+
     if path.is_file():
         return {path.stem: path}
     if path.is_dir():
@@ -62,15 +100,53 @@ def _plan_files(path: Path) -> dict[str, Path]:
     raise InputError("no such file or folder", where=str(path))
 
 
-@eval_app.command("plans")
+def _check_plan_inputs(ref_plan, pred_plan, ref: Path, pred: Path) -> None:
+    """A reference that a decoder built, against a prediction that is ground truth, is the
+    two swapped."""
+    from ..errors import InputError
+
+    built = "decode" in ref_plan.metadata.extra
+    truth = "ground truth" in (pred_plan.metadata.recognizer or "")
+    if built and truth:
+        raise InputError(
+            "the reference was built by 'foonkit build' and the prediction is ground truth; "
+            "are --ref and --pred swapped?",
+            where=f"{ref}, {pred}",
+        )
+
+
+@eval_app.command(
+    "plans",
+    epilog=examples(
+        "foonkit eval plans --ref rec/plan.json --pred plan.json",
+        "foonkit eval plans --ref truth/ --pred built/ --per-plan",
+    ),
+)
 def plans(
-    ref: Path = typer.Option(..., "--ref", help="reference plan file or folder"),
-    pred: Path = typer.Option(..., "--pred", help="built plan file or folder"),
-    ged_max_nodes: int = typer.Option(30, "--ged-max-nodes", help="skip GED above this many nodes"),
-    fmt: OutputFormat = typer.Option(OutputFormat.text, "--format", help="text or json"),
+    ref: Path = typer.Option(
+        ..., "--ref", metavar="FILE|FOLDER", help="reference plan file or folder"
+    ),
+    pred: Path = typer.Option(
+        ..., "--pred", metavar="FILE|FOLDER", help="built plan file or folder"
+    ),
+    ged_max_nodes: int = typer.Option(
+        30,
+        "--ged-max-nodes",
+        min=0,
+        help="compute GED only for plans up to this many nodes (0: none)",
+    ),
+    per_plan: bool = typer.Option(
+        False, "--per-plan", help="list every plan's figures (always listed up to 20 plans)"
+    ),
+    fmt: OutputFormat = FORMAT_OPTION,
 ) -> None:
-    """Unit precision/recall/F1, segmental edit score and normalised GED, per plan and mean."""
-    from ..check import load_document
+    """Unit precision/recall/F1, segmental edit score and normalised graph edit distance, per
+    plan and mean (higher is better, except GED: 0 = the same graph)."""
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
+
+    from ..check.load import load_document
+    from ..errors import InputError
     from ..metrics.plans import compare_plans, mean_scores
 
     refs, preds = _plan_files(ref), _plan_files(pred)
@@ -83,11 +159,15 @@ def plans(
             f"no plans matched by name between {ref} ({len(refs)}) and {pred} ({len(preds)})"
         )
     rows = []
-    for name, rp, pp in pairs:
-        scores = compare_plans(
-            load_document(rp, "plan"), load_document(pp, "plan"), ged_max_nodes=ged_max_nodes
-        )
-        rows.append({"name": name, **scores})
+    columns = (TextColumn("comparing plans"), BarColumn(), MofNCompleteColumn())
+    with Progress(*columns, console=Console(stderr=True), transient=True) as bar:
+        task = bar.add_task("", total=len(pairs))
+        for name, rp, pp in pairs:
+            a, b = load_document(rp, "plan"), load_document(pp, "plan")
+            _check_plan_inputs(a, b, rp, pp)
+            scores = compare_plans(a, b, ged_max_nodes=ged_max_nodes)
+            rows.append({"name": name, **scores})
+            bar.advance(task)
     result = {
         **mean_scores(rows),
         "plans": rows,
@@ -97,13 +177,27 @@ def plans(
     if fmt is OutputFormat.json:
         print_json(result)
         return
-    typer.echo(f"plans         {len(rows)}")
-    for key in ("unit_precision", "unit_recall", "unit_f1", "edit_score"):
-        typer.echo(f"{key:<14}{result[key]:.3f}")
-    typer.echo(
-        f"ged           {'n/a' if result['ged'] is None else format(result['ged'], '.3f')} "
-        f"({result['ged_plans']} plan(s) within the size cutoff)"
-    )
+    header = ["plans", "unit precision", "unit recall", "unit F1", "edit score", "GED"]
+    keys = ["unit_precision", "unit_recall", "unit_f1", "edit_score", "ged"]
+    print_table(header, [[len(rows), *(result[k] for k in keys)]])
+    if per_plan or len(rows) <= 20:
+        typer.echo("")
+        print_table(["plan", *header[1:]], [[r["name"], *(r[k] for k in keys)] for r in rows])
+    else:
+        typer.echo(f"(--per-plan lists the {len(rows)} plans one by one)")
+    skipped = len(rows) - result["ged_plans"]
+    if skipped:
+        typer.echo(
+            f"GED: normalised graph edit distance, 0 = the same graph; computed for the "
+            f"{result['ged_plans']} plan(s) with at most {ged_max_nodes} nodes "
+            f"('-' for the {skipped} larger ones, where it is too slow; --ged-max-nodes)"
+        )
+    for side, names in (
+        ("reference", result["unmatched_ref"]),
+        ("built", result["unmatched_pred"]),
+    ):
+        if names:
+            typer.echo(f"note: {len(names)} {side} plan(s) have no partner: {', '.join(names[:3])}")
 
 
 def register(app: typer.Typer) -> set[str]:

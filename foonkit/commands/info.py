@@ -6,30 +6,34 @@ from pathlib import Path
 
 import typer
 
-from ..graph.identity import plan_counts
-from ._common import OutputFormat, print_json
-from .plans import load_input_plans
+from ._common import FORMAT_OPTION, OutputFormat, examples, print_json, print_table
 
 
 def info(
-    paths: list[Path] = typer.Argument(..., help="Plans, FOON files or folders."),
-    output: OutputFormat = typer.Option(OutputFormat.text, "--format", help="text or json."),
+    paths: list[Path] = typer.Argument(..., metavar="PATH", help="Plans, FOON files or folders."),
+    output: OutputFormat = FORMAT_OPTION,
 ) -> None:
     """Count units, objects and actions, and the distinct ones at FOON levels 1, 2 and 3."""
+    from ..graph.identity import plan_counts
+    from .plans import load_input_plans
+
     plans = load_input_plans(paths)
     counts = plan_counts(plans)
     if output is OutputFormat.json:
         print_json(counts)
         return
-    typer.echo(f"files    {counts['files']}")
-    typer.echo(f"units    {counts['units']}")
-    typer.echo(f"objects  {counts['objects']}")
-    typer.echo(f"actions  {counts['actions']}")
-    typer.echo("distinct after dedupe:")
-    for level, c in counts["levels"].items():
-        typer.echo(f"  level {level}: {c['units']} units, {c['objects']} objects")
+    typer.echo(
+        f"{counts['files']} file(s): {counts['units']} units, {counts['objects']} objects, "
+        f"{counts['actions']} actions"
+    )
+    typer.echo("distinct after removing duplicates, per FOON identity level:")
+    rows = [[level, c["units"], c["objects"]] for level, c in counts["levels"].items()]
+    print_table(["level", "units", "objects"], rows)
+
+
+EXAMPLES = examples("foonkit info examples/foon/subgraphs", "foonkit info --format json plan.json")
 
 
 def register(app: typer.Typer) -> set[str]:
-    app.command("info")(info)
+    app.command("info", epilog=EXAMPLES)(info)
     return {"info"}

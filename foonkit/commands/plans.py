@@ -7,15 +7,18 @@ notes: files skipped in folders, and a summary of the findings the command goes 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import typer
 
-from ..check import load_plans
-from ..schema import Plan
+if TYPE_CHECKING:
+    from ..schema import Plan
 
 
 def load_input_plans(paths: list[Path], quiet: bool = False) -> list[Plan]:
     """Plans from the given files and folders, checked; read problems summarised on stderr."""
+    from ..check.load import load_plans
+
     loaded = load_plans(paths)
     if loaded.skipped and not quiet:
         typer.echo(

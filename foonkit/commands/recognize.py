@@ -7,12 +7,14 @@ from pathlib import Path
 
 import typer
 
-from ..errors import InputError
-from ..plugins import load_backend
+from ._common import check_out, examples, overwrite_option
 
 
 def _backend_options(kind: str, name: str, given: dict) -> dict:
     """The options in ``given`` that were set, checked against what backend ``name`` takes."""
+    from ..errors import InputError
+    from ..plugins import load_backend
+
     cls = load_backend(kind, name)
     chosen = {k: v for k, v in given.items() if v is not None}
     unknown = sorted(set(chosen) - set(cls.options))
@@ -23,8 +25,12 @@ def _backend_options(kind: str, name: str, given: dict) -> dict:
 
 
 def recognize(
-    recording: Path = typer.Argument(..., help="Recording folder (camera.json, rgb/, depth/)."),
-    out: Path = typer.Option(..., "--out", "-o", help="Detections file to write (.json)."),
+    recording: Path = typer.Argument(
+        ..., metavar="RECORDING", help="Recording folder (camera.json, rgb/, depth/)."
+    ),
+    out: Path = typer.Option(
+        ..., "--out", "-o", metavar="FILE", help="Detections file to write (.json)."
+    ),
     recognizer: str = typer.Option(
         "hfswin",
         "--recognizer",
@@ -32,7 +38,10 @@ def recognize(
         help="Recognizer backend ('foonkit recognizers' lists them).",
     ),
     weights: Path = typer.Option(
-        None, "--weights", help="Model weights (.safetensors); default: the bundled model."
+        None,
+        "--weights",
+        metavar="FILE",
+        help="Model weights (.safetensors); default: the bundled model.",
     ),
     fps: float = typer.Option(None, "--fps", help="Recognize at this frame rate (frames skipped)."),
     device: str = typer.Option(None, "--device", help="cpu or cuda (default: cpu)."),
@@ -46,12 +55,15 @@ def recognize(
     masks: str = typer.Option(
         None, "--masks", help="With --pose: where part masks come from (truth or the recognizer)."
     ),
+    overwrite: bool = overwrite_option(),
 ) -> None:
     """Turn a recording into detections: per-frame actions, part masks and, with --pose, poses."""
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
 
-    from ..check import check_detections, raise_first
+    from ..check.detections import check_detections
+    from ..check.load import raise_first
+    from ..errors import InputError
     from ..io.detections import write_detections
     from ..plugins import recognizer as make_recognizer
 
@@ -59,6 +71,7 @@ def recognize(
         raise InputError(f"expected -o to name a .json file, found {out.name!r}", where=str(out))
     if not recording.exists():
         raise InputError("no such recording", where=str(recording))
+    check_out(out, overwrite)
     chain = [
         (recognizer, {"weights": weights, "fps": fps, "device": device}),
     ]
@@ -91,6 +104,13 @@ def recognize(
     typer.echo(f"wrote {out}: {frames} frames by {' + '.join(b.name for b in backends)}{rate}")
 
 
+EXAMPLES = examples(
+    "foonkit recognize examples/ikea/demo -o detections.json",
+    "foonkit recognize rec --pose -o detections.json",
+    "foonkit recognize rec -r annotations -o truth.json",
+)
+
+
 def register(app: typer.Typer) -> set[str]:
-    app.command("recognize")(recognize)
+    app.command("recognize", epilog=EXAMPLES)(recognize)
     return {"recognize"}

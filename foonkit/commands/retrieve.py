@@ -6,13 +6,13 @@ from pathlib import Path
 
 import typer
 
+from ._common import check_out, examples, overwrite_option
 from .convert import OUT_HELP
-from .plans import load_input_plans
 
 
 def retrieve(
     plan_path: list[Path] = typer.Argument(
-        ..., metavar="PLAN...", help="Plans, FOON files or folders (several are merged)."
+        ..., metavar="PLAN", help="Plans, FOON files or folders (several are merged)."
     ),
     goal: str = typer.Option(
         ...,
@@ -29,15 +29,19 @@ def retrieve(
     weights: Path = typer.Option(
         None, "--weights", help="Motion success rates (TSV or JSON): prefer the likelier units."
     ),
-    out: Path = typer.Option(..., "--out", "-o", help=OUT_HELP),
+    out: Path = typer.Option(..., "--out", "-o", metavar="FILE", help=OUT_HELP),
+    overwrite: bool = overwrite_option(),
 ) -> None:
     """Find a task tree for the goal (FOON retrieval); exit 1 when none exists."""
     from ..graph.merge import merge_plans
     from ..graph.retrieve import goal_nodes, kitchen_from_items, retrieve_task_tree
-    from ..io.formats import write_plan
+    from ..io.formats import check_format, write_plan
     from ..io.kitchen import parse_item, read_kitchen, read_weights
+    from .plans import load_input_plans
 
     wanted = parse_item(goal, "--goal")
+    check_format(out)
+    check_out(out, overwrite)
     plans = load_input_plans(plan_path)
     plan = plans[0] if len(plans) == 1 else merge_plans(plans, level=3)
     goals = goal_nodes(plan, wanted)
@@ -64,6 +68,14 @@ def retrieve(
     typer.echo(f"wrote {out}: task tree of {len(tree.units)} units for {goal!r}")
 
 
+EXAMPLES = examples(
+    'foonkit retrieve examples/foon/subgraphs --goal "whipped cream" -o tree.json',
+    'foonkit retrieve network.json --goal "whipped cream:in [bowl]" --kitchen kitchen.json '
+    "-o tree.mmd",
+    'foonkit retrieve plan.json --goal "leg#2:attached" -o leg2.json',
+)
+
+
 def register(app: typer.Typer) -> set[str]:
-    app.command("retrieve")(retrieve)
+    app.command("retrieve", epilog=EXAMPLES)(retrieve)
     return {"retrieve"}

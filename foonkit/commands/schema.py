@@ -6,17 +6,21 @@ from pathlib import Path
 
 import typer
 
-from ..check import published_schemas
-from ..io.atomic import write_text_atomic
-from ..resources import schemas_dir
-from ..schema.export import schema_text, stale_schemas
+from ._common import examples
 
 
 def schema(
     check: bool = typer.Option(False, "--check", help="Exit 1 and show the diff if stale."),
-    out: Path = typer.Option(None, "--out", "-o", help="Folder to write to (default: schemas/)."),
+    out: Path = typer.Option(
+        None, "--out", "-o", metavar="FOLDER", help="Folder to write to (default: schemas/)."
+    ),
 ) -> None:
     """Write schemas/<name>.schema.json from the models, or check that they are current."""
+    from ..check.kinds import published_schemas
+    from ..io.atomic import write_text_atomic
+    from ..resources import schemas_dir
+    from ..schema.export import schema_text, stale_schemas
+
     folder = out or schemas_dir()
     models = published_schemas()
     if check:
@@ -39,6 +43,9 @@ def schema(
         typer.echo(f"wrote {folder / f'{name}.schema.json'}")
 
 
+EXAMPLES = examples("foonkit schema --check", "foonkit schema -o /tmp/schemas")
+
+
 def register(app: typer.Typer) -> set[str]:
-    app.command("schema")(schema)
+    app.command("schema", epilog=EXAMPLES)(schema)
     return {"schema"}

@@ -8,6 +8,7 @@ from pathlib import Path
 import typer
 
 from ..errors import InputError
+from ._common import examples, overwrite_option
 
 
 def parse_size(text: str) -> tuple[int, int]:
@@ -25,7 +26,7 @@ def synth(
         ..., "--out", "-o", help="Output folder (a recording, or a dataset with --count)."
     ),
     furniture: str = typer.Option(
-        "side_table", "--furniture", "-f", help="side_table or coffee_table."
+        "side_table", "--furniture", "-f", help="Bundled furniture: side_table or coffee_table."
     ),
     scene: Path = typer.Option(
         None, "--scene", help="Scene file (default: the furniture's bundled scene)."
@@ -40,7 +41,7 @@ def synth(
     min_action_frames: int = typer.Option(
         10, "--min-action-frames", help="Fewest frames of a labelled action (at low fps)."
     ),
-    overwrite: bool = typer.Option(False, "--overwrite", help="Replace a non-empty output folder."),
+    overwrite: bool = overwrite_option(),
 ) -> None:
     """Render a scripted IKEA assembly (RGB, depth, masks, annotations, true plan)."""
     from rich.console import Console
@@ -115,6 +116,13 @@ def synth(
     typer.echo(message)
 
 
+EXAMPLES = examples(
+    "foonkit synth -o rec --seed 3",
+    "foonkit synth -f coffee_table --size 160x120 --fps 8 -o rec",
+    "foonkit synth --count 40 --seed 100 -o dataset",
+)
+
+
 def register(app: typer.Typer) -> set[str]:
-    app.command("synth")(synth)
+    app.command("synth", epilog=EXAMPLES)(synth)
     return {"synth"}

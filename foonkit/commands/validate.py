@@ -7,19 +7,20 @@ from pathlib import Path
 
 import typer
 
-from ..check import check_plan_against_domain, scan
-from ..diagnostics import Severity
-from ._common import OutputFormat, print_json
+from ..resources import shipped_domains
+from ._common import FORMAT_OPTION, OutputFormat, examples, print_json
 
 
 def validate(
-    paths: list[Path] = typer.Argument(..., help="Files or folders to check."),
-    output: OutputFormat = typer.Option(OutputFormat.text, "--format", help="text or json."),
+    paths: list[Path] = typer.Argument(..., metavar="PATH", help="Files or folders to check."),
+    output: OutputFormat = FORMAT_OPTION,
     domain: str = typer.Option(
         None,
         "--domain",
-        help="Also check plans against this domain "
-        "(a shipped name or a file); 'auto': the domain each plan names.",
+        metavar="NAME|PATH|auto",
+        help="Also check plans against this domain: a shipped one ("
+        + ", ".join(shipped_domains())
+        + "), a domain file, or 'auto' for the domain each plan names.",
     ),
     all_cycles: bool = typer.Option(
         False,
@@ -30,9 +31,13 @@ def validate(
 ) -> None:
     """Check files; exit 0 when no errors (warnings allowed), 1 on errors, 2 when a file
     cannot be read or parsed at all."""
+    from ..check.load import scan
     from ..check.plan import cycle_diagnostics
-    from ..domains import load_domain, named_domain
+    from ..diagnostics import Severity
 
+    if domain:
+        from ..check.domain import check_plan_against_domain
+        from ..domains import load_domain, named_domain
     fixed = load_domain(domain) if domain and domain != "auto" else None
     docs, skipped = scan(paths)
     results = []
@@ -90,6 +95,13 @@ def validate(
     raise typer.Exit(2 if unreadable else 1 if errors else 0)
 
 
+EXAMPLES = examples(
+    "foonkit validate plan.json",
+    "foonkit validate --domain auto plans/",
+    "foonkit validate --format json examples/foon/subgraphs",
+)
+
+
 def register(app: typer.Typer) -> set[str]:
-    app.command("validate")(validate)
+    app.command("validate", epilog=EXAMPLES)(validate)
     return {"validate"}

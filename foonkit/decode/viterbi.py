@@ -57,7 +57,9 @@ pre-state choices, so every decoded plan validates against its domain.
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
+from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
@@ -65,23 +67,13 @@ import numpy as np
 from . import viterbi_kernel as kernel
 from .assemble import Step
 from .compiled import CompiledDomain
+from .params import DecodeParams
 from .track import Runs
 
 NEG = -1e18
 USE_KERNEL = True  #: use the compiled forward pass when numba is installed
 ABSTRACT_STATES = 500  #: the compiled pass's bound uses at most this many abstract states
 DELTA = 20.0  #: pass 1 keeps nodes whose optimistic score is within this many nats of the best
-
-
-@dataclass(frozen=True)
-class DecodeParams:
-    switch_penalty: float = 3.0  #: nats per segment boundary
-    irregular_penalty: float = 100.0  #: nats per irregular (non-canonical) step
-    emission_weight: float = 1.0  #: multiplies the summed log-probabilities
-    max_entry_runs: int = 4  #: runs a new unit's first piece may span
-    min_frames_scale: float = 1.0  #: multiplies every action's min_frames
-    initial_penalty: float = 0.0  #: nats per non-default initial state
-    beam: float | None = None  #: prune states this many nats behind the best (None = exact)
 
 
 @dataclass
@@ -503,3 +495,20 @@ def _backtrack(runs, cd, tr: _Trace) -> Decoded:
         names = [st.label for st in cd.domain.objects[cls].states]
         initial[cls] = [names[v] for v in cd.states[s0][pos]]
     return Decoded(steps, initial, score, labels)
+
+
+def announce_compilation(say) -> None:
+    """Call ``say`` with a note when this run will compile the decoder's kernels (numba, the
+    ``fast`` extra): the first run on a machine pauses ~10 s for it; later runs load them from
+    numba's cache beside the module."""
+    if not (USE_KERNEL and kernel.numba is not None):
+        return
+    cache = Path(kernel.__file__).parent / "__pycache__"
+    version = f"py{sys.version_info.major}{sys.version_info.minor}"
+    for func in (kernel._forward, kernel._backward):
+        index = (
+            cache / f"viterbi_kernel.{func.__name__}-{func.__code__.co_firstlineno}.{version}.nbi"
+        )
+        if not index.is_file():
+            say("compiling the decoder's kernels once (about 10 s); later runs load them cached")
+            return

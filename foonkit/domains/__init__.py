@@ -13,7 +13,7 @@ from __future__ import annotations
 from functools import lru_cache
 from pathlib import Path
 
-from ..check import load_document
+from ..check.load import load_document
 from ..errors import InputError, UnknownName
 from ..resources import domain_file, shipped_domains
 from ..schema.domain import Domain

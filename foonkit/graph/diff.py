@@ -11,9 +11,12 @@ times, confidence, success rate, roles or params. Numbers are compared within
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
-from ..schema import FunctionalUnit, Plan
 from .identity import check_level, object_key, object_name
+
+if TYPE_CHECKING:  # the command line reads TOLERANCE at start-up: no models needed for that
+    from ..schema import FunctionalUnit, Plan
 
 FORMAT_VERSION = 1
 #: Numbers (poses, confidences, params) closer than this count as equal; q and -q are one
@@ -95,17 +98,32 @@ def _jsonable(value):
 
 
 def _show(value) -> str:
+    """A value as a person reads it: spans as frame ranges, poses as position and quaternion,
+    numbers rounded, mappings as ``key: value`` pairs."""
     if value is None:
         return "(none)"
     if hasattr(value, "model_dump"):
         value = value.model_dump(mode="json")
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    if isinstance(value, dict):
+        if value.keys() == {"start", "end"}:
+            return f"frames {value['start']}-{value['end']}"
+        if "position" in value and "quaternion" in value:
+            pos = ", ".join(f"{v:.4f}" for v in value["position"])
+            quat = ", ".join(f"{v:.4f}" for v in value["quaternion"])
+            return f"({pos}) m, q ({quat}) in {value.get('frame', 'world')}"
+        return "{" + ", ".join(f"{k}: {_show(v)}" for k, v in value.items()) + "}"
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_show(v) for v in value) + "]"
     return str(value)
 
 
 class _Side:
     """Lookups for one plan."""
 
-    def __init__(self, plan: Plan, level: int) -> None:
+    def __init__(self, plan: Plan, level: int, structure: bool = False) -> None:
+        self.structure = structure
         self.objects = {n.id: n for n in plan.objects}
         self.actions = {a.id: a for a in plan.actions}
         self.keys = {n.id: object_key(n, level) for n in plan.objects}
@@ -135,16 +153,19 @@ class _Side:
 
     def detail(self, unit: FunctionalUnit) -> dict[str, object]:
         """Everything compared beyond the key: per side, each object's full (level-3) name,
-        motion flag, goal mark, category, pose and attrs; and the action's attributes."""
+        motion flag, goal mark, category, pose and attrs; and the action's attributes. In
+        ``structure`` mode only the objects' names (labels and states) and the roles."""
         action = self.actions.get(unit.action)
         out: dict[str, object] = {}
         for side in ("inputs", "outputs"):
             refs = getattr(unit, side)
             out[side] = sorted(
                 (object_name(self.objects[r.object]) if r.object in self.objects else r.object)
-                + (" (moving)" if r.moving else "")
+                + (" (moving)" if r.moving and not self.structure else "")
                 for r in refs
             )
+            if self.structure:
+                continue
             for r in refs:
                 node = self.objects.get(r.object)
                 if node is None:
@@ -159,7 +180,7 @@ class _Side:
                     if value is not None:
                         out[f"{side[:-1]} {object_name(node)}: {name}"] = value
         if action is not None:
-            for name in ACTION_FIELDS:
+            for name in () if self.structure else ACTION_FIELDS:
                 out[name] = getattr(action, name)
             out["roles"] = {
                 role: self.objects[oid].name if oid in self.objects else oid
@@ -196,11 +217,13 @@ def _numbers(values) -> bool:
     return isinstance(values, (list, tuple)) and all(isinstance(v, (int, float)) for v in values)
 
 
-def diff_plans(a: Plan, b: Plan, level: int = 3, tolerance: float = TOLERANCE) -> PlanDiff:
+def diff_plans(
+    a: Plan, b: Plan, level: int = 3, tolerance: float = TOLERANCE, structure: bool = False
+) -> PlanDiff:
     """What changes from plan ``a`` to plan ``b`` at identity ``level``; numbers within
-    ``tolerance`` are the same."""
+    ``tolerance`` are the same. ``structure``: compare labels, roles and states only."""
     check_level(level)
-    side_a, side_b = _Side(a, level), _Side(b, level)
+    side_a, side_b = _Side(a, level, structure), _Side(b, level, structure)
     pending: dict[tuple, list[FunctionalUnit]] = {}
     for unit in b.units:
         pending.setdefault(side_b.unit_key(unit), []).append(unit)

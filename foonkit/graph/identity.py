@@ -9,8 +9,12 @@ Keys are plain tuples, so dedupe and merge are hash lookups, linear in the input
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from ..errors import UnknownName
-from ..schema import ObjectNode, Plan, State
+
+if TYPE_CHECKING:
+    from ..schema import ObjectNode, Plan, State
 
 LEVELS = (1, 2, 3)
 

@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ..errors import InputError, UnknownName
-from ..schema import Plan
 from .atomic import atomic_path, write_text_atomic
+
+if TYPE_CHECKING:  # this module is imported by --help: the models load when a plan is written
+    from ..schema import Plan
 
 
 def _json(plan: Plan) -> str:
@@ -62,6 +65,17 @@ FILE_WRITERS = {
     ".rrd": (_rerun, "rerun recording of the plan graph"),
 }
 FORMATS = {ext: desc for ext, (_, desc) in (*WRITERS.items(), *FILE_WRITERS.items())}
+
+
+#: Formats foonkit writes but does not read back (pictures and graph exchange formats).
+WRITE_ONLY = {".dot", ".gv", ".mmd", ".graphml", ".rrd", ".svg", ".html", ".png"}
+
+
+def check_format(out: Path) -> None:
+    """An error naming the known formats when ``out``'s extension is not one, before any work."""
+    suffix = out.suffix.lower()
+    if suffix not in FORMATS:
+        raise UnknownName("output format", suffix or "(no extension)", FORMATS, where=str(out))
 
 
 def render_plan(plan: Plan, out: Path) -> str:

@@ -6,8 +6,6 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import yaml
-
 from ..diagnostics import Diagnostic, diag
 
 
@@ -41,6 +39,11 @@ def read_json(path: Path) -> tuple[object | None, list[Diagnostic]]:
     text, problems = read_text(path)
     if text is None:
         return None, problems
+    return parse_json(text, path)
+
+
+def parse_json(text: str, path: Path | str) -> tuple[object | None, list[Diagnostic]]:
+    """``text`` parsed as JSON, or None with an FK003 diagnostic that says where."""
     try:
         return json.loads(text), []
     except json.JSONDecodeError as exc:
@@ -57,6 +60,8 @@ def read_json(path: Path) -> tuple[object | None, list[Diagnostic]]:
 def read_yaml(path: Path) -> tuple[object | None, list[Diagnostic]]:
     """Parsed YAML (safe loader: no Python objects), or None with an FK001/FK002/FK003
     diagnostic."""
+    import yaml  # loaded only for YAML files (domains)
+
     text, problems = read_text(path)
     if text is None:
         return None, problems

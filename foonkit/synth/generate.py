@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from ..camera import PinholeCamera, scene_camera
-from ..check import load_document
+from ..check.load import load_document
 from ..errors import InputError
 from ..geometry import (
     look_at,

@@ -4,7 +4,7 @@ from pathlib import Path
 
 import pytest
 
-from foonkit.check import document_from_data, load_document, read_document
+from foonkit.check.load import document_from_data, load_document, read_document
 from foonkit.errors import InputError, ValidationFailed
 from foonkit.resources import examples_dir
 

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from foonkit.check import check_plan_against_domain
-from foonkit.decode import build_plan
+from foonkit.check.domain import check_plan_against_domain
+from foonkit.decode.build import build_plan
 from foonkit.domains import load_domain
 from foonkit.io.ikea_asm import ACTION_CLASSES
 from foonkit.schema.track import Track

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from foonkit.check import check_plan_against_domain
-from foonkit.decode import build_plan
+from foonkit.check.domain import check_plan_against_domain
+from foonkit.decode.build import build_plan
 from foonkit.domains import domain_for_video, load_domain
 from foonkit.io.ikea_asm import read_ikea
 from foonkit.metrics.plans import unit_prf

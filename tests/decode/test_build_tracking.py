@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from foonkit.check import check_plan_against_domain
-from foonkit.decode import build_plan
+from foonkit.check.domain import check_plan_against_domain
+from foonkit.decode.build import build_plan
 from foonkit.domains import load_domain
 from foonkit.io.ikea_asm import ACTION_CLASSES, CLASS_INDEX
 from foonkit.schema.common import Pose

@@ -11,7 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from foonkit.decode import compile_domain, viterbi
+from foonkit.decode import viterbi
+from foonkit.decode.compiled import compile_domain
 from foonkit.decode.track import Runs
 from foonkit.domains import load_domain
 

@@ -6,8 +6,9 @@ import json
 
 import pytest
 
-from foonkit.check import check_plan_against_domain, document_from_data
-from foonkit.decode import build_plan
+from foonkit.check.domain import check_plan_against_domain
+from foonkit.check.load import document_from_data
+from foonkit.decode.build import build_plan
 from foonkit.domains import domain_for_video, load_domain, shipped_domains
 from foonkit.errors import InputError, UnknownName
 from foonkit.io.ikea_asm import ACTION_CLASSES

@@ -4,10 +4,17 @@ import networkx as nx
 import pytest
 
 from foonkit.errors import NotFound, UnknownName, ValidationFailed
-from foonkit.graph import PlanGraph, merge_plans, retrieve_task_tree, unit_order
 from foonkit.graph.export import to_dot, to_graphml, to_mermaid
 from foonkit.graph.identity import object_key, plan_unit_keys
-from foonkit.graph.retrieve import default_kitchen, goal_nodes, kitchen_from_items
+from foonkit.graph.merge import merge_plans
+from foonkit.graph.order import unit_order
+from foonkit.graph.plan_graph import PlanGraph
+from foonkit.graph.retrieve import (
+    default_kitchen,
+    goal_nodes,
+    kitchen_from_items,
+    retrieve_task_tree,
+)
 from foonkit.io.kitchen import parse_item
 from tests.plans import make_plan, obj, salad
 

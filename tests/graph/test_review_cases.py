@@ -2,10 +2,12 @@
 
 import json
 
-from foonkit.check import check_plan, load_document, normalised
-from foonkit.graph import merge_plans, retrieve_task_tree
+from foonkit.check.load import load_document
+from foonkit.check.plan import check_plan, normalised
 from foonkit.graph.diff import diff_plans
 from foonkit.graph.export import to_graphml, to_mermaid
+from foonkit.graph.merge import merge_plans
+from foonkit.graph.retrieve import retrieve_task_tree
 from foonkit.io.plan_json import write_plan_json
 from foonkit.schema import Pose
 from tests.plans import make_plan, obj

@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from foonkit.check import document_from_data, load_tracks
+from foonkit.check.load import document_from_data, load_tracks
 from foonkit.errors import ValidationFailed
 
 

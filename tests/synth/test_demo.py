@@ -5,7 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from foonkit.check import load_document
+from foonkit.check.load import load_document
 from foonkit.io.recording import Recording
 
 DEMO = Path(__file__).resolve().parents[2] / "examples" / "ikea" / "demo"
@@ -47,8 +47,8 @@ def test_demo_regenerates_byte_for_byte(cli, tmp_path):
 
 def test_build_recovers_the_true_plan_from_the_demo_annotations():
     """The decoder turns the demo's ground-truth labels back into the true plan."""
-    from foonkit.check import load_tracks
-    from foonkit.decode import build_plan
+    from foonkit.check.load import load_tracks
+    from foonkit.decode.build import build_plan
     from foonkit.domains import load_domain
 
     true = load_document(DEMO / "plan.json", "plan")

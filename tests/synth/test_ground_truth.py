@@ -185,7 +185,7 @@ def test_annotations_shape(tiny_recording):
 
 
 def test_annotations_are_a_valid_detections_document(tiny_recording):
-    from foonkit.check import document_from_data
+    from foonkit.check.load import document_from_data
 
     ann = json.loads((tiny_recording[0] / "annotations.json").read_text())
     doc = document_from_data(ann, "annotations.json")

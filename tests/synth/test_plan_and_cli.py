@@ -8,7 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from foonkit.check import check_plan, check_plan_against_domain, document_from_data, load_document
+from foonkit.check.domain import check_plan_against_domain
+from foonkit.check.load import document_from_data, load_document
+from foonkit.check.plan import check_plan
 from foonkit.domains import load_domain
 from foonkit.io.plan_json import plan_to_json
 from foonkit.resources import examples_dir
