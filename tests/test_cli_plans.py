@@ -107,9 +107,9 @@ def test_convert_not_json_input(cli, tmp_path):
     assert res.code == 2 and "expected JSON" in res.err and "Traceback" not in res.err
 
 
-def test_convert_into_missing_folder(cli, tmp_path):
+def test_convert_into_missing_folder_makes_it(cli, tmp_path):
     res = cli("convert", POUR, "-o", tmp_path / "no" / "such" / "out.json")
-    assert res.code == 2 and "does not exist" in res.err
+    assert res.code == 0 and (tmp_path / "no" / "such" / "out.json").is_file()
 
 
 def test_failed_write_leaves_no_partial_file(cli, tmp_path, monkeypatch):
