@@ -13,6 +13,9 @@ want=$(cat pyproject.toml setup.py constraints.txt | sha256sum | cut -d' ' -f1)
 if [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
   echo "foonkit: installing dependencies into .venv (first run takes a few minutes)" >&2
   .venv/bin/python -m pip install -q --disable-pip-version-check --upgrade pip
-  .venv/bin/python -m pip install -q --disable-pip-version-check -c constraints.txt -e ".[all,dev]"
+  # PYTHONWARNINGS: the build backend's notes on editable installs are for packagers, not users
+  PYTHONWARNINGS=ignore .venv/bin/python -m pip install -q --disable-pip-version-check \
+    -c constraints.txt -e ".[all,dev]"
+  echo "foonkit: installed; 'source .venv/bin/activate' puts foonkit on your PATH" >&2
   echo "$want" > "$stamp"
 fi
