@@ -43,6 +43,7 @@ COMMAND_MODULES = [
     "train",
     "backends",
     "domains",
+    "view",
     "schema",
 ]
 

@@ -33,11 +33,11 @@ from .graph.merge import merge_plans
 from .graph.retrieve import goal_nodes, retrieve_task_tree, starting_items
 from .io.atomic import write_text_atomic
 from .io.foon_text import read_foon_text
-from .io.formats import write_plan
 from .io.kitchen import parse_item
 from .io.plan_json import plan_to_json
 from .metrics.plans import compare_plans
 from .resources import examples_dir
+from .viz.plan_files import write_plan_file
 
 
 def run_ikea_demo(out: Path, console: Console | None = None) -> dict:
@@ -63,7 +63,7 @@ def run_ikea_demo(out: Path, console: Console | None = None) -> dict:
     changes = diff_plans(truth, built)
     write_text_atomic(out / "plan.json", plan_to_json(built))
     write_text_atomic(out / "plan.mmd", to_mermaid(built))
-    write_plan(built, out / "plan.rrd")
+    write_plan_file(built, out / "plan.rrd")
     console.print(
         f"[bold]IKEA[/] {video}: {track.frame_count} frames -> plan of {len(built.units)} units "
         f"in {elapsed * 1000:.0f} ms; {errors} error(s) against {domain.name}; against the true "
@@ -134,7 +134,7 @@ def run_foon_demo(
     write_text_atomic(out / f"{stem}_tree.json", plan_to_json(tree))
     write_text_atomic(out / f"{stem}_tree.mmd", to_mermaid(tree))
     write_text_atomic(out / f"{stem}_tree.dot", to_dot(tree))
-    write_plan(tree, out / f"{stem}_tree.rrd")
+    write_plan_file(tree, out / f"{stem}_tree.rrd")
     console.print(
         f"[bold]task tree[/] for {goal!r} from the {len(kitchen)} items {recipe} "
         f"starts with: {len(tree.units)} units:"

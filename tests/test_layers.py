@@ -28,7 +28,7 @@ LAYERS = [
     "check",
     "io",
     "graph",
-    "schema : diagnostics : errors : geometry : camera : ids : resources : plugins",
+    "schema : diagnostics : errors : geometry : camera : ids : masks : resources : plugins",
 ]
 
 #: where each top-level part of the foonkit namespace lives in the checkout

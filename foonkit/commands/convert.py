@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from ..io.formats import FORMATS
+from ..viz.plan_files import FORMATS
 from ._common import check_out, examples, overwrite_option
 
 OUT_HELP = "Output file; its extension picks the format: " + ", ".join(
@@ -16,9 +16,10 @@ LEVEL_HELP = "FOON identity level units are matched at: 1 labels, 2 +states, 3 +
 
 
 def _write(plan, out: Path) -> None:
-    from ..io.formats import dropped_by, write_plan
+    from ..io.formats import dropped_by
+    from ..viz.plan_files import write_plan_file
 
-    write_plan(plan, out)
+    write_plan_file(plan, out)
     dropped = dropped_by(plan, out)
     if dropped:
         typer.echo(
@@ -37,7 +38,7 @@ def convert(
 ) -> None:
     """Convert a plan to another format; several inputs or a folder are merged into one."""
     from ..graph.merge import merge_plans
-    from ..io.formats import check_format
+    from ..viz.plan_files import check_plan_format as check_format
     from .plans import load_input_plans
 
     check_format(out)
@@ -56,7 +57,7 @@ def merge(
 ) -> None:
     """Merge plans into one network, removing duplicate units at the given level."""
     from ..graph.merge import merge_plans
-    from ..io.formats import check_format
+    from ..viz.plan_files import check_plan_format as check_format
     from .plans import load_input_plans
 
     check_format(out)
@@ -69,7 +70,8 @@ def register(app: typer.Typer) -> set[str]:
         "convert",
         epilog=examples(
             "foonkit convert recipe.txt -o recipe.json",
-            "foonkit convert plan.json -o plan.mmd",
+            "foonkit convert plan.json -o plan.svg",
+            "foonkit convert plan.json -o plan.html",
             "foonkit convert examples/foon/subgraphs -o network.txt",
         ),
     )(convert)

@@ -10,7 +10,6 @@ from ..errors import NotImplementedYet
 PLANNED: dict[str, str] = {
     "compile": "Compile a plan and scene into motion primitives.",
     "execute": "Execute a plan in simulation (pybullet) or as a dry run.",
-    "view": "Open a recording, plan, program or trace in rerun.",
 }
 
 

@@ -35,12 +35,12 @@ def retrieve(
     """Find a task tree for the goal (FOON retrieval); exit 1 when none exists."""
     from ..graph.merge import merge_plans
     from ..graph.retrieve import goal_nodes, kitchen_from_items, retrieve_task_tree
-    from ..io.formats import check_format, write_plan
     from ..io.kitchen import parse_item, read_kitchen, read_weights
+    from ..viz.plan_files import check_plan_format, write_plan_file
     from .plans import load_input_plans
 
     wanted = parse_item(goal, "--goal")
-    check_format(out)
+    check_plan_format(out)
     check_out(out, overwrite)
     plans = load_input_plans(plan_path)
     plan = plans[0] if len(plans) == 1 else merge_plans(plans, level=3)
@@ -60,7 +60,7 @@ def retrieve(
         )
     rates = read_weights(weights) if weights else None
     tree = retrieve_task_tree(plan, goals, kitchen=available, weights=rates)
-    write_plan(tree, out)
+    write_plan_file(tree, out)
     if not tree.units:
         typer.echo(
             f"note: {goal!r} is already available in the kitchen: the tree is empty", err=True

@@ -1,4 +1,5 @@
-"""Plan rendering: Graphviz DOT, Mermaid flowcharts and GraphML.
+"""Plan text formats: Graphviz DOT, Mermaid flowcharts and GraphML (pictures and rerun
+recordings are ``foonkit.viz``).
 
 Object nodes are drawn as ellipses, action nodes as boxes (FOON's own drawing style), so a
 plan reads left to right: inputs -> action -> outputs. Output is deterministic.
@@ -117,46 +118,3 @@ def to_graphml(plan: Plan) -> str:
     buffer = io.BytesIO()
     nx.write_graphml(graph, buffer, encoding="utf-8", prettyprint=True)
     return buffer.getvalue().decode("utf-8")
-
-
-def write_rerun(plan: Plan, path) -> None:
-    """A rerun recording (.rrd) of the plan as a directed graph (``rerun plan.rrd`` shows it).
-
-    Needs the ``viz`` extra (rerun-sdk). Objects are green, goals yellow, actions red; each
-    unit is also logged as a text line, in plan order.
-    """
-    try:
-        import rerun as rr
-    except ImportError:  # pragma: no cover - the viz extra is part of the default install
-        from ..errors import InputError
-
-        raise InputError("writing .rrd needs rerun-sdk: pip install 'foonkit[viz]'") from None
-    name = plan.metadata.name or "plan"
-    rec = rr.RecordingStream("foonkit_plan", recording_id=name)
-    rec.save(str(path))
-    ids, labels, colours = [], [], []
-    for node in plan.objects:
-        ids.append(node.id)
-        labels.append(_object_text(node))
-        colours.append([230, 180, 40] if node.goal else [90, 170, 90])
-    for action in plan.actions:
-        ids.append(action.id)
-        labels.append(_action_text(action))
-        colours.append([200, 70, 70])
-    edges = [(r.object, u.action) for u in plan.units for r in u.inputs]
-    edges += [(u.action, r.object) for u in plan.units for r in u.outputs]
-    rec.log("plan", rr.GraphNodes(node_ids=ids, labels=labels, colors=colours), static=True)
-    rec.log("plan", rr.GraphEdges(edges=edges, graph_type="directed"), static=True)
-    names = {n.id: object_name(n) for n in plan.objects}
-    actions = {a.id: a for a in plan.actions}
-    for step, unit in enumerate(plan.units):
-        rec.set_time("step", sequence=step)
-        action = actions.get(unit.action)
-        text = (
-            f"{unit.id}: {action.label if action else unit.action}: "
-            + ", ".join(names.get(r.object, r.object) for r in unit.inputs)
-            + " -> "
-            + ", ".join(names.get(r.object, r.object) for r in unit.outputs)
-        )
-        rec.log("units", rr.TextLog(text))
-    rec.flush()

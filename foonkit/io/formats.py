@@ -1,4 +1,5 @@
-"""Writing a plan in the format its output file's extension names."""
+"""Writing a plan in the text format its output file's extension names (JSON, FOON text, DOT,
+Mermaid, GraphML); ``foonkit.viz.plan_files`` adds the pictures and recordings."""
 
 from __future__ import annotations
 
@@ -6,7 +7,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..errors import InputError, UnknownName
-from .atomic import atomic_path, write_text_atomic
+from .atomic import write_text_atomic
 
 if TYPE_CHECKING:  # this module is imported by --help: the models load when a plan is written
     from ..schema import Plan
@@ -54,17 +55,8 @@ WRITERS = {
 }
 
 
-def _rerun(plan: Plan, path: Path) -> None:
-    from ..graph.export import write_rerun
-
-    write_rerun(plan, path)
-
-
-#: Output extension -> (writer to a path, description), for binary formats.
-FILE_WRITERS = {
-    ".rrd": (_rerun, "rerun recording of the plan graph"),
-}
-FORMATS = {ext: desc for ext, (_, desc) in (*WRITERS.items(), *FILE_WRITERS.items())}
+#: The text formats this module writes (pictures and recordings are ``foonkit.viz.plan_files``).
+FORMATS = {ext: desc for ext, (_, desc) in WRITERS.items()}
 
 
 #: Formats foonkit writes but does not read back (pictures and graph exchange formats).
@@ -88,11 +80,6 @@ def render_plan(plan: Plan, out: Path) -> str:
 
 def write_plan(plan: Plan, out: Path) -> None:
     """Write ``plan`` to ``out`` atomically, in the format its extension names."""
-    suffix = out.suffix.lower()
-    if suffix in FILE_WRITERS:
-        with atomic_path(out) as tmp:
-            FILE_WRITERS[suffix][0](plan, tmp)
-        return
     try:
         text = render_plan(plan, out)  # an unknown extension fails before anything is written
     except InputError as exc:

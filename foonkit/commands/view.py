@@ -1,0 +1,51 @@
+"""``foonkit view``: plans, detections, programs, traces and recordings in rerun."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from ._common import check_out, examples, overwrite_option
+
+
+def view(
+    paths: list[Path] = typer.Argument(
+        ...,
+        metavar="FILE",
+        help="Plans, detections, programs or traces (.json), or recording folders.",
+    ),
+    out: Path = typer.Option(
+        None, "--out", "-o", metavar="FILE", help="Write a rerun recording (.rrd) here."
+    ),
+    every: int = typer.Option(1, "--every", min=1, help="Log every n-th frame of a recording."),
+    overwrite: bool = overwrite_option(),
+) -> None:
+    """Show documents on one timeline in the rerun viewer, or write them to an .rrd file."""
+    from ..errors import InputError
+    from ..io.atomic import atomic_path
+    from ..viz.rerun_docs import write_view
+
+    if out is None:
+        for line in write_view(paths, None, every):
+            typer.echo(line)
+        return
+    if out.suffix.lower() != ".rrd":
+        raise InputError(f"expected -o to name a .rrd file, found {out.name!r}", where=str(out))
+    check_out(out, overwrite)
+    with atomic_path(out) as tmp:
+        said = write_view(paths, tmp, every)
+    for line in said:
+        typer.echo(line)
+    typer.echo(f"wrote {out} (open it with 'rerun {out}')")
+
+
+EXAMPLES = examples(
+    "foonkit view examples/ikea/demo examples/ikea/demo/plan.json -o demo.rrd",
+    "foonkit view detections.json trace.json",
+)
+
+
+def register(app: typer.Typer) -> set[str]:
+    app.command("view", epilog=EXAMPLES)(view)
+    return {"view"}

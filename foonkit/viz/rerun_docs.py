@@ -1,0 +1,198 @@
+"""Rerun recordings of foonkit's documents, on shared timelines.
+
+* a recording (``frame`` timeline): the camera (pinhole and pose), RGB, depth and the part
+  masks, with the part classes as an annotation context;
+* detections (``frame``): the predicted part masks, the top action per frame as text and its
+  score as a plot, and predicted part poses as axes in the camera;
+* a plan: its graph (``foonkit.viz.rerun_plan``);
+* a program (``step``): each unit's primitives as text, target poses as axes in the world;
+* a trace (``step``): each unit's status and per-primitive figures.
+
+``write_view`` puts any mix of these in one ``.rrd`` file.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+from ..geometry import pose_to_matrix
+from ..masks import decode
+from ..schema.detections import Detections
+from ..schema.plan import Plan
+from ..schema.program import Program
+from ..schema.trace import Trace
+from .rerun_common import import_rerun, recording_stream
+from .rerun_plan import log_plan, unit_text
+
+#: part classes (IKEA ASM ids) and their colours in masks
+PART_COLOURS = {
+    0: ("background", (0, 0, 0)),
+    1: ("table_top", (220, 120, 40)),
+    2: ("leg", (60, 140, 220)),
+    3: ("shelf", (120, 200, 90)),
+    4: ("side_panel", (200, 80, 160)),
+    5: ("front_panel", (240, 200, 60)),
+    6: ("bottom_panel", (100, 100, 220)),
+    7: ("rear_panel", (160, 160, 160)),
+}
+CLASS_IDS = {name: i for i, (name, _) in PART_COLOURS.items()}
+STATUS_COLOURS = {
+    "success": (60, 170, 60),
+    "failure": (210, 50, 50),
+    "unsupported": (230, 150, 30),
+    "skipped": (150, 150, 150),
+    "invalid": (120, 120, 120),
+    "running": (80, 120, 220),
+}
+
+
+def _transform(rr, T: np.ndarray):
+    return rr.Transform3D(translation=T[:3, 3], mat3x3=T[:3, :3])
+
+
+def _axes(rr, length: float = 0.08):
+    vectors = np.eye(3) * length
+    return rr.Arrows3D(vectors=vectors, colors=[(230, 40, 40), (40, 200, 40), (40, 90, 230)])
+
+
+def log_classes(rec, entity: str) -> None:
+    rr = import_rerun()
+    rec.log(
+        entity,
+        rr.AnnotationContext([(i, name, colour) for i, (name, colour) in PART_COLOURS.items()]),
+        static=True,
+    )
+
+
+def log_recording(rec, folder: Path, entity: str = "demo", every: int = 1) -> int:
+    """Log a recording folder's frames; returns how many were logged."""
+    from ..io.recording import Recording
+
+    rr = import_rerun()
+    recording = Recording(folder)
+    cam = recording.camera
+    log_classes(rec, entity)
+    if cam.T_world_camera is not None:
+        rec.log(f"{entity}/camera", _transform(rr, cam.T_world_camera), static=True)
+    rec.log(
+        f"{entity}/camera/image",
+        rr.Pinhole(image_from_camera=cam.K, width=cam.width, height=cam.height),
+        static=True,
+    )
+    logged = 0
+    for i in range(0, len(recording), every):
+        rec.set_time("frame", sequence=i)
+        rec.log(f"{entity}/camera/image/rgb", rr.Image(recording.rgb(i)))
+        if recording.has_depth:
+            rec.log(f"{entity}/camera/image/depth", rr.DepthImage(recording.depth(i), meter=1.0))
+        if recording.has_masks:
+            rec.log(f"{entity}/camera/image/truth", rr.SegmentationImage(recording.mask(i)))
+        logged += 1
+    return logged
+
+
+def log_detections(rec, doc: Detections, entity: str = "demo", where: str = "") -> int:
+    """Log frame-form detections: masks, the top action, part poses; returns frames logged."""
+    rr = import_rerun()
+    log_classes(rec, entity)
+    frames = doc.frames or []
+    for frame in frames:
+        rec.set_time("frame", sequence=frame.index)
+        if frame.actions:
+            best = max(frame.actions, key=lambda a: a.score)
+            rec.log(f"{entity}/action", rr.TextLog(f"{best.label} ({best.score:.2f})"))
+            rec.log(f"{entity}/action_score", rr.Scalars(best.score))
+        segmentation = None
+        for k, obj in enumerate(frame.objects):
+            if obj.mask is not None:
+                mask = decode(obj.mask, f"{where}:/frames/{frame.index}/objects/{k}/mask")
+                if segmentation is None:
+                    segmentation = np.zeros(mask.shape, dtype=np.uint8)
+                segmentation[mask] = CLASS_IDS.get(obj.label, 0)
+            if obj.pose is not None:
+                name = obj.label if obj.instance is None else f"{obj.label}_{obj.instance}"
+                path = f"{entity}/camera/parts/{name}"
+                rec.log(path, _transform(rr, pose_to_matrix(obj.pose)))
+                rec.log(path, _axes(rr, 0.05))
+        if segmentation is not None:
+            rec.log(f"{entity}/camera/image/predicted", rr.SegmentationImage(segmentation))
+    return len(frames)
+
+
+def log_program(rec, program: Program, entity: str = "program") -> None:
+    rr = import_rerun()
+    for step, unit in enumerate(program.units):
+        rec.set_time("step", sequence=step)
+        kinds = ", ".join(p.kind + (f" {p.part}" if p.part else "") for p in unit.primitives)
+        rec.log(f"{entity}/units", rr.TextLog(f"{unit.unit} {unit.action}: {kinds}"))
+        for k, prim in enumerate(unit.primitives):
+            if prim.target is not None and prim.target.frame == "world":
+                path = f"{entity}/targets/{unit.unit}_{k}"
+                rec.log(path, _transform(rr, pose_to_matrix(prim.target)))
+                rec.log(path, _axes(rr, 0.04))
+
+
+def log_trace(rec, trace: Trace, entity: str = "trace") -> None:
+    rr = import_rerun()
+    for step, unit in enumerate(trace.units):
+        rec.set_time("step", sequence=step)
+        colour = STATUS_COLOURS.get(unit.status, (0, 0, 0))
+        message = f" ({unit.message})" if unit.message else ""
+        rec.log(
+            f"{entity}/units",
+            rr.TextLog(f"{unit.unit} {unit.action}: {unit.status}{message}", color=colour),
+        )
+        for prim in unit.primitives:
+            for name in ("planning_time", "path_length", "duration", "tracking_error"):
+                value = getattr(prim, name)
+                if value is not None:
+                    rec.log(f"{entity}/{name}", rr.Scalars(value))
+
+
+def write_view(paths: list[Path], out: Path | None, every: int = 1) -> list[str]:
+    """Log every document (or recording folder) in ``paths`` to one recording saved to
+    ``out`` (None: a viewer is spawned); returns a line per input saying what was logged."""
+    from ..check.load import load_document
+
+    rr = import_rerun()
+    rec = recording_stream("foonkit", "view", out)
+    if out is None:
+        try:
+            rec.spawn()
+        except Exception as exc:  # no viewer binary, or no display
+            raise InputError(
+                f"cannot start the rerun viewer here ({type(exc).__name__}); "
+                "pass -o FILE.rrd and open it where a viewer runs"
+            ) from None
+    said = []
+    for path in paths:
+        rec.reset_time()  # each document starts its own timelines
+        if path.is_dir():
+            said.append(f"{path}: {log_recording(rec, path, every=every)} frames")
+            continue
+        doc = load_document(path)
+        if isinstance(doc, Plan):
+            log_plan(rec, doc)
+            for step, unit in enumerate(doc.units):
+                rec.set_time("step", sequence=step)
+                rec.log("plan/units", rr.TextLog(unit_text(doc, unit)))
+            said.append(f"{path}: plan of {len(doc.units)} units")
+        elif isinstance(doc, Detections):
+            said.append(f"{path}: {log_detections(rec, doc, where=str(path))} detection frames")
+        elif isinstance(doc, Program):
+            log_program(rec, doc)
+            said.append(f"{path}: program of {len(doc.units)} units")
+        elif isinstance(doc, Trace):
+            log_trace(rec, doc)
+            said.append(f"{path}: trace of {len(doc.units)} units")
+        else:
+            raise InputError(
+                f"expected a plan, detections, program, trace or recording folder, found a "
+                f"{type(doc).__name__.lower()}",
+                where=str(path),
+            )
+    rec.flush()
+    return said
