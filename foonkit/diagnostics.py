@@ -79,6 +79,10 @@ CODES: dict[str, tuple[Severity, str]] = {
     "FK414": (Severity.ERROR, "detections: segments out of order or overlapping"),
     "FK415": (Severity.ERROR, "detections: a label not in the class list"),
     "FK416": (Severity.ERROR, "detections: no frames or segments"),
+    "FK417": (
+        Severity.WARNING,
+        "plan does not reach the domain's goal (parts not in their assembled state)",
+    ),
     # scenes (the [synth] issue)
     "FK501": (
         Severity.ERROR,

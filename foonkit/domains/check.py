@@ -4,7 +4,8 @@
 every class, state, role and action it names must be declared). ``check_plan_against_domain``
 checks a plan's units against the domain's action schemas: known actions (FK401) and classes
 (FK402), roles bound to allowed classes (FK403), preconditions (FK404), instance counts (FK405),
-declared states (FK406), effects (FK407) and initial states (FK408).
+declared states (FK406), effects (FK407) and initial states (FK408), and warns when the plan
+stops short of the domain's goal (FK417, ``goal``).
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from pydantic import ValidationError
 from ..diagnostics import Diagnostic, diag
 from ..schema.domain import ActionSchema, Domain
 from ..schema.plan import ObjectNode, Plan
+from .goal import goal_diagnostics, goal_reference_diagnostics
 
 
 def effect_map(schema: ActionSchema, role: str, cls: str) -> dict[str, str] | None:
@@ -144,6 +146,7 @@ def _reference_diagnostics(domain: Domain, path: str) -> list[Diagnostic]:
                 path=path,
             )
         )
+    out += goal_reference_diagnostics(domain, path)
     return out
 
 
@@ -152,7 +155,7 @@ def _state(node: ObjectNode) -> str | None:
 
 
 def check_plan_against_domain(plan: Plan, domain: Domain, path: str = "") -> list[Diagnostic]:
-    """Diagnostics for ``plan`` checked against ``domain`` (FK401-FK408)."""
+    """Diagnostics for ``plan`` checked against ``domain`` (FK401-FK408, FK417)."""
     out: list[Diagnostic] = []
     objects = {o.id: o for o in plan.objects}
     actions = {a.id: a for a in plan.actions}
@@ -305,4 +308,5 @@ def check_plan_against_domain(plan: Plan, domain: Domain, path: str = "") -> lis
                     )
                 )
             consumed_changed.add(object_id)
+    out += goal_diagnostics(plan, domain, path)
     return out

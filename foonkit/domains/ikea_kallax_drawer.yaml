@@ -149,3 +149,10 @@ foreign:
   - rotate table
   - spin leg
   - tighten leg
+goal:  # the finished drawer stands right side up: sides and back pressed home, the bottom slid
+  # in, and at least one locking pin through the back panel
+  front_panel: {states: [right side up]}
+  side_panel: {states: [attached]}
+  bottom_panel: {states: [inserted]}
+  back_panel: {states: [attached]}
+  pin: {states: [inserted], count: 1}

@@ -154,3 +154,7 @@ foreign:
   - pick up side panel
   - position the drawer right side up
   - slide bottom of drawer
+goal:  # the assembled table stands upright on its four screwed-in legs (a leg spun in holds;
+  # tightening it by hand is a finishing step most demonstrations skip)
+  table_top: {states: [upright]}
+  leg: {states: [inserted, attached]}

@@ -14,6 +14,9 @@ A domain is the declarative knowledge ``foonkit build`` and ``foonkit validate -
 * ``labels``: dataset label -> the action and the object class bound to each role;
   ``background`` labels (NA, other) never become units; ``foreign`` labels are known labels of
   the dataset that belong to other furniture (ignored, never an error).
+* ``goal``: the assembled furniture: per object class the states its instances end in (the
+  legs screwed into the top, the table standing upright). ``foonkit validate --domain`` warns
+  when a plan stops short of it, and the decoder can use it as a prior.
 """
 
 from __future__ import annotations
@@ -73,6 +76,17 @@ class LabelMapping(StrictModel):
     roles: dict[str, str] = Field(min_length=1, description="role -> object class")
 
 
+class GoalState(StrictModel):
+    """The states an object class ends in when the furniture is assembled."""
+
+    states: list[str] = Field(min_length=1, description="accepted final states (any of them)")
+    count: int | None = Field(
+        default=None,
+        ge=1,
+        description="instances that must end in one of them (default: every instance)",
+    )
+
+
 class Domain(StrictModel):
     """A domain file (YAML or JSON)."""
 
@@ -91,4 +105,8 @@ class Domain(StrictModel):
     background: list[str] = Field(default_factory=list, description="labels that are no action")
     foreign: list[str] = Field(
         default_factory=list, description="dataset labels of other furniture (ignored)"
+    )
+    goal: dict[str, GoalState] = Field(
+        default_factory=dict,
+        description="object class -> its final states in the assembled furniture (empty: none)",
     )

@@ -97,7 +97,8 @@ def test_plan_check_reports_unknown_action_class_and_precondition():
         ],
     )
     codes = sorted(d.code for d in check_plan_against_domain(plan, d))
-    assert codes == ["FK401", "FK402", "FK404"]  # align on an upright top; dance; bolt
+    # align on an upright top; dance; bolt; and the table is not assembled (a warning)
+    assert codes == ["FK401", "FK402", "FK404", "FK417"]
 
 
 def test_all_117_ground_truth_plans_validate_against_their_domains():
