@@ -74,7 +74,8 @@ def plans(
     ged_max_nodes: int = typer.Option(30, "--ged-max-nodes", help="skip GED above this many nodes"),
     fmt: OutputFormat = typer.Option(OutputFormat.text, "--format", help="text or json"),
 ) -> None:
-    """Unit precision/recall/F1, segmental edit score and normalised GED, per plan and mean."""
+    """Unit precision/recall/F1, segmental edit score and normalised GED, per plan and mean;
+    whether each built plan reaches its domain's goal (the domain its metadata names)."""
     from ..io.plan_json import load_plan_json
     from ..metrics.plans import compare_plans
 
@@ -89,8 +90,12 @@ def plans(
         )
     rows = []
     for name, rp, pp in pairs:
-        row = compare_plans(load_plan_json(rp), load_plan_json(pp), ged_max_nodes=ged_max_nodes)
+        built = load_plan_json(pp)
+        row = compare_plans(
+            load_plan_json(rp), built, ged_max_nodes=ged_max_nodes, domain=_plan_domain(built)
+        )
         rows.append({"name": name, **row})
+    goals = [r for r in rows if r["reaches_goal"] is not None]
     geds = [r["ged"] for r in rows if r["ged"] is not None]
     result = {
         "unit_precision": float(np.mean([r["unit_precision"] for r in rows])),
@@ -99,6 +104,8 @@ def plans(
         "edit_score": float(np.mean([r["edit_score"] for r in rows])),
         "ged": float(np.mean(geds)) if geds else None,
         "ged_plans": len(geds),
+        "reach_goal": sum(r["reaches_goal"] for r in goals),
+        "goal_plans": len(goals),
         "plans": rows,
         "unmatched_ref": sorted(set(refs) - set(preds)) if not ref.is_file() else [],
         "unmatched_pred": sorted(set(preds) - set(refs)) if not pred.is_file() else [],
@@ -113,6 +120,23 @@ def plans(
         f"ged           {'n/a' if result['ged'] is None else format(result['ged'], '.3f')} "
         f"({len(geds)} plan(s) within the size cutoff)"
     )
+    typer.echo(f"goal          {result['reach_goal']} of {len(goals)} plan(s) reach their goal")
+    for r in goals:
+        if not r["reaches_goal"]:
+            typer.echo(f"  {r['name']}: {'; '.join(r['goal_missing'])}")
+
+
+def _plan_domain(plan):
+    """The domain a plan's metadata names, when foonkit can load it (else None)."""
+    from ..domains import load_domain
+    from ..errors import FoonkitError
+
+    if plan.metadata is None or not plan.metadata.domain:
+        return None
+    try:
+        return load_domain(plan.metadata.domain)
+    except FoonkitError:
+        return None
 
 
 def register(app: typer.Typer) -> set[str]:

@@ -8,13 +8,14 @@ its parameters) and ``assemble`` (instance tracking).
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 from ..errors import InputError, UnknownName
 from ..schema.domain import Domain
 from ..schema.plan import Metadata, Plan
 from .assemble import Assembler, Step
 from .compiled import compile_domain
+from .evidence import decoder_runs
 from .naive import naive_steps
 from .track import Track
 from .viterbi import DecodeParams, decode
@@ -58,7 +59,10 @@ def build_plan(
                 "(use --decode none)",
                 where=track.video,
             )
-        decoded = decode(track.project(cd), cd, params)
+        runs = decoder_runs(
+            track, cd, params.background_weight, params.hide_rate, params.split_frames
+        )
+        decoded = decode(runs, cd, params)
         steps, initial, strict = decoded.steps, decoded.initial, True
     else:
         if min_frames is None:
@@ -69,7 +73,7 @@ def build_plan(
         asm.add(step)
     extra = {"decode": decode_mode, "frames": track.frame_count}
     if decode_mode == "viterbi":
-        extra["decode_params"] = asdict(params)
+        extra["decode_params"] = params.record()
     else:
         extra["min_frames"] = min_frames
     if asm.warnings:

@@ -53,6 +53,7 @@ class Step:
     end: int
     confidence: float | None = None
     pre: int = -1  #: pre-state index for the multi-instance changed role, -1 = free choice
+    inferred: bool = False  #: placed by the grammar or the goal, not seen in the evidence
 
 
 @dataclass
@@ -277,6 +278,8 @@ class Assembler:
             self.focus[cls] = obj.k
         action_id = f"a{len(self.actions) + 1}"
         params = {"primitive": schema.primitive}
+        if step.inferred:
+            params["inferred"] = True
         target = self._target_pose(chosen, step)
         if target is not None:
             params["target_pose"] = target.model_dump(mode="json")

@@ -57,14 +57,17 @@ pre-state choices, so every decoded plan validates against its domain.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass, replace
 from types import SimpleNamespace
 
 import numpy as np
 
+from ..errors import InputError, UnknownName
 from . import viterbi_kernel as kernel
 from .assemble import Step
 from .compiled import CompiledDomain
+from .durations import DurationModel
+from .priors import GOAL_MODES, duration_terms, goal_scores, missing_per_state
 from .track import Runs
 
 NEG = -1e18
@@ -82,6 +85,64 @@ class DecodeParams:
     min_frames_scale: float = 1.0  #: multiplies every action's min_frames
     initial_penalty: float = 0.0  #: nats per non-default initial state
     beam: float | None = None  #: prune states this many nats behind the best (None = exact)
+    goal: str = "off"  #: goal prior: "off", "soft" (goal_weight) or "hard" (see ``priors``)
+    goal_weight: float = 0.0  #: soft goal: nats per instance short of the goal at the end
+    background_weight: float = 1.0  #: multiplies the background probability (``evidence``)
+    hide_rate: float = 0.0  #: share of the background probability each action may take
+    split_frames: int | None = None  #: cut runs longer than this into pieces (``evidence``)
+    durations: DurationModel | None = None  #: per-action duration model (replaces min_frames)
+    duration_weight: float = 1.0  #: multiplies the duration model's scores
+
+    def __post_init__(self) -> None:
+        if self.goal not in GOAL_MODES:
+            raise UnknownName("goal mode", self.goal, GOAL_MODES)
+        for name, ok, want in (
+            ("background_weight", self.background_weight > 0, "positive"),
+            ("hide_rate", self.hide_rate >= 0, "non-negative"),
+            ("goal_weight", self.goal_weight >= 0, "non-negative"),
+            ("duration_weight", self.duration_weight >= 0, "non-negative"),
+            ("split_frames", self.split_frames is None or self.split_frames >= 1, "at least 1"),
+        ):
+            if not ok:
+                raise InputError(
+                    f"decoder parameter {name} must be {want}, found {getattr(self, name)}"
+                )
+
+    def record(self) -> dict:
+        """The parameters as a plan's metadata records them. The robust-decoding options
+        (``PRIORS_OFF``) appear only when they are on, so a plan decoded without them has the
+        same bytes as before they existed."""
+        out = asdict(self)
+        for name, off in PRIORS_OFF.items():
+            if getattr(self, name) == off:
+                del out[name]
+        if self.goal != "soft":
+            del out["goal_weight"]
+        if self.durations is None:
+            del out["duration_weight"]
+        else:
+            out["durations"] = self.durations.to_json()
+        return out
+
+    @property
+    def priors_on(self) -> bool:
+        """Whether any robust-decoding option is on (then inferred steps are marked)."""
+        return any(getattr(self, name) != off for name, off in PRIORS_OFF.items())
+
+    def priors_off(self) -> DecodeParams:
+        """The same parameters with every robust-decoding option off."""
+        return replace(self, **PRIORS_OFF)
+
+
+#: The robust-decoding options and the values that turn them off (``goal_weight`` and
+#: ``duration_weight`` only count with a soft goal and a duration model).
+PRIORS_OFF = {
+    "goal": "off",
+    "background_weight": 1.0,
+    "hide_rate": 0.0,
+    "split_frames": None,
+    "durations": None,
+}
 
 
 @dataclass
@@ -96,7 +157,7 @@ def decode(runs: Runs, cd: CompiledDomain, params: DecodeParams = DecodeParams()
     """Exact Viterbi decode (``params.beam`` None) or a beam search (see module doc)."""
     prob = _Problem(runs, cd, params)
     if params.beam is not None:
-        return _backtrack(runs, cd, _forward(prob, beam=params.beam))
+        return _backtrack(runs, cd, _forward(prob, beam=params.beam), params.priors_on)
     # pass 1: prune on the optimistic score f = V + bound, DELTA nats behind the best f
     trace = _forward(prob, delta=DELTA)
     lb = trace.score  # the score of a real path: a lower bound on the optimum
@@ -104,7 +165,7 @@ def decode(runs: Runs, cd: CompiledDomain, params: DecodeParams = DecodeParams()
     if trace.pruned_max >= floor:
         # pass 1 may have cut a node that could still reach the optimum: exact pass
         trace = _forward(prob, floor=floor)
-    return _backtrack(runs, cd, trace)
+    return _backtrack(runs, cd, trace, params.priors_on)
 
 
 def _tolerance(score: float) -> float:
@@ -121,11 +182,20 @@ class _Problem:
         self.S, self.C = len(cd.states), cd.n_label_classes
         lam = params.switch_penalty
         self.E = params.emission_weight * runs.logp
+        self.entry = None  #: per-class score of a new unit (the duration model), or None
+        if params.durations is None:
+            dmin = np.maximum(1, np.round(cd.min_frames() * params.min_frames_scale))
+        else:
+            dmin, per_frame, self.entry = duration_terms(
+                cd, params.durations, params.duration_weight, params.min_frames_scale
+            )
+            self.E = self.E + runs.n[:, None] * per_frame[None, :]
         self.cumE = np.vstack([np.zeros((1, self.C)), np.cumsum(self.E, axis=0)])
         self.cumN = np.concatenate(([0], np.cumsum(runs.n)))
-        dmin = np.maximum(1, np.round(cd.min_frames() * params.min_frames_scale))
         self.dmin = dmin.astype(np.int64)
-        self.tables = _tables(cd, lam, params.irregular_penalty)
+        self.tables = _tables(cd, lam, params.irregular_penalty, self.entry)
+        self.final = goal_scores(cd, params.goal, params.goal_weight)  #: (S,) end scores
+        self.by_goal = bool(self.final.any())  #: the bound must tell end scores apart
         self._G = None
 
     @property
@@ -134,13 +204,17 @@ class _Problem:
         computed on first use; compiled when numba is installed."""
         if self._G is None:
             p = self.params
-            _, n_abs, *moves = _abstraction(self.cd, p.switch_penalty, p.irregular_penalty)
+            alpha, n_abs, *moves = _abstraction(
+                self.cd, p.switch_penalty, p.irregular_penalty, self.entry, self.by_goal
+            )
+            final_abs = np.full(n_abs, NEG)
+            np.maximum.at(final_abs, alpha, self.final)  # the best end score each x stands for
             backward = kernel.backward if USE_KERNEL and kernel.backward else _backward_numpy
-            self._G = backward(self.E, float(p.switch_penalty), n_abs, *moves)
+            self._G = backward(self.E, float(p.switch_penalty), n_abs, *moves, final_abs)
         return self._G
 
 
-def _backward_numpy(E, lam, n_abs, ab_ptr, ab_cls, ab_dst, ab_cost):
+def _backward_numpy(E, lam, n_abs, ab_ptr, ab_cls, ab_dst, ab_cost, final_abs):
     """``viterbi_kernel._backward`` as array operations (one set per run)."""
     K, C = E.shape
     A = C
@@ -148,7 +222,7 @@ def _backward_numpy(E, lam, n_abs, ab_ptr, ab_cls, ab_dst, ab_cost):
     key = src * C + ab_cls
     first = np.flatnonzero(np.r_[True, key[1:] != key[:-1]]) if len(key) else key
     G = np.empty((K + 1, 2, n_abs, A))
-    G[K] = 0.0
+    G[K] = final_abs[None, :, None]
     G[K, 0, :, 0] = NEG
     cols = np.arange(A)
     for j in range(K - 1, -1, -1):
@@ -203,8 +277,10 @@ def _forward(
     else:
         mode, param = kernel.MODE_DELTA, float(delta)
     _, costT, pred1, _, _ = prob.tables
-    push_ptr, push_dst, push_b, push_cost = _push_tables(cd, p.switch_penalty, p.irregular_penalty)
-    alpha = _abstraction(cd, p.switch_penalty, p.irregular_penalty)[0]
+    push_ptr, push_dst, push_b, push_cost = _push_tables(
+        cd, p.switch_penalty, p.irregular_penalty, prob.entry
+    )
+    alpha = _abstraction(cd, p.switch_penalty, p.irregular_penalty, prob.entry, prob.by_goal)[0]
     out = kernel.forward(
         prob.E,
         prob.cumE,
@@ -224,6 +300,7 @@ def _forward(
         vals0,
         mode,
         param,
+        prob.final,
     )
     labels, pieces, s0, score, pruned_max = out
     return _Trace(labels, pieces, int(s0), float(score), float(pruned_max))
@@ -239,7 +316,7 @@ def _forward_numpy(
     A = C  # a = 0: no unit yet; a = c >= 1: last unit's class
     lam, M = prob.params.switch_penalty, prob.params.max_entry_runs
     E, cumE, cumN, dmin, G = prob.E, prob.cumE, prob.cumN, prob.dmin, prob.G
-    alpha = _abstraction(cd, lam, prob.params.irregular_penalty)[0]
+    alpha = _abstraction(cd, lam, prob.params.irregular_penalty, prob.entry, prob.by_goal)[0]
     gidx, costT, pred1, succ_ptr, succ_idx = prob.tables
     cls = np.arange(C - 1)
 
@@ -334,7 +411,14 @@ def _forward_numpy(
         Wv.append(Wn)
         tr.Wa.append(Wan)
     labels, pieces, s0, score = kernel.walk_py(
-        tr.rows, tr.Wa, tr.bp_act, tr.bp_L, tr.bp_src, tr.bp_k, tr.bp_bg, V[tr.rows[K]]
+        tr.rows,
+        tr.Wa,
+        tr.bp_act,
+        tr.bp_L,
+        tr.bp_src,
+        tr.bp_k,
+        tr.bp_bg,
+        V[tr.rows[K]] + prob.final[tr.rows[K], None, None],  # the goal prior's end score
     )
     return _Trace(labels, pieces, int(s0), float(score), float(pruned_max))
 
@@ -349,14 +433,32 @@ def _ranges(idx: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     return idx[starts + np.arange(total)]
 
 
-def _abstraction(cd: CompiledDomain, lam: float, rho: float, cap: int = ABSTRACT_STATES):
+def _entry_cost(cd: CompiledDomain, lam: float, rho: float, entry: tuple | None) -> np.ndarray:
+    """(C, S, B) score of entering class c into state s from predecessor slot b: the switch
+    and irregular penalties, plus the duration model's per-class entry score when given."""
+    cost = -lam - rho * cd.cost
+    if entry is not None:
+        cost = cost + np.asarray(entry)[:, None, None]
+    return cost
+
+
+def _abstraction(
+    cd: CompiledDomain,
+    lam: float,
+    rho: float,
+    entry=None,
+    by_goal: bool = False,
+    cap: int = ABSTRACT_STATES,
+):
     """A coarser domain for the compiled pass's bound: domain states that agree on all but the
     object classes with the fewest states are merged (fewest first, until at most ``cap``
-    remain). Abstract moves are the images of the real ones, each with the highest real
-    entry score (-lam - rho * irregular) that maps onto it, so the abstract model scores every
-    real path at least as high. Returns alpha (S,), n, and the moves by source x (CSR ptr;
-    class, destination, entry score)."""
-    key = ("abstract", lam, rho, cap)
+    remain). With ``by_goal`` (a goal prior is on), states that miss the goal by different
+    numbers of instances are never merged, so the bound knows each end score exactly (up to
+    ``cap`` times the number of distinct counts). Abstract moves are the images of the real
+    ones, each with the highest real entry score (-lam - rho * irregular) that maps onto it,
+    so the abstract model scores every real path at least as high. Returns alpha (S,), n, and
+    the moves by source x (CSR ptr; class, destination, entry score)."""
+    key = ("abstract", lam, rho, entry, by_goal, cap)
     cache = cd.__dict__.setdefault("_decoder_tables", {})
     if key not in cache:
         sizes = [len({st[i] for st in cd.states}) for i in range(len(cd.classes))]
@@ -367,14 +469,18 @@ def _abstraction(cd: CompiledDomain, lam: float, rho: float, cap: int = ABSTRACT
                 break
             keep.remove(i)
             n = len({tuple(st[k] for k in keep) for st in cd.states})
+        split = missing_per_state(cd).tolist() if by_goal else [0.0] * len(cd.states)
         index: dict[tuple, int] = {}
         alpha = np.array(
-            [index.setdefault(tuple(st[k] for k in keep), len(index)) for st in cd.states],
+            [
+                index.setdefault((*(st[k] for k in keep), m), len(index))
+                for st, m in zip(cd.states, split, strict=True)
+            ],
             dtype=np.int64,
         )
         pred = cd.pred
         S, C = pred.shape[1], pred.shape[0]
-        cost = -lam - rho * cd.cost
+        cost = _entry_cost(cd, lam, rho, entry)
         c_idx, dst, b = np.nonzero(pred[1:] < S)
         src = pred[1:][c_idx, dst, b]
         best: dict[tuple[int, int, int], float] = {}
@@ -402,15 +508,15 @@ def _abstraction(cd: CompiledDomain, lam: float, rho: float, cap: int = ABSTRACT
     return cache[key]
 
 
-def _push_tables(cd: CompiledDomain, lam: float, rho: float):
+def _push_tables(cd: CompiledDomain, lam: float, rho: float, entry=None):
     """The transitions by source: for source state s and class c >= 1 (key s*(C-1) + c-1, CSR
     ptr) the destinations, their predecessor slot b and the entry cost. Cached like _tables."""
-    key = ("push", lam, rho)
+    key = ("push", lam, rho, entry)
     cache = cd.__dict__.setdefault("_decoder_tables", {})
     if key not in cache:
         pred = cd.pred
         S, C = pred.shape[1], pred.shape[0]
-        cost = -lam - rho * cd.cost
+        cost = _entry_cost(cd, lam, rho, entry)
         c_idx, dst, b = np.nonzero(pred[1:] < S)
         src = pred[1:][c_idx, dst, b]
         keys = src * (C - 1) + c_idx
@@ -425,18 +531,18 @@ def _push_tables(cd: CompiledDomain, lam: float, rho: float):
     return cache[key]
 
 
-def _tables(cd: CompiledDomain, lam: float, rho: float):
+def _tables(cd: CompiledDomain, lam: float, rho: float, entry=None):
     """Per destination state s and class c >= 1 (arrays (S, C-1, B), B = most predecessors):
     gather indices of the predecessors into the flat (S+1, C) entry-source array (padding row
     S), entry costs and predecessor states; and the successor lists of every state over all
     classes (CSR: ptr, idx). Cached on the compiled domain per (lam, rho)."""
-    key = ("pull", lam, rho)
+    key = ("pull", lam, rho, entry)
     cache = cd.__dict__.setdefault("_decoder_tables", {})
     if key not in cache:
         pred = cd.pred
         S, C = pred.shape[1], pred.shape[0]
         gidx = pred * C + np.arange(C)[:, None, None]  # (C, S, B)
-        cost = -lam - rho * cd.cost
+        cost = _entry_cost(cd, lam, rho, entry)
         perm = (1, 0, 2)
         gidxT = np.ascontiguousarray(np.transpose(gidx[1:], perm))
         costT = np.ascontiguousarray(np.transpose(cost[1:], perm))
@@ -468,8 +574,10 @@ def _w(V: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return W, arg
 
 
-def _backtrack(runs, cd, tr: _Trace) -> Decoded:
-    """Steps (one per entry, extended by its stays and continuations) from a trace's pieces."""
+def _backtrack(runs, cd, tr: _Trace, mark_inferred: bool = False) -> Decoded:
+    """Steps (one per entry, extended by its stays and continuations) from a trace's pieces.
+    With ``mark_inferred``, a step none of whose runs has its class as the most probable one
+    (the grammar or the goal put it there, not the evidence) is marked inferred."""
     pieces = []  # (first run, last run, class, kind, pre)
     for first, last, a, kind, k, s in tr.pieces.tolist():
         pre = int(cd.pre[a, s, k]) if kind == 2 else -1
@@ -478,6 +586,7 @@ def _backtrack(runs, cd, tr: _Trace) -> Decoded:
     steps: list[Step] = []
     mass: list[float] = []
     n_list, starts, ends = runs.n.tolist(), runs.starts.tolist(), runs.ends.tolist()
+    seen = np.argmax(runs.meanp, axis=1) if mark_inferred else None
     for first, last, c, kind, pre in pieces:
         n = n_list[first : last + 1]
         if last - first < 7:
@@ -492,10 +601,13 @@ def _backtrack(runs, cd, tr: _Trace) -> Decoded:
             steps.append(Step(cls=int(c), start=int(starts[first]), end=int(ends[last]), pre=pre))
             mass.append(float(sum(n)))
             steps[-1].confidence = p
+            steps[-1].inferred = mark_inferred
         else:
             steps[-1].end = int(ends[last])
             steps[-1].confidence += p
             mass[-1] += float(sum(n))
+        if seen is not None and bool(np.any(seen[first : last + 1] == c)):
+            steps[-1].inferred = False
     for step, m in zip(steps, mass, strict=False):
         step.confidence = step.confidence / m if m else None
     initial = {}

@@ -45,6 +45,7 @@ def _forward(
     V0vals,
     mode,
     param,
+    final,
 ):
     K, C = E.shape
     S = pred1.shape[0]
@@ -254,7 +255,7 @@ def _forward(
     RK = rows_l[K]
     Vfin = np.empty((RK.shape[0], A, 2))
     for q in range(RK.shape[0]):
-        Vfin[q] = V[RK[q]]
+        Vfin[q] = V[RK[q]] + final[RK[q]]  # the goal prior's end score (0.0 when off)
     labels, pieces, s0, score = _walk(rows_l, Wa_l, act_l, L_l, src_l, k_l, bg_l, Vfin)
     return labels, pieces, s0, score, pruned_max
 
@@ -364,15 +365,19 @@ else:
     forward = None
 
 
-def _backward(E, lam, n_abs, ab_ptr, ab_cls, ab_dst, ab_cost):
+def _backward(E, lam, n_abs, ab_ptr, ab_cls, ab_dst, ab_cost, final_abs):
     """An upper bound on the best score of runs j.. from a hidden state (domain state
     abstracted to x, last unit a, phase): G[j, phase, x, a], by the exact recursion of the model
     without the minimum-duration limits over an abstract domain (see ``viterbi._abstraction``):
-    every real move maps to an abstract move that scores at least as much."""
+    every real move maps to an abstract move that scores at least as much. ``final_abs[x]`` is
+    the best end score (goal prior) of the real states x stands for."""
     K, C = E.shape
     A = C
     G = np.empty((K + 1, 2, n_abs, A))
-    G[K] = 0.0
+    for x in range(n_abs):
+        for a in range(A):
+            G[K, 0, x, a] = final_abs[x]
+            G[K, 1, x, a] = final_abs[x]
     G[K, 0, :, 0] = NEG
     Y = np.empty(C)
     for j in range(K - 1, -1, -1):

@@ -9,7 +9,9 @@
   kind, label, instance and state; unit costs), divided by the sum of both graphs' node and
   edge counts, so 0 = identical and 1 = nothing in common. Exact GED is exponential: plans
   with more than ``ged_max_nodes`` nodes get ``None``, and a ``ged_timeout`` bounds each call
-  (the best bound found so far is used).
+  (the best bound found so far is used);
+* goal: whether a plan ends in its domain's goal (the assembled furniture; see
+  ``foonkit.domains.goal``), and what it is short of when not.
 """
 
 from __future__ import annotations
@@ -18,6 +20,8 @@ from collections import Counter
 
 import networkx as nx
 
+from ..domains.goal import goal_shortfall, plan_final_states
+from ..schema.domain import Domain
 from ..schema.plan import Plan
 
 
@@ -120,10 +124,26 @@ def normalised_ged(
     return None if d is None else float(d) / size
 
 
+def goal_report(plan: Plan, domain: Domain | None) -> dict:
+    """``reaches_goal`` (None without a domain goal) and ``goal_missing`` (what is short)."""
+    if domain is None or not domain.goal:
+        return {"reaches_goal": None, "goal_missing": []}
+    short = goal_shortfall(domain, plan_final_states(plan, domain))
+    return {"reaches_goal": not short, "goal_missing": [s.describe() for s in short]}
+
+
 def compare_plans(
-    ref: Plan, pred: Plan, *, ged_max_nodes: int = 30, ged_timeout: float = 2.0
+    ref: Plan,
+    pred: Plan,
+    *,
+    ged_max_nodes: int = 30,
+    ged_timeout: float = 2.0,
+    domain: Domain | None = None,
 ) -> dict:
+    """Unit P/R/F1, edit score, normalised GED, and whether ``pred`` reaches the goal of
+    ``domain`` (``goal_report``; None without a domain)."""
     row = unit_prf(ref, pred)
     row["edit_score"] = edit_score(unit_sequence(ref), unit_sequence(pred))
     row["ged"] = normalised_ged(ref, pred, max_nodes=ged_max_nodes, timeout=ged_timeout)
+    row.update(goal_report(pred, domain))
     return row

@@ -70,16 +70,24 @@ class Decoded:
     labels: np.ndarray  #: (K,) decoded class per run
 
 
-def decode(runs: Runs, cd: CompiledDomain, params: DecodeParams = DecodeParams()) -> Decoded:
+def decode(
+    runs: Runs, cd: CompiledDomain, params: DecodeParams = DecodeParams(), priors=None
+) -> Decoded:
+    """(Added for the priors' exactness test: ``priors`` (E, dmin, entry, final) replaces the
+    run scores, the minimum first-piece lengths, adds ``entry[c]`` to every entry into class c
+    and ``final[s]`` to every end state; None = the original decoder.)"""
     K = len(runs.n)
     S = len(cd.states)
     C = cd.n_label_classes
     A = C  # a = 0: no unit yet; a = c >= 1: last unit's class
     lam, rho, M = params.switch_penalty, params.irregular_penalty, params.max_entry_runs
     E = params.emission_weight * runs.logp
+    dmin = np.maximum(1, np.round(cd.min_frames() * params.min_frames_scale)).astype(np.int64)
+    entry_scores, final = None, None
+    if priors is not None:
+        E, dmin, entry_scores, final = priors
     cumE = np.vstack([np.zeros((1, C)), np.cumsum(E, axis=0)])
     cumN = np.concatenate(([0], np.cumsum(runs.n)))
-    dmin = np.maximum(1, np.round(cd.min_frames() * params.min_frames_scale)).astype(np.int64)
 
     V = np.full((S, A, 2), NEG)
     for s0, irr in cd.initial:
@@ -93,7 +101,7 @@ def decode(runs: Runs, cd: CompiledDomain, params: DecodeParams = DecodeParams()
     bp_k = np.zeros((K + 1, S, C - 1), dtype=np.int16)
     bp_bg = np.zeros((K + 1, S, A), dtype=np.int8)  # 0 stay, 1 from the unit
     cls_idx = np.arange(1, C)
-    gidx, costT, pred1, reach = _tables(cd, lam, rho)
+    gidx, costT, pred1, reach = _tables(cd, lam, rho, entry_scores)
     active = [np.unique([s0 for s0, _ in cd.initial])]
     all_states = np.arange(S)
     padded = np.full(S * C + C, NEG)  # best entry source scores (S, C) flattened + a padding row
@@ -181,19 +189,24 @@ def decode(runs: Runs, cd: CompiledDomain, params: DecodeParams = DecodeParams()
             srcK,
         )
         Wv[j + 1][sel], Wa[j + 1][sel] = _w(Vn)
+    if final is not None:
+        V = V + final[:, None, None]
     return _backtrack(runs, cd, V, Wa, bp_act, bp_L, bp_src, bp_k, bp_bg)
 
 
-def _tables(cd: CompiledDomain, lam: float, rho: float):
+def _tables(cd: CompiledDomain, lam: float, rho: float, entry=None):
     """Gather indices (B, C, S) into a flat (S+1, C) array, entry costs (B, C, S), sources
     (S, C-1, B) and the reachability matrix reach[s, s'] (s' follows s by some class)."""
-    key = (lam, rho)
+    key = (lam, rho, entry)
     cache = cd.__dict__.setdefault("_reference_tables", {})
     if key not in cache:
         pred = cd.pred
         S, C = pred.shape[1], pred.shape[0]
         gidx = np.ascontiguousarray(np.transpose(pred * C + np.arange(C)[:, None, None], (2, 0, 1)))
-        costT = np.ascontiguousarray(np.transpose(-lam - rho * cd.cost, (2, 0, 1)))
+        cost = -lam - rho * cd.cost
+        if entry is not None:
+            cost = cost + np.asarray(entry)[:, None, None]
+        costT = np.ascontiguousarray(np.transpose(cost, (2, 0, 1)))
         pred1 = np.transpose(pred[1:], (1, 0, 2))
         reach = np.eye(S, dtype=bool)
         c_idx, dst, b = np.nonzero(pred < S)
