@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import typer
@@ -46,8 +47,45 @@ def build(
     beam: float = typer.Option(
         None, "--beam", help="viterbi: prune states this many nats behind the best (default: exact)"
     ),
+    goal: str = typer.Option(
+        DecodeParams.goal,
+        "--goal",
+        help="viterbi: prior that the demonstration ends in the domain's goal: off, soft, hard",
+    ),
+    goal_weight: float = typer.Option(
+        DecodeParams.goal_weight, "--goal-weight", help="viterbi: soft goal, nats per part short"
+    ),
+    background_weight: float = typer.Option(
+        DecodeParams.background_weight,
+        "--background-weight",
+        help="viterbi: multiplies the background (NA, other) probability",
+    ),
+    hide_rate: float = typer.Option(
+        DecodeParams.hide_rate,
+        "--hide-rate",
+        help="viterbi: share of the background probability a missed step may take",
+    ),
+    split_frames: int = typer.Option(
+        DecodeParams.split_frames,
+        "--split-frames",
+        help="viterbi: cut runs longer than this many frames into pieces",
+    ),
+    durations: Path = typer.Option(
+        None, "--durations", help="viterbi: per-action duration model (see --fit-durations)"
+    ),
+    fit_durations: Path = typer.Option(
+        None,
+        "--fit-durations",
+        help="also learn per-action duration models from this input (ground truth), write here",
+    ),
+    no_priors: bool = typer.Option(
+        False, "--no-priors", help="viterbi: goal, background and duration priors all off"
+    ),
 ) -> None:
     """Build FOON plans from per-frame or per-run action scores (see foonkit.decode)."""
+    from ..decode.durations import fit_durations as fit_duration_model
+    from ..decode.durations import read_durations
+    from ..io.atomic import write_text_atomic
     from ..io.detections import read_any
 
     if decode is not None and decode not in DECODERS:
@@ -60,8 +98,18 @@ def build(
     if not tracks:
         raise InputError("empty detections: the input holds no recordings", where=str(input))
     params = DecodeParams(
-        switch_penalty=switch_penalty, irregular_penalty=irregular_penalty, beam=beam
+        switch_penalty=switch_penalty,
+        irregular_penalty=irregular_penalty,
+        beam=beam,
+        goal=goal,
+        goal_weight=goal_weight,
+        background_weight=background_weight,
+        hide_rate=hide_rate,
+        split_frames=split_frames,
+        durations=None if durations is None else read_durations(durations),
     )
+    if no_priors:
+        params = params.priors_off()
     fixed = load_domain(domain) if domain else None
 
     def domain_of(video: str, named: str | None = None):
@@ -97,6 +145,7 @@ def build(
             )
             results.append((video, res))
             progress.advance(task)
+    fitted = None if fit_durations is None else fit_duration_model(tracks.values())
     if many:
         out.mkdir(parents=True, exist_ok=True)
         for video, res in results:
@@ -108,6 +157,9 @@ def build(
         video, res = results[0]
         write_plan_json(res.plan, out)
         typer.echo(f"wrote {out}: {len(res.plan.units)} units ({res.decode})")
+    if fitted is not None:
+        write_text_atomic(fit_durations, json.dumps(fitted.to_json(), indent=2) + "\n")
+        typer.echo(f"wrote {fit_durations}: durations of {len(fitted.labels)} labels")
     warned = sum(1 for _, r in results if r.warnings)
     if warned:
         typer.echo(f"{warned} plan(s) break their domain (see metadata.extra.warnings)", err=True)

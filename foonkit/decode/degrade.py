@@ -29,10 +29,6 @@ KINDS = ("background", "confusion", "split")
 
 
 def _action_runs(track: Track, background: set[str]) -> np.ndarray:
-    if track.probs is None:
-        raise InputError(
-            "degrading needs runs with class probabilities (the segment form)", where=track.video
-        )
     top = np.argmax(track.probs, axis=1)
     return np.flatnonzero([track.labels[int(c)] not in background for c in top])
 
@@ -132,6 +128,10 @@ def degrade(
     track: Track, domain: Domain, kind: str, fraction: float, rng: np.random.Generator
 ) -> Track:
     """``track`` with ``fraction`` of its action runs degraded the ``kind`` way (see module)."""
+    if track.probs is None:
+        raise InputError(
+            "degrading needs runs with class probabilities (the segment form)", where=track.video
+        )
     if kind == "background":
         return replace_with_background(track, domain, fraction, rng)
     if kind == "confusion":
