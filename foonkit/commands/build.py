@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import typer
@@ -37,38 +38,48 @@ def build(
         None, "--min-frames", help="--decode none: drop runs shorter than this"
     ),
     switch_penalty: float = typer.Option(
-        DecodeParams.switch_penalty, "--switch-penalty", help="viterbi: nats per segment boundary"
+        None,
+        "--switch-penalty",
+        help=f"viterbi: nats per segment boundary [default: {DecodeParams.switch_penalty}, "
+        f"{DecodeParams.robust().switch_penalty} with --robust]",
     ),
     irregular_penalty: float = typer.Option(
-        DecodeParams.irregular_penalty,
+        None,
         "--irregular-penalty",
-        help="viterbi: nats per irregular step",
+        help=f"viterbi: nats per irregular step [default: {DecodeParams.irregular_penalty}, "
+        f"{DecodeParams.robust().irregular_penalty} with --robust]",
     ),
     beam: float = typer.Option(
         None, "--beam", help="viterbi: prune states this many nats behind the best (default: exact)"
     ),
     goal: str = typer.Option(
-        DecodeParams.goal,
+        None,
         "--goal",
-        help="viterbi: prior that the demonstration ends in the domain's goal: off, soft, hard",
+        help="viterbi: prior that the demonstration ends in the domain's goal: off, soft, hard "
+        f"[default: {DecodeParams.goal}; {DecodeParams.robust().goal} with --robust]",
     ),
     goal_weight: float = typer.Option(
-        DecodeParams.goal_weight, "--goal-weight", help="viterbi: soft goal, nats per part short"
+        None,
+        "--goal-weight",
+        help=f"viterbi: soft goal, nats per part short [default: {DecodeParams.goal_weight}]",
     ),
     background_weight: float = typer.Option(
-        DecodeParams.background_weight,
+        None,
         "--background-weight",
-        help="viterbi: multiplies the background (NA, other) probability",
+        help="viterbi: multiplies the background (NA, other) probability "
+        f"[default: {DecodeParams.background_weight}; "
+        f"{DecodeParams.robust().background_weight} with --robust]",
     ),
     hide_rate: float = typer.Option(
-        DecodeParams.hide_rate,
+        None,
         "--hide-rate",
-        help="viterbi: share of the background probability a missed step may take",
+        help="viterbi: share of the background probability a missed step may take "
+        f"[default: {DecodeParams.hide_rate}; {DecodeParams.robust().hide_rate} with --robust]",
     ),
     split_frames: int = typer.Option(
-        DecodeParams.split_frames,
+        None,
         "--split-frames",
-        help="viterbi: cut runs longer than this many frames into pieces",
+        help="viterbi: cut runs longer than this many frames into pieces [default: none]",
     ),
     durations: Path = typer.Option(
         None, "--durations", help="viterbi: per-action duration model (see --fit-durations)"
@@ -78,8 +89,11 @@ def build(
         "--fit-durations",
         help="also learn per-action duration models from this input (ground truth), write here",
     ),
-    no_priors: bool = typer.Option(
-        False, "--no-priors", help="viterbi: goal, background and duration priors all off"
+    robust: bool = typer.Option(
+        False,
+        "--robust",
+        help="viterbi: for weak recognizers: goal prior (soft), calibrated background and "
+        "penalties as chosen on IKEA ASM's C3D predictions; the options above override",
     ),
 ) -> None:
     """Build FOON plans from per-frame or per-run action scores (see foonkit.decode)."""
@@ -97,19 +111,19 @@ def build(
     tracks = read_any(input)
     if not tracks:
         raise InputError("empty detections: the input holds no recordings", where=str(input))
-    params = DecodeParams(
-        switch_penalty=switch_penalty,
-        irregular_penalty=irregular_penalty,
-        beam=beam,
-        goal=goal,
-        goal_weight=goal_weight,
-        background_weight=background_weight,
-        hide_rate=hide_rate,
-        split_frames=split_frames,
-        durations=None if durations is None else read_durations(durations),
-    )
-    if no_priors:
-        params = params.priors_off()
+    base = DecodeParams.robust() if robust else DecodeParams()
+    chosen = {
+        "switch_penalty": switch_penalty,
+        "irregular_penalty": irregular_penalty,
+        "beam": beam,
+        "goal": goal,
+        "goal_weight": goal_weight,
+        "background_weight": background_weight,
+        "hide_rate": hide_rate,
+        "split_frames": split_frames,
+        "durations": None if durations is None else read_durations(durations),
+    }
+    params = replace(base, **{k: v for k, v in chosen.items() if v is not None})
     fixed = load_domain(domain) if domain else None
 
     def domain_of(video: str, named: str | None = None):

@@ -78,6 +78,11 @@ DELTA = 20.0  #: pass 1 keeps nodes whose optimistic score is within this many n
 
 @dataclass(frozen=True)
 class DecodeParams:
+    """The decoder's parameters. The defaults are the decoder without priors (penalties chosen
+    on the released C3D predictions of IKEA ASM); ``robust()`` adds the goal prior and the
+    calibrated background with the values chosen on the same predictions for weak recognizers
+    (bench/README.md)."""
+
     switch_penalty: float = 3.0  #: nats per segment boundary
     irregular_penalty: float = 100.0  #: nats per irregular (non-canonical) step
     emission_weight: float = 1.0  #: multiplies the summed log-probabilities
@@ -86,7 +91,7 @@ class DecodeParams:
     initial_penalty: float = 0.0  #: nats per non-default initial state
     beam: float | None = None  #: prune states this many nats behind the best (None = exact)
     goal: str = "off"  #: goal prior: "off", "soft" (goal_weight) or "hard" (see ``priors``)
-    goal_weight: float = 0.0  #: soft goal: nats per instance short of the goal at the end
+    goal_weight: float = 300.0  #: soft goal: nats per instance short of the goal at the end
     background_weight: float = 1.0  #: multiplies the background probability (``evidence``)
     hide_rate: float = 0.0  #: share of the background probability each action may take
     split_frames: int | None = None  #: cut runs longer than this into pieces (``evidence``)
@@ -133,6 +138,12 @@ class DecodeParams:
         """The same parameters with every robust-decoding option off."""
         return replace(self, **PRIORS_OFF)
 
+    @classmethod
+    def robust(cls, **changes) -> DecodeParams:
+        """The decoder for weak recognizers (``foonkit build --robust``): a soft goal prior and
+        calibrated background, with the penalties chosen for them (``ROBUST``)."""
+        return cls(**{**ROBUST, **changes})
+
 
 #: The robust-decoding options and the values that turn them off (``goal_weight`` and
 #: ``duration_weight`` only count with a soft goal and a duration model).
@@ -142,6 +153,16 @@ PRIORS_OFF = {
     "hide_rate": 0.0,
     "split_frames": None,
     "durations": None,
+}
+#: ``DecodeParams.robust()``: chosen on the C3D predictions of the 117 IKEA ASM test videos
+#: (unit F1 + edit score; P3D held out; bench/README.md "build_ikea").
+ROBUST = {
+    "switch_penalty": 15.0,
+    "irregular_penalty": 300.0,
+    "goal": "soft",
+    "goal_weight": 300.0,
+    "background_weight": 0.01,
+    "hide_rate": 0.01,
 }
 
 

@@ -69,7 +69,10 @@ def test_decoder_with_priors_matches_the_dense_reference(domain, compiled, monke
         )
         prob = viterbi._Problem(runs, cd, params)
         priors = (prob.E, prob.dmin, prob.entry, prob.final)
-        ref = _ref.decode(runs, cd, _ref.DecodeParams(switch_penalty=params.switch_penalty), priors)
+        ref_params = _ref.DecodeParams(
+            switch_penalty=params.switch_penalty, irregular_penalty=params.irregular_penalty
+        )
+        ref = _ref.decode(runs, cd, ref_params, priors)
         same(viterbi.decode(runs, cd, params), ref)
 
 
@@ -83,9 +86,11 @@ def test_priors_off_record_the_parameters_as_before():
         "initial_penalty": 0.0,
         "beam": None,
     }
-    plain = ROBUST.priors_off()
+    plain = DecodeParams()
     assert plain.record() == old
-    assert not plain.priors_on and ROBUST.priors_on
+    assert not plain.priors_on and ROBUST.priors_on and DecodeParams.robust().priors_on
+    off = DecodeParams.robust().priors_off()
+    assert not off.priors_on and off.switch_penalty == 15.0
     rec = ROBUST.record()
     assert rec["goal"] == "soft" and rec["goal_weight"] == 50.0 and "durations" not in rec
     assert "goal_weight" not in replace(ROBUST, goal="hard").record()
@@ -136,7 +141,7 @@ def test_goal_prior_infers_the_leg_the_recognizer_missed():
     spec += [(40, {FT: 0.8}), (10, {})]
     track = scores(spec)
     domain = load_domain(SIDE)
-    plain = build_plan(track, domain, params=ROBUST.priors_off()).plan
+    plain = build_plan(track, domain).plan
     assert len(plain.actions) == 11 and reaches_goal(plain, domain) is False
     plan = build_plan(track, domain, params=ROBUST).plan
     assert actions(plan)[10:13] == [

@@ -30,7 +30,7 @@ ONE_LEG = [
 ]
 
 
-def test_priors_options_are_recorded_and_no_priors_turns_them_off(cli, tmp_path):
+def test_priors_options_are_recorded_and_robust_sets_the_chosen_values(cli, tmp_path):
     path = detections(tmp_path, ONE_LEG)
     out = tmp_path / "plan.json"
     args = ["--goal", "soft", "--goal-weight", "40", "--background-weight", "0.1"]
@@ -39,10 +39,20 @@ def test_priors_options_are_recorded_and_no_priors_turns_them_off(cli, tmp_path)
     rec = json.loads(out.read_text())["metadata"]["extra"]["decode_params"]
     assert (rec["goal"], rec["goal_weight"], rec["background_weight"]) == ("soft", 40.0, 0.1)
     assert (rec["hide_rate"], rec["split_frames"]) == (0.05, 10)
-    res = cli("build", path, "-o", out, *SIDE, *args, "--no-priors")
+    res = cli("build", path, "-o", out, *SIDE)
     assert res.code == 0, res
     rec = json.loads(out.read_text())["metadata"]["extra"]["decode_params"]
     assert not {"goal", "goal_weight", "background_weight", "hide_rate", "split_frames"} & set(rec)
+    assert (rec["switch_penalty"], rec["irregular_penalty"]) == (3.0, 100.0)
+    res = cli("build", path, "-o", out, *SIDE, "--robust", "--switch-penalty", "5")
+    assert res.code == 0, res
+    rec = json.loads(out.read_text())["metadata"]["extra"]["decode_params"]
+    assert rec["switch_penalty"] == 5 and rec["irregular_penalty"] == 300
+    assert (rec["goal"], rec["background_weight"], rec["hide_rate"]) == ("soft", 0.01, 0.01)
+    plan = json.loads(out.read_text())
+    # one leg of four: the goal prior completes what fits, and says those steps are inferred
+    inferred = [a for a in plan["actions"] if a["params"].get("inferred")]
+    assert inferred and all(a["confidence"] < 0.1 for a in inferred)
 
 
 def test_bad_prior_options_fail_with_one_line_and_no_output(cli, tmp_path):
