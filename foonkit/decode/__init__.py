@@ -3,7 +3,8 @@
 ``build_plan(track, domain, decode="viterbi"|"none")`` turns one recording's evidence
 (``Track``) into a FOON ``Plan`` whose units carry the domain's object states, each action node
 its frame span and confidence. See ``naive`` (paper section 3.1), ``viterbi`` (the decoder and
-its parameters) and ``assemble`` (instance tracking).
+its parameters; ``DecodeParams.robust()`` for weak recognizers), ``evidence``, ``priors`` and
+``durations`` (the decoder's optional priors) and ``assemble`` (instance tracking).
 """
 
 from __future__ import annotations

@@ -110,7 +110,7 @@ def segment_lengths(tracks) -> dict[str, list[int]]:
 
 
 def fit_durations(
-    tracks, *, quantile: float = 0.05, min_count: int = 5, background=("NA", "other")
+    tracks, *, quantile: float = 0.02, min_count: int = 5, background=("NA", "other")
 ) -> DurationModel:
     """A duration model from ground-truth tracks (see module doc); background labels skipped."""
     tracks = list(tracks)

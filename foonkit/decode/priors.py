@@ -64,13 +64,11 @@ def duration_terms(cd: CompiledDomain, durations, weight: float, min_frames_scal
         if d is None:
             continue
         lo = max(1, int(round(d.min_frames * min_frames_scale)))
-        q = 1.0 / (max(d.mean_frames, lo) - lo + 1.0)
         dmin[c] = lo
-        log_stay = float(np.log1p(-q)) if q < 1.0 else -np.inf
-        if q >= 1.0:  # every step lasts exactly min_frames: no score beyond the minimum
-            log_stay, log_q = 0.0, 0.0
-        else:
-            log_q = float(np.log(q))
+        q = 1.0 / (max(d.mean_frames, lo) - lo + 1.0)
+        if q >= 1.0:  # mean = minimum: the model says nothing about longer steps
+            continue
+        log_stay, log_q = float(np.log1p(-q)), float(np.log(q))
         per_frame[c] = weight * log_stay
         entry[c] = weight * (log_q - lo * log_stay)
     return dmin, per_frame, tuple(entry.tolist())

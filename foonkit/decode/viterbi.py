@@ -24,6 +24,25 @@ none) and phase = inside that unit's segment, or in background after it. Moves, 
 The start state is any combination of allowed initial states (``initial_penalty`` for each
 non-default one: a table top may already lie upside down when the video starts).
 
+Priors for weak recognizers (all off by default; ``DecodeParams.robust()``, ``foonkit build
+--robust``, turns on the values chosen on IKEA ASM's C3D predictions):
+
+* goal (``priors``): the end state scores ``-goal_weight`` per instance short of the domain's
+  goal (``soft``) or ``-1e6`` (``hard``), so steps the recognizer missed are put back where the
+  grammar needs them -- a leg spun must have been aligned, the table must end upright;
+* calibrated background (``evidence``): ``background_weight`` scales the background
+  probability and every action may take ``hide_rate`` of it, so a background run can hide a
+  step at a price set by how strongly it says "nothing happens"; ``split_frames`` cuts long
+  runs so that several missed steps fit into one background stretch;
+* durations (``durations``): per action a shifted geometric length model learned from ground
+  truth replaces the domain's ``min_frames``: every frame in a unit adds log(1 - q), every new
+  unit log q - min * log(1 - q).
+
+A step placed where none of its runs favours its class is marked inferred (the assembler writes
+``params["inferred"]``; its confidence is its class's mean probability over its frames, low).
+The priors change the run scores, the entry scores and the end scores only: the search below
+stays exact with them (tests/decode/test_build_priors.py).
+
 Search (exact)
 --------------
 Viterbi over all hidden states costs O(K * S * C * B) per video (K runs, S domain states, C
@@ -35,8 +54,10 @@ bound on the best score of the remaining runs from that node:
 * compiled pass (numba installed, ``viterbi_kernel``): U is computed by a backward pass of
   the same model without the minimum-duration limits over an *abstract domain*
   (``_abstraction``: at most ``ABSTRACT_STATES`` states; all IKEA lack domains are exact,
-  the drawer merges the states of its two one-state-per-class panels): every real move maps
-  to an abstract move that scores at least as much, so U never underestimates;
+  the drawer merges the states of its two one-state-per-class panels; with a goal prior,
+  states that miss the goal by different counts stay apart, so the end scores are exact):
+  every real move maps to an abstract move that scores at least as much, so U never
+  underestimates;
 * numpy pass (fallback, the same bound as array operations): same result, ~5x slower.
 
 Pass 1 cuts nodes ``DELTA`` nats below the best f and ends at a real path of score R (a lower

@@ -78,7 +78,7 @@ def test_fit_durations_from_ground_truth_then_decode_with_them(cli, tmp_path):
     assert res.code == 0, res
     data = json.loads(model.read_text())
     assert data["kind"] == "durations" and data["videos"] == 117
-    assert data["labels"]["spin leg"]["min_frames"] > 100  # spinning a leg in takes seconds
+    assert data["labels"]["spin leg"]["min_frames"] > 50  # spinning a leg in takes seconds
     path = detections(tmp_path, ONE_LEG)
     res = cli("build", path, "-o", tmp_path / "p.json", *SIDE, "--durations", model)
     assert res.code == 0, res
