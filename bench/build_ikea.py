@@ -79,7 +79,7 @@ def build_all(tracks, mode, params, durations=None):
 
 def warm_up(tracks, params):
     """Load (or compile, on a first run) the decoder's kernels: one small video per domain."""
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     first = {}
     for v, t in tracks.items():
         first.setdefault(domain_for_video(v), (v, t))
@@ -257,10 +257,10 @@ def stress(args, ref, results):
 
 #: The sweeps that chose ``DecodeParams.robust()`` on C3D: one parameter at a time.
 SWEEPS = {
-    "background_weight": [1.0, 0.3, 0.1, 0.03, 0.01],
+    "background_weight": [1.0, 0.1, 0.03, 0.01, 0.003],
     "hide_rate": [0.0, 0.003, 0.01, 0.03, 0.1],
-    "goal": ["off", "soft 30", "soft 100", "soft 300", "soft 1000", "hard"],
-    "switch_penalty": [3.0, 6.0, 10.0, 15.0, 25.0, 40.0],
+    "goal": ["off", "soft 100", "soft 300", "soft 1000", "hard"],
+    "switch_penalty": [3.0, 15.0, 25.0, 40.0, 60.0, 100.0],
     "irregular_penalty": [100.0, 300.0, 1000.0],
     "split_frames": [None, 50],
 }
@@ -276,7 +276,7 @@ def calibrate(args, ref, results):
         for value in values:
             if name == "goal":
                 mode, _, weight = str(value).partition(" ")
-                params = replace(chosen, goal=mode, goal_weight=float(weight or 300.0))
+                params = replace(chosen, goal=mode, goal_weight=float(weight or chosen.goal_weight))
             else:
                 params = replace(chosen, **{name: value})
             plans, _ = build_all(tracks, "viterbi", params)

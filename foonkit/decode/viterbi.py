@@ -178,10 +178,10 @@ PRIORS_OFF = {
 #: ``DecodeParams.robust()``: chosen on the C3D predictions of the 117 IKEA ASM test videos
 #: (unit F1 + edit score; P3D held out; bench/README.md "build_ikea").
 ROBUST = {
-    "switch_penalty": 15.0,
-    "irregular_penalty": 300.0,
+    "switch_penalty": 40.0,
+    "irregular_penalty": 1000.0,
     "goal": "soft",
-    "goal_weight": 300.0,
+    "goal_weight": 1000.0,
     "background_weight": 0.01,
     "hide_rate": 0.01,
 }

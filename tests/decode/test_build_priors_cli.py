@@ -47,7 +47,7 @@ def test_priors_options_are_recorded_and_robust_sets_the_chosen_values(cli, tmp_
     res = cli("build", path, "-o", out, *SIDE, "--robust", "--switch-penalty", "5")
     assert res.code == 0, res
     rec = json.loads(out.read_text())["metadata"]["extra"]["decode_params"]
-    assert rec["switch_penalty"] == 5 and rec["irregular_penalty"] == 300
+    assert rec["switch_penalty"] == 5 and rec["irregular_penalty"] == 1000
     assert (rec["goal"], rec["background_weight"], rec["hide_rate"]) == ("soft", 0.01, 0.01)
     plan = json.loads(out.read_text())
     # one leg of four: the goal prior completes what fits, and says those steps are inferred
