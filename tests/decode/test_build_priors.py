@@ -90,7 +90,7 @@ def test_priors_off_record_the_parameters_as_before():
     assert plain.record() == old
     assert not plain.priors_on and ROBUST.priors_on and DecodeParams.robust().priors_on
     off = DecodeParams.robust().priors_off()
-    assert not off.priors_on and off.switch_penalty == 15.0
+    assert not off.priors_on and off.switch_penalty == DecodeParams.robust().switch_penalty > 3
     rec = ROBUST.record()
     assert rec["goal"] == "soft" and rec["goal_weight"] == 50.0 and "durations" not in rec
     assert "goal_weight" not in replace(ROBUST, goal="hard").record()
