@@ -112,15 +112,15 @@ def confuse_within_part(
 def split_runs(track: Track, domain: Domain, fraction: float, rng: np.random.Generator) -> Track:
     gap = background_distribution(track, domain)
     chosen = set(_pick(_action_runs(track, set(domain.background)), fraction, rng).tolist())
-    starts, ends, rows = [], [], []
+    pieces = []  # (first frame, last frame, distribution)
     for r, (s, e) in enumerate(zip(track.starts.tolist(), track.ends.tolist(), strict=True)):
         n = e - s + 1
         if r not in chosen or n < 3:
-            starts.append(s), ends.append(e), rows.append(track.probs[r])
+            pieces.append((s, e, track.probs[r]))
             continue
         a, b = s + n // 3, s + 2 * n // 3  # the middle third [a, b) becomes background
-        for lo, hi, p in ((s, a - 1, track.probs[r]), (a, b - 1, gap), (b, e, track.probs[r])):
-            starts.append(lo), ends.append(hi), rows.append(p)
+        pieces += [(s, a - 1, track.probs[r]), (a, b - 1, gap), (b, e, track.probs[r])]
+    starts, ends, rows = zip(*pieces, strict=True)
     return _copy(track, starts, ends, np.array(rows))
 
 
