@@ -5,7 +5,7 @@ must be declared: FK409; a dataset label both mapped and ignored: FK410).
 ``check_plan_against_domain`` checks a plan's units against the domain's action schemas: known
 actions (FK401) and classes (FK402), roles bound to allowed classes (FK403), preconditions
 (FK404), instance counts (FK405), declared states (FK406), effects (FK407) and initial states
-(FK408).
+(FK408), and warns when the plan stops short of the domain's goal (FK417, ``goal``).
 """
 
 from __future__ import annotations
@@ -15,6 +15,7 @@ from pathlib import Path
 from ..diagnostics import Diagnostic, diag
 from ..schema.domain import Domain, effect_map, state_labels
 from ..schema.plan import ObjectNode, Plan, producers
+from .goal import goal_diagnostics, goal_reference_diagnostics
 
 
 def check_domain(domain: Domain, *, path: str = "", folder: Path | None = None) -> list[Diagnostic]:
@@ -118,6 +119,7 @@ def _reference_diagnostics(domain: Domain, path: str) -> list[Diagnostic]:
                 path=path,
             )
         )
+    out += goal_reference_diagnostics(domain, path)
     return out
 
 
@@ -126,7 +128,7 @@ def _state(node: ObjectNode) -> str | None:
 
 
 def check_plan_against_domain(plan: Plan, domain: Domain, path: str = "") -> list[Diagnostic]:
-    """Diagnostics for ``plan`` checked against ``domain`` (FK401-FK408)."""
+    """Diagnostics for ``plan`` checked against ``domain`` (FK401-FK408, FK417)."""
     out: list[Diagnostic] = []
     objects = {o.id: o for o in plan.objects}
     actions = {a.id: a for a in plan.actions}
@@ -285,4 +287,5 @@ def check_plan_against_domain(plan: Plan, domain: Domain, path: str = "") -> lis
                         path=path,
                     )
                 )
+    out += goal_diagnostics(plan, domain, path)
     return out

@@ -141,7 +141,8 @@ def plans(
     fmt: OutputFormat = FORMAT_OPTION,
 ) -> None:
     """Unit precision/recall/F1, segmental edit score and normalised graph edit distance, per
-    plan and mean (higher is better, except GED: 0 = the same graph)."""
+    plan and mean (higher is better, except GED: 0 = the same graph), and whether each built
+    plan reaches its domain's goal (the shipped domain its metadata names)."""
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
 
@@ -165,7 +166,7 @@ def plans(
         for name, rp, pp in pairs:
             a, b = load_document(rp, "plan"), load_document(pp, "plan")
             _check_plan_inputs(a, b, rp, pp)
-            scores = compare_plans(a, b, ged_max_nodes=ged_max_nodes)
+            scores = compare_plans(a, b, ged_max_nodes=ged_max_nodes, domain=_plan_domain(b))
             rows.append({"name": name, **scores})
             bar.advance(task)
     result = {
@@ -179,12 +180,22 @@ def plans(
         return
     header = ["plans", "unit precision", "unit recall", "unit F1", "edit score", "GED"]
     keys = ["unit_precision", "unit_recall", "unit_f1", "edit_score", "ged"]
+    goals = [r for r in rows if r.get("reaches_goal") is not None]
     print_table(header, [[len(rows), *(result[k] for k in keys)]])
     if per_plan or len(rows) <= 20:
         typer.echo("")
-        print_table(["plan", *header[1:]], [[r["name"], *(r[k] for k in keys)] for r in rows])
+        print_table(
+            ["plan", *header[1:], "reaches goal"],
+            [[r["name"], *(r[k] for k in keys), _goal_cell(r)] for r in rows],
+        )
     else:
         typer.echo(f"(--per-plan lists the {len(rows)} plans one by one)")
+    if goals:
+        reached = sum(r["reaches_goal"] for r in goals)
+        typer.echo(f"goal: {reached} of {len(goals)} built plan(s) reach their domain's goal")
+        for r in goals:
+            if not r["reaches_goal"]:
+                typer.echo(f"  {r['name']}: {'; '.join(r['goal_missing'])}")
     skipped = len(rows) - result["ged_plans"]
     if skipped:
         typer.echo(
@@ -198,6 +209,25 @@ def plans(
     ):
         if names:
             typer.echo(f"note: {len(names)} {side} plan(s) have no partner: {', '.join(names[:3])}")
+
+
+def _goal_cell(row: dict) -> str:
+    if row.get("reaches_goal") is None:
+        return "-"
+    return "yes" if row["reaches_goal"] else "no"
+
+
+def _plan_domain(plan):
+    """The shipped domain a plan's metadata names, or None (no domain, or not a shipped one)."""
+    from ..domains import named_domain
+    from ..errors import FoonkitError
+
+    if not plan.metadata.domain:
+        return None
+    try:
+        return named_domain(plan.metadata.domain, plan.metadata.source or "plan")
+    except FoonkitError:
+        return None
 
 
 def register(app: typer.Typer) -> set[str]:

@@ -56,6 +56,7 @@ class Step:
     end: int
     confidence: float | None = None
     pre: int = -1  #: pre-state index for the multi-instance changed role, -1 = free choice
+    inferred: bool = False  #: placed by the grammar or the goal, not seen in the evidence
 
 
 @dataclass
@@ -282,6 +283,8 @@ class Assembler:
             self.focus[cls] = obj.k
         action_id = self.action_ids.next()
         params = {"primitive": schema.primitive}
+        if step.inferred:
+            params["inferred"] = True
         target = self._target_pose(chosen, step)
         if target is not None:
             params["target_pose"] = target.model_dump(mode="json")

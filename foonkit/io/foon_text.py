@@ -754,9 +754,10 @@ def write_foon_text(plan: Plan, *, newline: str = "\n") -> str:
             "" if action.start_time is None else _check(action.start_time, where + "/start_time")
         )
         end = "" if action.end_time is None else _check(action.end_time, where + "/end_time")
-        if end.startswith("<") or (start.startswith("<") and action.end_time is not None):
+        if start.startswith("<") and action.end_time is not None:
             raise InputError(
-                "a time starting with '<' can only be a start time kept as written (no end time)",
+                "a start time starting with '<' is read back as a bracket form, which takes no "
+                "end time",
                 where=where,
             )
         weighted = action.entity is not None or action.success_rate is not None
