@@ -1,4 +1,4 @@
-"""``foonkit eval actions`` and ``foonkit eval plans``."""
+"""``foonkit eval actions``, ``foonkit eval plans`` and ``foonkit eval pose``."""
 
 from __future__ import annotations
 
@@ -11,7 +11,8 @@ from ..errors import InputError
 from ._common import OutputFormat, print_json
 
 eval_app = typer.Typer(
-    help="Evaluate action recognition or built plans against ground truth.", no_args_is_help=True
+    help="Evaluate action recognition, built plans or part poses against ground truth.",
+    no_args_is_help=True,
 )
 
 
@@ -113,6 +114,64 @@ def plans(
         f"ged           {'n/a' if result['ged'] is None else format(result['ged'], '.3f')} "
         f"({len(geds)} plan(s) within the size cutoff)"
     )
+
+
+@eval_app.command("pose")
+def pose(
+    data: Path = typer.Option(
+        ..., "--data", help="recording, dataset (splits.json) or folder of datasets"
+    ),
+    split: str = typer.Option("test", "--split", help="train, val, test or all"),
+    weights: Path = typer.Option(
+        None, "--weights", help="pose model (.safetensors); default: the bundled model"
+    ),
+    model: str = typer.Option("pose", "--model", help="pose estimator backend"),
+    device: str = typer.Option("cpu", "--device", help="cpu or cuda"),
+    refine: int = typer.Option(None, "--refine", help="ICP iterations (default: the model's)"),
+    every: int = typer.Option(1, "--every", help="score every k-th frame"),
+    fmt: OutputFormat = typer.Option(OutputFormat.text, "--format", help="text or json"),
+) -> None:
+    """ADD-S AUC, ADD-S < 1/2/5 cm and ADD AUC (percent, 0.1 m maximum), per part model."""
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
+
+    from ..plugins import load_backend
+
+    if every < 1:
+        raise InputError(f"expected --every of at least 1, found {every}")
+    if not data.exists():
+        raise InputError("no such recording or dataset", where=str(data))
+    cls = load_backend("recognizer", model)
+    if not hasattr(cls, "evaluate"):
+        raise InputError(f"recognizer {model!r} has no pose evaluation")
+    cls().require()
+    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn())
+    with Progress(*columns, console=Console(stderr=True), transient=True) as bar:
+        task = bar.add_task(f"pose: {data.name}", total=None)
+        result = cls.evaluate(
+            data,
+            split=split,
+            weights=weights,
+            device=device,
+            refine=refine,
+            stride=every,
+            progress=lambda done, total: bar.update(task, completed=done, total=total),
+        )
+    if fmt is OutputFormat.json:
+        print_json(result)
+        return
+    typer.echo(
+        f"poses {result['count']} in {result['frames']} frames of {result['recordings']} "
+        f"recording(s); model {result['config']}, ICP {result['refine']} iterations"
+    )
+    header = f"{'object':<24}{'count':>7}{'ADD-S AUC':>11}{'<1cm':>8}{'<2cm':>8}{'<5cm':>8}"
+    typer.echo(header + f"{'ADD AUC':>9}")
+    for row in [*result["classes"], {"object": "all", **result}]:
+        typer.echo(
+            f"{row['object']:<24}{row['count']:>7}{row['adds_auc']:>11.2f}"
+            f"{row['adds_lt_1cm']:>8.2f}{row['adds_lt_2cm']:>8.2f}{row['adds_lt_5cm']:>8.2f}"
+            f"{row['add_auc']:>9.2f}"
+        )
 
 
 def register(app: typer.Typer) -> set[str]:

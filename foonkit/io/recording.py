@@ -6,8 +6,14 @@ demo/
   rgb/000000.png …   8-bit RGB          (or rgb.mp4: RGB as a video)
   depth/000000.png … uint16 depth, depth_scale metres per unit (0 = no reading)
   masks/000000.png … optional: uint8 part-class ids (ground truth)
+  instances/000000.png …  optional: uint8 part-instance ids (ground truth), 0 = no part
+  instances.json     with instances/: what each instance id is, {"instances": {"1": "table_top",
+                     "2": "leg#1", ...}} (the part ids of the furniture's parts.json)
   annotations.json   optional: ground truth as a detections file
 ```
+
+Instance masks tell apart parts of one class (the four legs); recordings made before
+``foonkit synth`` wrote them have none and still read (``has_instances`` is False).
 
 :class:`Recording` opens such a folder and gives frames as numpy arrays on demand (nothing is
 decoded before it is asked for). :class:`RecordingWriter` writes one, and
@@ -162,6 +168,7 @@ class Recording:
             self._mp4 = _Mp4Frames(videos[0])
         self._depth_files = sorted((self.folder / "depth").glob("*.png"))
         self._mask_files = sorted((self.folder / "masks").glob("*.png"))
+        self._instance_files = sorted((self.folder / "instances").glob("*.png"))
 
     def __len__(self) -> int:
         return len(self._mp4) if self._mp4 is not None else len(self._rgb_files)
@@ -178,6 +185,10 @@ class Recording:
     @property
     def has_masks(self) -> bool:
         return bool(self._mask_files)
+
+    @property
+    def has_instances(self) -> bool:
+        return bool(self._instance_files)
 
     def rgb(self, index: int) -> np.ndarray:
         """(H, W, 3) uint8."""
@@ -204,6 +215,27 @@ class Recording:
             raise InputError("the recording has no masks/ frames", where=str(self.folder))
         return _read_png(self._mask_files[index])
 
+    def instance_mask(self, index: int) -> np.ndarray:
+        """(H, W) uint8 part-instance ids (0 = no part); :meth:`instance_parts` names them."""
+        index = self._check(index)
+        if not self._instance_files:
+            raise InputError(
+                "the recording has no instances/ frames (made before instance masks were written)",
+                where=str(self.folder),
+            )
+        return _read_png(self._instance_files[index])
+
+    def instance_parts(self) -> dict[int, str]:
+        """Instance id -> part id (``leg#2``) from ``instances.json``."""
+        path = self.folder / "instances.json"
+        try:
+            data = json.loads(path.read_text(encoding="utf-8"))
+            return {int(k): str(v) for k, v in data["instances"].items()}
+        except FileNotFoundError:
+            raise InputError("no instances.json in the recording", where=str(self.folder)) from None
+        except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
+            raise InputError(f"malformed instances.json: {exc!r}", where=str(path)) from None
+
     def frames(self) -> Iterator[tuple[int, np.ndarray, np.ndarray | None]]:
         """``(index, rgb, depth or None)`` for every frame, decoded one at a time."""
         for i in range(len(self)):
@@ -223,27 +255,48 @@ class Recording:
 class RecordingWriter:
     """Writes frames into a recording folder (use inside :func:`staged_directory`)."""
 
-    def __init__(self, folder: str | os.PathLike, camera: CameraInfo, masks: bool = True) -> None:
+    def __init__(
+        self,
+        folder: str | os.PathLike,
+        camera: CameraInfo,
+        masks: bool = True,
+        instances: bool = False,
+    ) -> None:
         self.folder = Path(folder)
         self.camera = camera
-        for name in ("rgb", "depth") + (("masks",) if masks else ()):
+        folders = ("rgb", "depth") + (("masks",) if masks else ()) + (("instances",) * instances)
+        for name in folders:
             (self.folder / name).mkdir(parents=True, exist_ok=True)
         self.count = 0
 
     def write_frame(
-        self, rgb: np.ndarray, depth_m: np.ndarray, mask: np.ndarray | None = None
+        self,
+        rgb: np.ndarray,
+        depth_m: np.ndarray,
+        mask: np.ndarray | None = None,
+        instances: np.ndarray | None = None,
     ) -> int:
-        """Write the next frame; depth in metres is stored as uint16 at ``depth_scale``."""
+        """Write the next frame; depth in metres is stored as uint16 at ``depth_scale``;
+        ``mask`` holds part-class ids, ``instances`` part-instance ids (both uint8)."""
         name = FRAME_NAME.format(self.count)
         _write_png(self.folder / "rgb" / name, np.ascontiguousarray(rgb[:, :, :3], dtype=np.uint8))
         _write_png(self.folder / "depth" / name, encode_depth(depth_m, self.camera.depth_scale))
         if mask is not None:
             _write_png(self.folder / "masks" / name, np.ascontiguousarray(mask, dtype=np.uint8))
+        if instances is not None:
+            _write_png(
+                self.folder / "instances" / name, np.ascontiguousarray(instances, dtype=np.uint8)
+            )
         self.count += 1
         return self.count - 1
 
     def write_camera(self) -> None:
         write_json(self.folder / "camera.json", self.camera.to_json())
+
+    def write_instance_parts(self, parts: dict[int, str]) -> None:
+        """``instances.json``: what each id of ``instances/`` is (a part id of parts.json)."""
+        doc = {"kind": "instance_map", "instances": {str(k): v for k, v in sorted(parts.items())}}
+        write_json(self.folder / "instances.json", doc)
 
 
 def encode_depth(depth_m: np.ndarray, depth_scale: float = DEFAULT_DEPTH_SCALE) -> np.ndarray:

@@ -5,7 +5,8 @@ part colours, lighting) is drawn from ``numpy.random.default_rng(SeedSequence(se
 in a fixed order, so the same scene, options and seed give the same bytes.
 
 Files written (DESIGN.md recording format): ``camera.json``, ``rgb/``, ``depth/``,
-``masks/`` (IKEA ASM part-class ids), ``annotations.json`` (detections document),
+``masks/`` (IKEA ASM part-class ids), ``instances/`` with ``instances.json`` (part-instance
+ids and the part each id is), ``annotations.json`` (detections document),
 ``plan.json`` (the true plan) and ``synth.json`` (what the others cannot hold: the seed,
 part poses in the world and the hand pose per frame, which parts the hand moves, the
 segments, the mask class names).
@@ -204,7 +205,8 @@ def render_recording(
         T_world_camera=matrix_to_pose(cam.T_world_camera, "world", 6),
         extra={"near": cam.near, "far": cam.far, "name": scene.cameras[0].name},
     )
-    writer = RecordingWriter(out, info)
+    writer = RecordingWriter(out, info, instances=True)
+    numbers = {part.id: k for k, part in enumerate(furniture.parts, start=1)}
     objects_per_frame = []
     started = time.perf_counter()
     render_seconds = 0.0
@@ -216,13 +218,16 @@ def render_recording(
             t0 = time.perf_counter()
             rgb, depth, seg = renderer.render(cam, variant.light)
             render_seconds += time.perf_counter() - t0
-            writer.write_frame(rgb, depth, renderer.class_mask(seg))
+            writer.write_frame(
+                rgb, depth, renderer.class_mask(seg), renderer.instance_mask(seg, numbers)
+            )
             objects_per_frame.append(
                 frame_objects(demo, i, cam.T_world_camera, seg, renderer.bodies)
             )
             if on_frame:
                 on_frame(i + 1, len(demo.frames))
     writer.write_camera()
+    writer.write_instance_parts({k: part_id for part_id, k in numbers.items()})
     write_json(
         out / "annotations.json",
         annotations_document(demo, objects_per_frame, IKEA_ASM_ACTIONS, name or out.name),

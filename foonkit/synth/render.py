@@ -214,3 +214,12 @@ class Renderer:
             lut[body] = cls
         ids = np.where((seg >= 0) & (seg < len(lut)), seg, len(lut) - 1)
         return lut[ids]
+
+    def instance_mask(self, seg: np.ndarray, numbers: dict[str, int]) -> np.ndarray:
+        """Part-instance ids (uint8) from body ids: ``numbers`` maps a part id (``leg#2``) to
+        its number in the mask (1, 2, ...); everything else is 0."""
+        lut = np.zeros(max(self.part_of_body) + 2, dtype=np.uint8)
+        for body, part_id in self.part_of_body.items():
+            lut[body] = numbers[part_id]
+        ids = np.where((seg >= 0) & (seg < len(lut)), seg, len(lut) - 1)
+        return lut[ids]

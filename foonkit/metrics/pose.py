@@ -1,0 +1,78 @@
+"""6-DoF pose metrics: ADD, ADD-S, their area under the accuracy-threshold curve, and the
+fraction of poses within a distance.
+
+- ADD: the mean distance between the model points moved by the estimated pose and by the true
+  pose (point to the same point).
+- ADD-S: the mean distance from each model point under the estimated pose to the nearest
+  model point under the true pose (for symmetric objects; never larger than ADD).
+- AUC: the area under the curve "fraction of poses with a distance below d" for d from 0 to
+  ``max_threshold`` (0.1 m), computed as the YCB-Video toolbox does (as ported in FFB6D's
+  ``cal_auc``): distances above the maximum count as failures, the curve is made monotone
+  and summed VOC-style, and the result is scaled to percent. All distances zero give 100,
+  all above the maximum give 0.
+
+Poses are 4x4 matrices ``T_camera_object``; model points are (M, 3) in the object frame.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+MAX_THRESHOLD = 0.1  # metres
+THRESHOLDS = {"adds_lt_1cm": 0.01, "adds_lt_2cm": 0.02, "adds_lt_5cm": 0.05}
+
+
+def _moved(points: np.ndarray, T: np.ndarray) -> np.ndarray:
+    T = np.asarray(T, dtype=float)
+    return np.asarray(points, dtype=float) @ T[:3, :3].T + T[:3, 3]
+
+
+def add(points: np.ndarray, T_pred: np.ndarray, T_true: np.ndarray) -> float:
+    """ADD in metres."""
+    return float(np.linalg.norm(_moved(points, T_pred) - _moved(points, T_true), axis=1).mean())
+
+
+def adds(points: np.ndarray, T_pred: np.ndarray, T_true: np.ndarray) -> float:
+    """ADD-S in metres."""
+    from scipy.spatial import cKDTree
+
+    distances, _ = cKDTree(_moved(points, T_true)).query(_moved(points, T_pred))
+    return float(distances.mean())
+
+
+def auc(distances, max_threshold: float = MAX_THRESHOLD) -> float:
+    """Area under the accuracy-threshold curve up to ``max_threshold``, in percent."""
+    d = np.asarray(distances, dtype=float).ravel()
+    if d.size == 0:
+        return float("nan")
+    d = np.where(d > max_threshold, np.inf, d)
+    d = np.sort(d)
+    accuracy = np.arange(1, d.size + 1, dtype=float) / d.size
+    finite = np.isfinite(d)
+    if not finite.any():
+        return 0.0
+    rec, prec = d[finite], accuracy[finite]
+    mrec = np.concatenate(([0.0], rec, [max_threshold]))
+    mpre = np.concatenate(([0.0], prec, [prec[-1]]))
+    mpre = np.maximum.accumulate(mpre)
+    i = np.flatnonzero(mrec[1:] != mrec[:-1]) + 1
+    return float(np.sum((mrec[i] - mrec[i - 1]) * mpre[i]) / max_threshold * 100.0)
+
+
+def fraction_below(distances, threshold: float) -> float:
+    """Percent of distances strictly below ``threshold``."""
+    d = np.asarray(distances, dtype=float).ravel()
+    return float(np.mean(d < threshold) * 100.0) if d.size else float("nan")
+
+
+def summarise(add_distances, adds_distances) -> dict:
+    """The figures ``foonkit eval pose`` reports for one set of poses (percent)."""
+    out = {
+        "count": int(np.asarray(adds_distances).size),
+        "adds_auc": auc(adds_distances),
+        "add_auc": auc(add_distances),
+    }
+    for key, threshold in THRESHOLDS.items():
+        out[key] = fraction_below(adds_distances, threshold)
+    out["add_lt_1cm"] = fraction_below(add_distances, 0.01)
+    return out
