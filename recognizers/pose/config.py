@@ -114,8 +114,8 @@ CONFIGS: dict[str, PoseConfig] = {
         head=(64,),
         model_points=48,
         batch=16,
-        epochs=5,
-        stride=4,
+        epochs=3,
+        stride=8,
     ),
     "full": PoseConfig(
         name="full",
@@ -154,8 +154,8 @@ CONFIGS: dict[str, PoseConfig] = {
         head=(64,),
         model_points=48,
         batch=16,
-        epochs=5,
-        stride=4,
+        epochs=3,
+        stride=8,
     ),
 }
 

@@ -44,7 +44,9 @@ def point_distances(
         return (pred - true.unsqueeze(1)).norm(dim=-1).mean(-1)
     if mode == "adds":
         B, N, M, _ = pred.shape
-        d = torch.cdist(pred.reshape(B, N * M, 3), true)  # (B, N*M, M)
+        d = torch.cdist(
+            pred.reshape(B, N * M, 3), true, compute_mode="donot_use_mm_for_euclid_dist"
+        )  # (B, N*M, M)
         return d.min(dim=-1).values.reshape(B, N, M).mean(-1)
     if mode == "symmetry":
         # pick the symmetry g per point by the mean squared distance, in closed form from the

@@ -1,0 +1,237 @@
+"""Pose estimation: the paper's network against the DenseFusion ablation, speed of the small
+and full configs, and the assembled leg poses a recording gives through ``foonkit build``.
+
+Baseline: the DenseFusion ablation (``densefusion`` config: PointNet geometry, one-way
+fusion), trained the same way (data, epochs, seed) and scored in the same run; the bench
+prints the ratio of the paper's network to it.
+
+``.venv/bin/python bench/pose.py accuracy --data /work/data-pose/test --model small=FILE
+--model densefusion=FILE [--every 2]``: ADD-S AUC, < 1/2/5 cm, ADD AUC per model, with and
+without the ICP refinement, and the inference time per frame.
+
+``.venv/bin/python bench/pose.py speed``: inference frames/s (5 parts a frame) and training
+step time of the small and full configs on random inputs of their sizes.
+
+``.venv/bin/python bench/pose.py build --seed 777 --weights FILE``: a new side-table
+recording (``foonkit synth --seed S --fps 8 --duration-scale 0.6``), ``recognize -r
+annotations --pose --masks truth`` (the oracle's actions, the estimated poses), ``build``,
+and each leg's assembled pose relative to the table top against the true plan (position cm,
+rotation degrees; also modulo the leg's symmetries), with the time of the pose step.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+def accuracy(args) -> None:
+    from foonkit.recognizers.pose.evaluate import evaluate
+
+    rows = {}
+    for spec in args.model:
+        name, path = spec.split("=", 1)
+        for refine in (None, 0):
+            started = time.perf_counter()
+            r = evaluate(
+                Path(args.data),
+                split=args.split,
+                weights=Path(path),
+                refine=refine,
+                stride=args.every,
+            )
+            r["wall_s"] = round(time.perf_counter() - started, 1)
+            rows[(name, r["refine"])] = r
+            print(
+                f"{name:<12} ICP {r['refine']:>2}: ADD-S AUC {r['adds_auc']:6.2f}  "
+                f"<1cm {r['adds_lt_1cm']:6.2f}  <2cm {r['adds_lt_2cm']:6.2f}  "
+                f"<5cm {r['adds_lt_5cm']:6.2f}  ADD AUC {r['add_auc']:6.2f}  "
+                f"ADD(sym) AUC {r['add_sym_auc']:6.2f}  n {r['count']}  "
+                f"{1000 * r['seconds_per_frame']:.0f} ms/frame",
+                flush=True,
+            )
+            for c in r["classes"]:
+                print(
+                    f"    {c['object']:<22} ADD-S AUC {c['adds_auc']:6.2f}  <1cm "
+                    f"{c['adds_lt_1cm']:6.2f}  <2cm {c['adds_lt_2cm']:6.2f}  n {c['count']}"
+                )
+    names = [s.split("=", 1)[0] for s in args.model]
+    if "densefusion" in names and len(names) > 1:
+        for other in names:
+            if other == "densefusion":
+                continue
+            for refine in sorted({k[1] for k in rows}):
+                a, b = rows.get((other, refine)), rows.get(("densefusion", refine))
+                if a and b:
+                    print(
+                        f"ratio {other} / densefusion (ICP {refine}): ADD-S AUC "
+                        f"{a['adds_auc'] / b['adds_auc']:.3f}, <1cm "
+                        f"{a['adds_lt_1cm'] / max(b['adds_lt_1cm'], 1e-9):.3f}"
+                    )
+    if args.json:
+        Path(args.json).write_text(
+            json.dumps({f"{k[0]}@{k[1]}": v for k, v in rows.items()}, indent=2)
+        )
+
+
+def _sample(cfg, rng):
+    from foonkit.recognizers.pose.samples import Sample
+
+    S, R = cfg.crop, cfg.feature_grid
+    cloud = (rng.normal(size=(2 * cfg.points, 3)) * 0.05 + [0, 0, 1]).astype(np.float32)
+    grid = (rng.normal(size=(R * R, 3)) * 0.05 + [0, 0, 1]).astype(np.float32)
+    image = rng.integers(0, 255, (4, S, S), dtype=np.uint8)
+    cells = rng.integers(0, R * R, len(cloud))
+    return Sample(image, cloud, cells, grid, (0, 0, S), len(cloud), 0, np.eye(3), np.zeros(3))
+
+
+def speed(args) -> None:
+    import torch
+    from foonkit.recognizers.pose.config import get_config
+    from foonkit.recognizers.pose.loss import pose_loss
+    from foonkit.recognizers.pose.network import PoseNet
+    from foonkit.recognizers.pose.samples import collate
+
+    torch.set_num_threads(1)
+    rng = np.random.default_rng(0)
+    for name in ("densefusion", "small", "full"):
+        cfg = get_config(name)
+        model = PoseNet(cfg, 5)
+        params = sum(p.numel() for p in model.parameters())
+        frame = [_sample(cfg, rng) for _ in range(5)]
+        with torch.no_grad():
+            model.eval()
+            model(collate(frame, cfg, rng))
+            started = time.perf_counter()
+            for _ in range(args.repeat):
+                model(collate(frame, cfg, rng))
+            infer = (time.perf_counter() - started) / args.repeat
+        model.train()
+        opt = torch.optim.Adam(model.parameters(), lr=1e-4)
+        batch_samples = [_sample(cfg, rng) for _ in range(cfg.batch)]
+        pts = torch.randn(cfg.batch, cfg.model_points, 3) * 0.05
+        sym = torch.eye(4).expand(cfg.batch, 4, 4, 4)
+        times = []
+        for _ in range(max(2, args.repeat // 2)):
+            b = collate(batch_samples, cfg, rng)
+            started = time.perf_counter()
+            loss, _ = pose_loss(model(b), pts, b["R_true"], b["t_true"], sym, cfg.loss, cfg.w)
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+            times.append(time.perf_counter() - started)
+        step = float(np.median(times[1:]))
+        print(
+            f"{name:<12} {params / 1e6:6.2f} M params  network {1 / infer:6.1f} frames/s "
+            f"(5 parts, {1000 * infer:.0f} ms)  train step {step:.2f} s (batch {cfg.batch}, "
+            f"{cfg.batch / step:.1f} samples/s)",
+            flush=True,
+        )
+
+
+def _legs(plan: dict) -> list[tuple[int | None, dict]]:
+    objs = {o["id"]: o for o in plan["objects"]}
+    out = []
+    for a in plan["actions"]:
+        target = a.get("params", {}).get("target_pose")
+        if target and objs[a["roles"]["part"]]["label"] == "leg":
+            out.append((objs[a["roles"]["part"]].get("instance"), target))
+    return out
+
+
+def build(args) -> None:
+    from foonkit.recognizers.pose.objects import furniture_models
+
+    from foonkit.geometry import pose_to_matrix, rotation_angle
+    from foonkit.schema.common import Pose
+
+    sym = furniture_models("side_table")["side_table/leg"].symmetries
+    fk = [sys.executable, "-m", "foonkit"]
+    with tempfile.TemporaryDirectory() as tmp:
+        rec = Path(tmp) / f"seed{args.seed}"
+        subprocess.run(
+            [
+                *fk,
+                "synth",
+                "-o",
+                rec,
+                "--seed",
+                str(args.seed),
+                "--size",
+                "320x240",
+                "--fps",
+                "8",
+                "--duration-scale",
+                "0.6",
+            ],
+            check=True,
+        )
+        det = Path(tmp) / "det.json"
+        started = time.perf_counter()
+        cpu0 = time.process_time()
+        cmd = [*fk, "recognize", rec, "-r", "annotations", "--pose", "--masks", "truth", "-o", det]
+        if args.weights:
+            cmd += ["--pose-weights", args.weights]
+        subprocess.run(cmd, check=True)
+        wall = time.perf_counter() - started
+        del cpu0
+        plan = Path(tmp) / "plan.json"
+        subprocess.run([*fk, "build", det, "-o", plan], check=True)
+        built, true = json.loads(plan.read_text()), json.loads((rec / "plan.json").read_text())
+        t_legs, b_legs = _legs(true), _legs(built)
+        print(
+            f"recognize --pose: {wall:.1f} s wall for {len(json.load(open(det))['frames'])} "
+            f"frames; true plan {len(t_legs)} assembled legs, built plan {len(b_legs)}"
+        )
+        true_by = {k: pose_to_matrix(Pose.model_validate(p)) for k, p in t_legs}
+        for order, (k, p) in enumerate(b_legs):
+            T = pose_to_matrix(Pose.model_validate(p))
+            for how, ref in (
+                ("same number", true_by.get(k)),
+                (
+                    "same order",
+                    pose_to_matrix(Pose.model_validate(t_legs[order][1]))
+                    if order < len(t_legs)
+                    else None,
+                ),
+            ):
+                if ref is None:
+                    print(f"  leg#{k} ({how}): no true leg to compare")
+                    continue
+                dpos = 100 * float(np.linalg.norm(T[:3, 3] - ref[:3, 3]))
+                drot = np.degrees(rotation_angle(T, ref))
+                dsym = min(np.degrees(rotation_angle(T @ g, ref)) for g in sym)
+                ok = dpos <= 1.0 and dsym <= 5.0
+                print(
+                    f"  leg#{k} ({how}): position {dpos:5.2f} cm, rotation {drot:6.2f} deg "
+                    f"({dsym:5.2f} modulo the leg's symmetry) {'ok' if ok else 'OFF'}"
+                )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="what", required=True)
+    a = sub.add_parser("accuracy")
+    a.add_argument("--data", required=True)
+    a.add_argument("--split", default="all")
+    a.add_argument("--model", action="append", required=True, help="NAME=FILE")
+    a.add_argument("--every", type=int, default=1)
+    a.add_argument("--json")
+    s = sub.add_parser("speed")
+    s.add_argument("--repeat", type=int, default=6)
+    b = sub.add_parser("build")
+    b.add_argument("--seed", type=int, default=777)
+    b.add_argument("--weights")
+    args = parser.parse_args()
+    {"accuracy": accuracy, "speed": speed, "build": build}[args.what](args)
+
+
+if __name__ == "__main__":
+    main()
