@@ -28,6 +28,7 @@ class ObjectModel:
     key: str  #: ``furniture/model``
     label: str  #: part class (``leg``)
     points: np.ndarray  #: (M, 3) surface points in the part frame, metres
+    normals: np.ndarray  #: (M, 3) the surface normal at each point (unit)
     symmetries: np.ndarray  #: (G, 4, 4) transforms T_part_part' with the identity first
     diameter: float
 
@@ -76,14 +77,34 @@ def find_symmetries(mesh, samples: int = 6000, seed: int = 0) -> np.ndarray:
     return np.stack(found)
 
 
+def sample_with_normals(mesh, count: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """``count`` points spread uniformly over the surface and the normal of the triangle
+    each lies on."""
+    rng = np.random.default_rng(seed)
+    a, b, c = (mesh.vertices[mesh.triangles[:, k]] for k in range(3))
+    cross = np.cross(b - a, c - a)
+    areas = 0.5 * np.linalg.norm(cross, axis=1)
+    chosen = rng.choice(len(areas), size=count, p=areas / areas.sum())
+    r1, r2 = rng.random(count), rng.random(count)
+    flip = r1 + r2 > 1.0
+    r1[flip], r2[flip] = 1.0 - r1[flip], 1.0 - r2[flip]
+    a, b, c = a[chosen], b[chosen], c[chosen]
+    points = a + r1[:, None] * (b - a) + r2[:, None] * (c - a)
+    normals = cross[chosen] / np.maximum(
+        np.linalg.norm(cross[chosen], axis=1, keepdims=True), 1e-12
+    )
+    return points, normals
+
+
 def _model(furniture: str, model: PartModel, count: int) -> ObjectModel:
     mesh = model.mesh
-    points = sample_surface(mesh, count, np.random.default_rng(0))
+    points, normals = sample_with_normals(mesh, count)
     lo, hi = mesh.bounds()
     return ObjectModel(
         key=f"{furniture}/{model.name}",
         label=model.label,
         points=points,
+        normals=normals,
         symmetries=find_symmetries(mesh),
         diameter=float(np.linalg.norm(hi - lo)),
     )

@@ -239,6 +239,7 @@ def estimate_recording(
         frames_out.append(f.model_copy(update={"objects": objects}))
     refine = f"ICP-refined ({estimator.refine} iterations)" if estimator.refine else "unrefined"
     step = "every frame" if every == 1 else f"every {every}th frame of the detections"
+    step = step.replace("every 2th", "every 2nd").replace("every 3th", "every 3rd")
     notes = [
         f"pose: {estimator.config.name} model {estimator.weights.name}",
         f"masks from {mask_origin}, split into instances by connected components and depth, "

@@ -1,10 +1,12 @@
-"""Iterative refinement of a pose against the depth points: point-to-point ICP.
+"""Iterative refinement of a pose against the depth points: ICP, point-to-plane.
 
 The observed points of the object (camera frame) are matched to their nearest model points
-(under the current pose), pairs much further apart than the median are dropped, and the
-rigid transform that best maps the matched model points onto the observed ones (Kabsch) is
-the next pose. This is a geometric refiner, not DenseFusion's learned one: with metric depth
-it pulls a pose that is within a few centimetres and degrees onto the surface.
+(under the current pose), pairs much further apart than the median are dropped, and the small
+rigid motion that brings the observed points onto the tangent planes of their matches (linear
+least squares) updates the pose; point-to-plane converges in a few iterations where
+point-to-point ICP crawls along large flat faces (a table top). ``icp(..., normals=None)`` is
+point-to-point (Kabsch). This is a geometric refiner, not DenseFusion's learned one: with
+metric depth it pulls a pose that is within a few centimetres and degrees onto the surface.
 """
 
 from __future__ import annotations
@@ -31,9 +33,11 @@ def icp(
     model_points: np.ndarray,
     iterations: int = 10,
     max_distance: float = 0.05,
+    normals: np.ndarray | None = None,
 ) -> np.ndarray:
     """Refined ``T_camera_part``. ``observed``: (P, 3) camera-frame points; ``model_tree``: a
-    ``cKDTree`` of ``model_points`` (part frame)."""
+    ``cKDTree`` of ``model_points`` (part frame); ``normals``: the model's normals
+    (point-to-plane), or None (point-to-point)."""
     T = np.asarray(T_camera_part, dtype=float).copy()
     for _ in range(iterations):
         R, t = T[:3, :3], T[:3, 3]
@@ -42,9 +46,36 @@ def icp(
         keep = dist < min(max_distance, 3.0 * float(np.median(dist)) + 1e-3)
         if keep.sum() < 6:
             break
-        T_new = kabsch(model_points[idx[keep]], observed[keep])
+        if normals is not None:
+            T_new = T @ invert_small(
+                _plane_step(local[keep], model_points[idx[keep]], normals[idx[keep]])
+            )
+        else:
+            T_new = kabsch(model_points[idx[keep]], observed[keep])
         moved = np.linalg.norm(T_new[:3, 3] - T[:3, 3])
         T = T_new
         if moved < 1e-5:
             break
     return T
+
+
+def _plane_step(local: np.ndarray, target: np.ndarray, normal: np.ndarray) -> np.ndarray:
+    """The small motion M (4x4) minimising sum(((M @ local_i) - target_i) . normal_i)^2,
+    linearised in the rotation."""
+    A = np.concatenate([np.cross(local, normal), normal], axis=1)  # (P, 6)
+    b = -np.einsum("ij,ij->i", local - target, normal)
+    x, *_ = np.linalg.lstsq(A, b, rcond=None)
+    from scipy.spatial.transform import Rotation
+
+    M = np.eye(4)
+    M[:3, :3] = Rotation.from_rotvec(x[:3]).as_matrix()
+    M[:3, 3] = x[3:]
+    return M
+
+
+def invert_small(M: np.ndarray) -> np.ndarray:
+    """Inverse of a rigid transform."""
+    out = np.eye(4)
+    out[:3, :3] = M[:3, :3].T
+    out[:3, 3] = -M[:3, :3].T @ M[:3, 3]
+    return out

@@ -45,9 +45,11 @@ def _run(recording, model, **kw):
 
 
 def test_poses_from_truth_masks_replace_the_oracle_poses(pose_recording, untrained_model):
-    out = _run(pose_recording, untrained_model, masks="truth")
+    out = _run(pose_recording, untrained_model, masks="truth", every=3)
     truth = json.loads((pose_recording / "annotations.json").read_text())
-    assert len(out.frames) == len(truth["frames"])
+    assert len(out.frames) == len(truth["frames"])  # every frame kept, every 3rd estimated
+    assert "every 3rd frame" in out.source
+    assert all(not f.objects for f in out.frames if f.index % 3)
     assert "ground-truth class masks" in out.source and "pose: small model" in out.source
     assert out.frames[0].actions  # the actions of the recognizer before are kept
     posed = [o for f in out.frames for o in f.objects if o.pose is not None]

@@ -171,6 +171,8 @@ def test_cli_single_recording(cli, tmp_path):
         "rgb",
         "depth",
         "masks",
+        "instances",
+        "instances.json",
         "annotations.json",
         "plan.json",
         "synth.json",
