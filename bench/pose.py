@@ -38,7 +38,7 @@ def accuracy(args) -> None:
     rows = {}
     for spec in args.model:
         name, path = spec.split("=", 1)
-        for refine in (None, 0):
+        for refine in [int(v) for v in args.icp.split(",")]:
             started = time.perf_counter()
             r = evaluate(
                 Path(args.data),
@@ -155,6 +155,8 @@ def build(args) -> None:
     sym = furniture_models("side_table")["side_table/leg"].symmetries
     fk = [sys.executable, "-m", "foonkit"]
     with tempfile.TemporaryDirectory() as tmp:
+        tmp = args.keep or tmp
+        Path(tmp).mkdir(parents=True, exist_ok=True)
         rec = Path(tmp) / f"seed{args.seed}"
         subprocess.run(
             [
@@ -224,11 +226,13 @@ def main() -> None:
     a.add_argument("--model", action="append", required=True, help="NAME=FILE")
     a.add_argument("--every", type=int, default=1)
     a.add_argument("--json")
+    a.add_argument("--icp", default="10,0", help="ICP iterations to score, comma-separated")
     s = sub.add_parser("speed")
     s.add_argument("--repeat", type=int, default=6)
     b = sub.add_parser("build")
     b.add_argument("--seed", type=int, default=777)
     b.add_argument("--weights")
+    b.add_argument("--keep", help="folder to keep the recording, detections and plan in")
     args = parser.parse_args()
     {"accuracy": accuracy, "speed": speed, "build": build}[args.what](args)
 

@@ -32,11 +32,21 @@ def add(points: np.ndarray, T_pred: np.ndarray, T_true: np.ndarray) -> float:
     return float(np.linalg.norm(_moved(points, T_pred) - _moved(points, T_true), axis=1).mean())
 
 
-def adds(points: np.ndarray, T_pred: np.ndarray, T_true: np.ndarray) -> float:
-    """ADD-S in metres."""
+def adds(points: np.ndarray, T_pred: np.ndarray, T_true: np.ndarray, surface=None) -> float:
+    """ADD-S in metres. ``surface``: a ``cKDTree`` of a dense sample of the model surface in
+    the object frame to find the nearest true point in (default: the model points
+    themselves). With sparse model points on a large part, the spacing of the points alone
+    gives an ADD-S of several millimetres to a pose that is right up to a symmetry; a dense
+    surface removes that floor."""
     from scipy.spatial import cKDTree
 
-    distances, _ = cKDTree(_moved(points, T_true)).query(_moved(points, T_pred))
+    if surface is None:
+        distances, _ = cKDTree(_moved(points, T_true)).query(_moved(points, T_pred))
+    else:
+        T_true = np.asarray(T_true, dtype=float)
+        moved = _moved(points, T_pred)
+        local = (moved - T_true[:3, 3]) @ T_true[:3, :3]  # into the object frame
+        distances, _ = surface.query(local)
     return float(distances.mean())
 
 

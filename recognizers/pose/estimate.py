@@ -87,8 +87,14 @@ class Estimator:
             T[:3, :3], T[:3, 3] = R[k], t[k]
             key = masks[i][1]
             if self.refine > 0:
+                model = self.models[key]
                 T = icp(
-                    T, s.cloud.astype(float), self.trees[key], self.models[key].points, self.refine
+                    T,
+                    s.cloud.astype(float),
+                    self.trees[key],
+                    model.points,
+                    self.refine,
+                    normals=model.normals,
                 )
             results[i] = Result(T, float(c[k]), s.pixels, s.box)
             k += 1

@@ -3,7 +3,9 @@
 Each visible part instance of each frame (true instance masks, see :mod:`.data`) is
 estimated on its own, as a pose benchmark does (no tracking, no smoothing), and scored with
 ADD, ADD-S and ADD under the part's best symmetry (:mod:`foonkit.metrics.pose`); figures per
-object model and over all.
+object model and over all. ADD-S finds each moved model point's nearest point on a dense
+sample of the true surface (1.5 mm spacing), so that the spacing of the 2,000 model points
+(1-2 cm on a table top) is not counted as error.
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ from foonkit.plugins import Progress
 
 from .data import _truth, instance_masks, recordings_of
 from .estimate import Estimator
-from .objects import model_key
+from .objects import dense_surface, model_key
 
 
 def evaluate(
@@ -63,7 +65,7 @@ def evaluate(
                 T_true = truth[i].poses[part]
                 row = rows.setdefault(key, {"add": [], "adds": [], "add_sym": []})
                 row["add"].append(add(model.points, res.T, T_true))
-                row["adds"].append(adds(model.points, res.T, T_true))
+                row["adds"].append(adds(model.points, res.T, T_true, dense_surface(key)))
                 row["add_sym"].append(
                     min(add(model.points, res.T @ g, T_true) for g in model.symmetries)
                 )

@@ -118,6 +118,20 @@ def furniture_models(name: str, count: int = 2000) -> dict[str, ObjectModel]:
 
 
 @cache
+def dense_surface(key: str, spacing: float = 0.0015):
+    """A ``cKDTree`` of the surface of model ``key`` sampled about every ``spacing`` metres
+    (at most 500,000 points), for ADD-S without a sampling floor."""
+    from scipy.spatial import cKDTree
+
+    furniture, _, name = key.partition("/")
+    mesh = bundled_furniture_object(furniture).models[name].mesh
+    a, b, c = (mesh.vertices[mesh.triangles[:, k]] for k in range(3))
+    area = float(0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1).sum())
+    count = int(min(500_000, max(2000, area / spacing**2)))
+    return cKDTree(sample_with_normals(mesh, count, seed=1)[0])
+
+
+@cache
 def bundled_furniture_object(name: str) -> Furniture:
     return load_furniture(furniture_dir(name))
 

@@ -15,8 +15,6 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from foonkit.geometry import rotation_angle
-
 #: Estimates below this fraction of the track's median confidence are dropped.
 CONFIDENCE_FRACTION = 0.5
 #: An estimate further than this from both neighbours (which agree) is an outlier (metres).
@@ -45,21 +43,16 @@ def choose_representative(T: np.ndarray, symmetries: np.ndarray, R_ref: np.ndarr
 def follow_representative(
     estimates: list[Estimate], symmetries: np.ndarray, R_start: np.ndarray | None
 ) -> None:
-    """Pick each estimate's representative nearest the last consistent one (in place); the
-    first one nearest ``R_start`` (the world axes, when the camera pose is known)."""
+    """Pick each estimate's representative nearest the one before (in place); the first one
+    nearest ``R_start`` (the world axes, when the camera pose is known). A part turned over
+    (the side-table top, a plain box, looks the same upside down) stays turned over as long
+    as consecutive estimates are within 45 degrees of each other up to a symmetry."""
     if len(symmetries) <= 1 or not estimates:
         return
     R_ref = R_start if R_start is not None else estimates[0].T[:3, :3]
     for e in estimates:
         e.T = choose_representative(e.T, symmetries, R_ref)
-        if rotation_angle(np.eye(4), _pad(R_ref.T @ e.T[:3, :3])) < np.radians(25):
-            R_ref = e.T[:3, :3]
-
-
-def _pad(R: np.ndarray) -> np.ndarray:
-    T = np.eye(4)
-    T[:3, :3] = R
-    return T
+        R_ref = e.T[:3, :3]
 
 
 def reject_outliers(estimates: list[Estimate]) -> list[Estimate]:
