@@ -158,23 +158,24 @@ def build(args) -> None:
         tmp = args.keep or tmp
         Path(tmp).mkdir(parents=True, exist_ok=True)
         rec = Path(tmp) / f"seed{args.seed}"
-        subprocess.run(
-            [
-                *fk,
-                "synth",
-                "-o",
-                rec,
-                "--seed",
-                str(args.seed),
-                "--size",
-                "320x240",
-                "--fps",
-                "8",
-                "--duration-scale",
-                "0.6",
-            ],
-            check=True,
-        )
+        if not (rec / "camera.json").is_file():
+            subprocess.run(
+                [
+                    *fk,
+                    "synth",
+                    "-o",
+                    rec,
+                    "--seed",
+                    str(args.seed),
+                    "--size",
+                    "320x240",
+                    "--fps",
+                    "8",
+                    "--duration-scale",
+                    "0.6",
+                ],
+                check=True,
+            )
         det = Path(tmp) / "det.json"
         started = time.perf_counter()
         cpu0 = time.process_time()

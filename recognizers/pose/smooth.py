@@ -19,6 +19,9 @@ from scipy.spatial.transform import Rotation
 CONFIDENCE_FRACTION = 0.5
 #: An estimate further than this from both neighbours (which agree) is an outlier (metres).
 JUMP = 0.05
+#: Neighbours within this of an estimate are averaged with it (metres, degrees).
+AGREE_M = 0.01
+AGREE_DEG = 4.0
 
 
 @dataclass
@@ -77,13 +80,24 @@ def reject_outliers(estimates: list[Estimate]) -> list[Estimate]:
 
 
 def smooth(estimates: list[Estimate], symmetries: np.ndarray, window: int = 2) -> list[Estimate]:
-    """Confidence-weighted average over ``window`` frames each side (triangular weights);
-    the neighbours' representatives are aligned to the centre's first."""
+    """Confidence-weighted average over ``window`` frames each side (triangular weights) of
+    the neighbours that agree with the centre (within :data:`AGREE_M` and
+    :data:`AGREE_DEG`, after aligning their representatives to the centre's): estimation
+    noise averages out while the part stands still, and a part that moves (a leg turned into
+    its hole) is not dragged back towards where it was."""
     out = []
     for e in estimates:
-        members = [o for o in estimates if abs(o.frame - e.frame) <= window]
+        members, Ts = [], []
+        for o in estimates:
+            if abs(o.frame - e.frame) > window:
+                continue
+            T = choose_representative(o.T, symmetries, e.T[:3, :3])
+            R = e.T[:3, :3].T @ T[:3, :3]
+            angle = np.degrees(np.arccos(np.clip((np.trace(R) - 1) / 2, -1, 1)))
+            if np.linalg.norm(T[:3, 3] - e.T[:3, 3]) <= AGREE_M and angle <= AGREE_DEG:
+                members.append(o)
+                Ts.append(T)
         weights = np.array([o.confidence * (window + 1 - abs(o.frame - e.frame)) for o in members])
-        Ts = [choose_representative(o.T, symmetries, e.T[:3, :3]) for o in members]
         t = np.average([T[:3, 3] for T in Ts], axis=0, weights=weights)
         quats = Rotation.from_matrix(np.stack([T[:3, :3] for T in Ts])).as_quat()
         q0 = quats[members.index(e)]
