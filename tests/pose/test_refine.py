@@ -21,8 +21,9 @@ def test_icp_recovers_a_pose_a_few_centimetres_off(plane):
     seen = top.points[n_cam[:, 2] < -0.1]
     observed = seen @ T_true[:3, :3].T + T_true[:3, 3]
     T0 = T_true @ rotation_transform((0, 0, 1), np.radians(6)) @ make_transform((0.02, -0.015, 0))
-    T = icp(T0, observed, cKDTree(top.points), top.points, 20,
-            normals=top.normals if plane else None)
+    T = icp(
+        T0, observed, cKDTree(top.points), top.points, 20, normals=top.normals if plane else None
+    )
     before, after = adds(top.points, T0, T_true), adds(top.points, T, T_true)
     if plane:  # point-to-plane converges
         assert after < 0.003 and after < 0.3 * before
