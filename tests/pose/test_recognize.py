@@ -221,3 +221,32 @@ def test_recognize_cli_with_pose(pose_recording, untrained_model, cli, tmp_path)
     assert "pose" in doc["source"]
     r = cli("build", out, "-o", tmp_path / "plan.json")
     assert r.code == 0, r
+
+
+def test_training_is_deterministic_per_seed(pose_recording, tmp_path, cli):
+    from safetensors.torch import load_file
+
+    from foonkit.recognizers.pose.weights import read_metadata
+
+    a, b = tmp_path / "a.safetensors", tmp_path / "b.safetensors"
+    for out in (a, b):
+        r = cli(
+            "train",
+            "pose",
+            "--data",
+            pose_recording,
+            "--config",
+            "small",
+            "--epochs",
+            "1",
+            "-o",
+            out,
+        )
+        assert r.code == 0, r
+    ta, tb = load_file(str(a)), load_file(str(b))
+    assert ta.keys() == tb.keys() and all((ta[k] == tb[k]).all() for k in ta)
+    meta = read_metadata(a)
+    assert json.loads(meta["objects"])[0] == "coffee_table/leg"
+    assert json.loads(meta["config"])["name"] == "small"
+    r = cli("train", "pose", "--data", pose_recording, "--config", "tiny", "-o", a)
+    assert r.code == 2 and "unknown pose config" in r.err or "unknown" in r.err
