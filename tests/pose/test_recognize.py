@@ -224,9 +224,8 @@ def test_recognize_cli_with_pose(pose_recording, untrained_model, cli, tmp_path)
 
 
 def test_training_is_deterministic_per_seed(pose_recording, tmp_path, cli):
-    from safetensors.torch import load_file
-
     from foonkit.recognizers.pose.weights import read_metadata
+    from safetensors.torch import load_file
 
     a, b = tmp_path / "a.safetensors", tmp_path / "b.safetensors"
     for out in (a, b):

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from foonkit.recognizers.pose.objects import furniture_models
+from foonkit.recognizers.pose.refine import icp
 from scipy.spatial import cKDTree
 
 from foonkit.geometry import make_transform, rotation_transform
 from foonkit.metrics.pose import adds
-from foonkit.recognizers.pose.objects import furniture_models
-from foonkit.recognizers.pose.refine import icp
 
 
 @pytest.mark.parametrize("plane", [True, False])

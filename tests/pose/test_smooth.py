@@ -5,8 +5,6 @@ consistent."""
 from __future__ import annotations
 
 import numpy as np
-
-from foonkit.geometry import make_transform, rotation_angle, rotation_transform
 from foonkit.recognizers.pose.smooth import (
     Estimate,
     choose_representative,
@@ -14,6 +12,8 @@ from foonkit.recognizers.pose.smooth import (
     reject_outliers,
     smooth,
 )
+
+from foonkit.geometry import make_transform, rotation_angle, rotation_transform
 
 ID = np.eye(4)[None]
 
