@@ -265,26 +265,63 @@ def estimate_recording(
     return out
 
 
+def _piece_points(mask: np.ndarray, depth: np.ndarray, K: np.ndarray, count: int = 300):
+    from .samples import backproject
+
+    ys, xs = np.nonzero(mask & (depth > 0))
+    if len(xs) > count:
+        pick = np.linspace(0, len(xs) - 1, count).astype(int)
+        ys, xs = ys[pick], xs[pick]
+    return backproject(xs, ys, depth[ys, xs], K)
+
+
+def _explains(estimator: Estimator, key: str, T: np.ndarray, points: np.ndarray) -> float:
+    """Fraction of ``points`` (camera frame) within 1.5 cm of the model placed at ``T``."""
+    local = (points - T[:3, 3]) @ T[:3, :3]
+    dist, _ = estimator.trees[key].query(local)
+    return float(np.mean(dist < 0.015)) if len(dist) else 0.0
+
+
 def _merge_pieces(found, counts, estimator, rgb, depth, K, keys, frame):
-    """More pieces of a class than it has instances (a leg cut in two by the hand): merge the
-    two whose estimated centres are nearest, re-estimate, until the count fits."""
+    """Pieces of one part (a leg cut in two by the hand that holds it) become one instance:
+    two pieces of a class are merged, and the union re-estimated, when the model placed at
+    one piece's pose covers most of the other's points, or when a class has more pieces than
+    instances (then the two whose estimated centres are nearest)."""
     while True:
         by_label: dict[str, list[int]] = {}
         for k, (lab, _, _) in enumerate(found):
             by_label.setdefault(lab, []).append(k)
-        over = [lab for lab, ks in by_label.items() if len(ks) > counts.get(lab, 1)]
-        if not over:
+        pair = None
+        for lab, ks in sorted(by_label.items()):
+            if len(ks) < 2:
+                continue
+            pts = {k: _piece_points(found[k][1], depth, K) for k in ks}
+            for x, a in enumerate(ks):
+                for b in ks[x + 1 :]:
+                    cover = max(
+                        _explains(estimator, keys[lab], found[a][2].T, pts[b]),
+                        _explains(estimator, keys[lab], found[b][2].T, pts[a]),
+                    )
+                    if cover >= 0.6:
+                        pair = (lab, a, b)
+                        break
+                if pair:
+                    break
+            if pair is None and len(ks) > counts.get(lab, 1):
+                model = estimator.models[keys[lab]]
+                centres = {k: _centre(model, found[k][2].T) for k in ks}
+                dists = [
+                    (float(np.linalg.norm(centres[a] - centres[b])), a, b)
+                    for x, a in enumerate(ks)
+                    for b in ks[x + 1 :]
+                ]
+                _, a, b = min(dists)
+                pair = (lab, a, b)
+            if pair:
+                break
+        if pair is None:
             return found
-        lab = over[0]
-        ks = by_label[lab]
-        model = estimator.models[keys[lab]]
-        centres = {k: _centre(model, found[k][2].T) for k in ks}
-        pairs = [
-            (float(np.linalg.norm(centres[a] - centres[b])), a, b)
-            for x, a in enumerate(ks)
-            for b in ks[x + 1 :]
-        ]
-        _, a, b = min(pairs)
+        lab, a, b = pair
         merged = found[a][1] | found[b][1]
         r = estimator.estimate(rgb, depth, K, [(merged, keys[lab])], seed=frame)[0]
         rest = [f for k, f in enumerate(found) if k not in (a, b)]
