@@ -42,3 +42,15 @@ def untrained_model(tmp_path_factory):
     path = tmp_path_factory.mktemp("model") / "pose.safetensors"
     save_model(model, path, objects, {"note": "untrained, for tests"})
     return path
+
+
+@pytest.fixture(autouse=True, scope="session")
+def one_torch_thread():
+    """One intra-op thread, as foonkit's pose code uses on CPU: on a shared 2-core machine
+    two threads of these small kernels spin against each other (a step 10-100x slower)."""
+    import torch
+
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)
