@@ -4,7 +4,6 @@
 from __future__ import annotations
 
 import json
-from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -21,7 +20,9 @@ from .instances import InstanceTracker, split_instances
 from .objects import ObjectModel, bundled_furniture_object, furniture_of_domain
 from .smooth import Estimate, choose_representative, follow_representative, reject_outliers, smooth
 
+#: The part every other part's assembled pose is relative to (the plan's anchor).
 ANCHOR = "table_top"
+#: IKEA ASM part classes in mask-id order (id = index + 1; 0 = background).
 PART_CLASSES = (
     "table_top",
     "leg",
@@ -356,7 +357,3 @@ def _smooth_tracks(raw, estimator: Estimator, keys, rec: Recording):
             anchor_rot.update({f: e.T[:3, :3] for f, e in track.items()})
         out[key] = track
     return out
-
-
-def iter_frames(detections: Detections) -> Iterator[Frame]:
-    yield from detections.frames or []

@@ -27,20 +27,6 @@ from foonkit.schema.detections import Detections
 
 MASK_SOURCES = ("truth", "hfswin", "detections")
 
-#: IKEA ASM part classes in mask-id order (id = index + 1; 0 = background).
-PART_CLASSES = (
-    "table_top",
-    "leg",
-    "shelf",
-    "side_panel",
-    "front_panel",
-    "bottom_panel",
-    "rear_panel",
-)
-
-#: The part every other part's assembled pose is relative to.
-ANCHOR = "table_top"
-
 
 def bundled_weights() -> Path:
     from foonkit.resources import model_file
