@@ -88,11 +88,17 @@ def _version(value: bool) -> None:
 @app.callback()
 def _root(
     debug: bool = typer.Option(False, "--debug", help="Show tracebacks for errors."),
+    quiet: bool = typer.Option(
+        False, "--quiet", "-q", help="No progress bars (they are off anyway when not a terminal)."
+    ),
     version: bool = typer.Option(
         False, "--version", callback=_version, is_eager=True, help="Print the version and exit."
     ),
 ) -> None:
+    from .commands._progress import set_quiet
+
     _state["debug"] = debug
+    set_quiet(quiet)
 
 
 def _register_all() -> None:

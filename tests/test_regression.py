@@ -5,7 +5,8 @@ The manifests in ``tests/data/regression/`` hold the sha256 of every file writte
 * ``foonkit build`` on the 117 IKEA ASM test videos: the ground truth, and the released P3D and
   C3D predictions with ``--decode none`` and ``--decode viterbi`` (``<set>.sha256``);
 * ``foonkit synth --furniture coffee_table --seed 3 --size 96x72 --fps 6 --duration-scale 0.5``
-  (``coffee.sha256``) and the bundled demo's command (``demo_rec.sha256``, slow).
+  (``coffee.sha256``; the instance masks were added later, every other file kept its bytes)
+  and the bundled demo's command (``demo_rec.sha256``, slow).
 
 A change that alters any of these bytes must say why and regenerate the manifest on purpose.
 """
@@ -71,7 +72,7 @@ def test_synth_makes_the_same_coffee_table_recording(cli, tmp_path):
     res = cli("synth", "-o", out, *args, "--duration-scale", "0.5")
     assert res.code == 0, res
     got, want = recording_hashes(out), manifest("coffee")
-    assert len(want) == 826
+    assert len(want) == 1101
     changed = sorted(k for k in want if got.get(k) != want[k])
     assert got.keys() == want.keys() and not changed, changed[:5]
 

@@ -12,6 +12,7 @@ import typer
 from ..decode.params import DecodeParams
 from ..resources import shipped_domains
 from ._common import check_out, examples, overwrite_option
+from ._progress import progress_bar
 
 
 class Decoder(str, Enum):
@@ -119,9 +120,6 @@ def build(
     overwrite: bool = overwrite_option(),
 ) -> None:
     """Build FOON plans from per-frame or per-run action scores (see foonkit.decode)."""
-    from rich.console import Console
-    from rich.progress import Progress
-
     from ..check.load import load_tracks
     from ..decode.build import build_plans
     from ..decode.durations import fit_durations as fit_duration_model
@@ -173,9 +171,7 @@ def build(
     params = replace(base, **{k: v for k, v in chosen.items() if v is not None})
     mode = decode.value if decode is not None else None
     announce_compilation(lambda text: typer.echo(f"note: {text}", err=True))
-    console = Console(stderr=True)
-    with Progress(console=console, transient=True, disable=not many) as progress:
-        task = progress.add_task("building plans", total=len(tracks))
+    with progress_bar("building plans", total=len(tracks), show=many) as bar:
         results = build_plans(
             tracks,
             load_domain(domain) if domain else None,
@@ -183,7 +179,7 @@ def build(
             params=params,
             min_frames=min_frames,
             where=str(source),
-            on_built=(lambda done, total: progress.update(task, completed=done)) if many else None,
+            on_built=bar if many else None,
         )
     if many:
         from ..io.recording import staged_directory

@@ -1,4 +1,4 @@
-"""``foonkit eval actions`` and ``foonkit eval plans``."""
+"""``foonkit eval actions``, ``foonkit eval plans`` and ``foonkit eval pose``."""
 
 from __future__ import annotations
 
@@ -7,9 +7,10 @@ from pathlib import Path
 import typer
 
 from ._common import FORMAT_OPTION, OutputFormat, examples, print_json, print_table
+from ._progress import progress_bar
 
 eval_app = typer.Typer(
-    help="Evaluate action recognition or built plans against ground truth.",
+    help="Evaluate action recognition, built plans or part poses against ground truth.",
     no_args_is_help=True,
     rich_markup_mode=None,
 )
@@ -143,9 +144,6 @@ def plans(
     """Unit precision/recall/F1, segmental edit score and normalised graph edit distance, per
     plan and mean (higher is better, except GED: 0 = the same graph), and whether each built
     plan reaches its domain's goal (the shipped domain its metadata names)."""
-    from rich.console import Console
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
-
     from ..check.load import load_document
     from ..errors import InputError
     from ..metrics.plans import compare_plans, mean_scores
@@ -160,15 +158,13 @@ def plans(
             f"no plans matched by name between {ref} ({len(refs)}) and {pred} ({len(preds)})"
         )
     rows = []
-    columns = (TextColumn("comparing plans"), BarColumn(), MofNCompleteColumn())
-    with Progress(*columns, console=Console(stderr=True), transient=True) as bar:
-        task = bar.add_task("", total=len(pairs))
+    with progress_bar("comparing plans", total=len(pairs)) as bar:
         for name, rp, pp in pairs:
             a, b = load_document(rp, "plan"), load_document(pp, "plan")
             _check_plan_inputs(a, b, rp, pp)
             scores = compare_plans(a, b, ged_max_nodes=ged_max_nodes, domain=_plan_domain(b))
             rows.append({"name": name, **scores})
-            bar.advance(task)
+            bar.advance()
     result = {
         **mean_scores(rows),
         "plans": rows,
@@ -228,6 +224,70 @@ def _plan_domain(plan):
         return named_domain(plan.metadata.domain, plan.metadata.source or "plan")
     except FoonkitError:
         return None
+
+
+@eval_app.command(
+    "pose",
+    epilog=examples(
+        "foonkit eval pose --data examples/ikea/demo",
+        "foonkit eval pose --data data/ --split test --every 2 --format json",
+    ),
+)
+def pose(
+    data: Path = typer.Option(
+        ...,
+        "--data",
+        metavar="FOLDER",
+        help="recording, dataset (splits.json) or folder of datasets",
+    ),
+    split: str = typer.Option("test", "--split", metavar="NAME", help="train, val, test or all"),
+    weights: Path = typer.Option(
+        None,
+        "--weights",
+        metavar="FILE",
+        help="pose model (.safetensors); default: the bundled model",
+    ),
+    model: str = typer.Option("pose", "--model", metavar="NAME", help="pose estimator backend"),
+    device: str = typer.Option("cpu", "--device", metavar="DEVICE", help="cpu or cuda"),
+    refine: int = typer.Option(
+        None, "--refine", min=0, help="ICP iterations (default: the model's)"
+    ),
+    every: int = typer.Option(1, "--every", min=1, help="score every k-th frame"),
+    fmt: OutputFormat = FORMAT_OPTION,
+) -> None:
+    """ADD-S AUC, ADD-S < 1/2/5 cm and ADD AUC (percent, 0.1 m maximum), per part model."""
+    from ..errors import InputError
+    from ..plugins import load_backend
+
+    if not data.exists():
+        raise InputError("no such recording or dataset", where=str(data))
+    cls = load_backend("recognizer", model)
+    if not hasattr(cls, "evaluate"):
+        raise InputError(f"recognizer {model!r} has no pose evaluation")
+    cls().require()
+    with progress_bar(f"pose: {data.name}") as advance:
+        result = cls.evaluate(
+            data,
+            split=split,
+            weights=weights,
+            device=device,
+            refine=refine,
+            stride=every,
+            progress=advance,
+        )
+    if fmt is OutputFormat.json:
+        print_json(result)
+        return
+    typer.echo(
+        f"{result['count']} poses in {result['frames']} frames of {result['recordings']} "
+        f"recording(s); model {result['config']}, ICP {result['refine']} iterations"
+    )
+    keys = ["count", "adds_auc", "adds_lt_1cm", "adds_lt_2cm", "adds_lt_5cm", "add_auc"]
+    print_table(
+        ["object", "poses", "ADD-S AUC", "< 1 cm %", "< 2 cm %", "< 5 cm %", "ADD AUC"],
+        [[row["object"], *(row[k] for k in keys)]
+         for row in [*result["classes"], {"object": "all", **result}]],
+    )  # fmt: skip
 
 
 def register(app: typer.Typer) -> set[str]:

@@ -9,6 +9,7 @@ import typer
 
 from ..errors import InputError
 from ._common import examples, overwrite_option
+from ._progress import progress_bar
 
 
 def parse_size(text: str) -> tuple[int, int]:
@@ -44,15 +45,6 @@ def synth(
     overwrite: bool = overwrite_option(),
 ) -> None:
     """Render a scripted IKEA assembly (RGB, depth, masks, annotations, true plan)."""
-    from rich.console import Console
-    from rich.progress import (
-        BarColumn,
-        MofNCompleteColumn,
-        Progress,
-        TextColumn,
-        TimeRemainingColumn,
-    )
-
     from ..synth.generate import default_scene_path, synthesize, synthesize_dataset
 
     width_height = parse_size(size)
@@ -65,16 +57,8 @@ def synth(
     if count is not None and count < 1:
         raise InputError(f"expected --count of at least 1, found {count}")
     scene_path = scene if scene is not None else default_scene_path(furniture)
-    console = Console(stderr=True)
-    columns = (
-        TextColumn("{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeRemainingColumn(),
-    )
-    with Progress(*columns, console=console, transient=True) as progress:
+    with progress_bar(f"rendering {out}") as bar:
         if count is None:
-            task = progress.add_task(f"rendering {out}", total=None)
             summary = synthesize(
                 out,
                 furniture,
@@ -84,7 +68,7 @@ def synth(
                 fps,
                 duration_scale,
                 overwrite,
-                on_frame=lambda i, n: progress.update(task, completed=i, total=n),
+                on_frame=bar,
                 min_action_frames=min_action_frames,
             )
             message = (
@@ -94,7 +78,7 @@ def synth(
                 f"leg order {', '.join(summary['leg_order'])}"
             )
         else:
-            task = progress.add_task(f"rendering {count} recordings", total=count)
+            bar.describe(f"rendering {count} recordings")
             summary = synthesize_dataset(
                 out,
                 count,
@@ -105,7 +89,7 @@ def synth(
                 fps,
                 duration_scale,
                 overwrite,
-                on_recording=lambda i, n, s: progress.update(task, completed=i),
+                on_recording=lambda i, n, s: bar(i, n),
                 min_action_frames=min_action_frames,
             )
             splits = summary["splits"]
