@@ -37,6 +37,8 @@ COMMAND_MODULES = [
     "synth",
     "train",
     "recognize",
+    "compile",
+    "execute",
     "backends",
     "demo",
 ]

@@ -139,3 +139,54 @@ def object_frame(object_id: str) -> str:
 def frame_object(frame: str) -> str | None:
     """The object id of an ``object:<id>`` frame name, None for other frames."""
     return frame[len("object:") :] if frame.startswith("object:") else None
+
+
+# --------------------------------------------------------------------------- pose interpretation
+#
+# A plan's poses are seen in the demonstration camera (frame c1); the robot cell sees the same
+# anchor object (the table top) in its setup camera (frame c2). With the anchor as the common
+# reference, a part pose seen in c1 becomes a pose in c2, and the cell's calibration
+# ``T_world_c2`` takes it to the world frame. Every step is a full SE(3) composition.
+
+
+def camera_to_camera(T_c1_anchor, T_c2_anchor) -> np.ndarray:
+    """``T_c1_c2``: the setup camera in the demonstration camera's frame, from the anchor seen
+    in both (``T_c1_anchor @ inv(T_c2_anchor)``)."""
+    return np.asarray(T_c1_anchor, dtype=float) @ invert(T_c2_anchor)
+
+
+def transfer_pose(T_c1_part, T_c1_anchor, T_c2_anchor) -> np.ndarray:
+    """``T_c2_part``: a part pose seen in the demonstration camera, in the setup camera's frame
+    (``inv(T_c1_c2) @ T_c1_part``). Equal to ``T_c2_anchor @ relative_pose(T_c1_anchor,
+    T_c1_part)``: the part keeps its pose relative to the anchor."""
+    return invert(camera_to_camera(T_c1_anchor, T_c2_anchor)) @ np.asarray(T_c1_part, dtype=float)
+
+
+def anchored_to_camera(T_anchor_part, T_camera_anchor) -> np.ndarray:
+    """``T_camera_part`` of a pose stored relative to the anchor, given the anchor as a camera
+    sees it."""
+    return np.asarray(T_camera_anchor, dtype=float) @ np.asarray(T_anchor_part, dtype=float)
+
+
+def interpret_pose(T_anchor_part, T_setup_anchor, T_world_setup) -> np.ndarray:
+    """``T_world_part``: a plan pose relative to the anchor, through the anchor as the setup
+    camera observes it, into the cell's world frame (``T_world_setup @ T_setup_anchor @
+    T_anchor_part``)."""
+    return np.asarray(T_world_setup, dtype=float) @ anchored_to_camera(
+        T_anchor_part, T_setup_anchor
+    )
+
+
+def translation_only_transfer(t_c1_part, t_c1_anchor, t_c2_anchor) -> np.ndarray:
+    """The paper's equation 5 as a transfer: ``t¹ = t₂¹ + t²`` gives the offset between the
+    cameras as ``t₂¹ = t¹_anchor - t²_anchor`` and the part in c2 as ``t¹_part - t₂¹``. Exact
+    only when both cameras share an orientation; kept to measure how far it is off otherwise
+    (``foonkit`` uses :func:`transfer_pose`)."""
+    t_c2_in_c1 = np.asarray(t_c1_anchor, dtype=float) - np.asarray(t_c2_anchor, dtype=float)
+    return np.asarray(t_c1_part, dtype=float) - t_c2_in_c1
+
+
+def pose_error(T_a, T_b) -> tuple[float, float]:
+    """(position error in metres, rotation error in radians) between two poses."""
+    T_a, T_b = np.asarray(T_a, dtype=float), np.asarray(T_b, dtype=float)
+    return float(np.linalg.norm(T_a[:3, 3] - T_b[:3, 3])), rotation_angle(T_a, T_b)

@@ -13,8 +13,6 @@ PLANNED: dict[str, tuple[str, str]] = {
     "synth": ("[synth]", "Render synthetic IKEA demonstrations with ground truth."),
     "train": ("[vision]", "Train a recognizer or the pose estimator."),
     "recognize": ("[vision]", "Run a recognizer on a recording to get detections."),
-    "compile": ("[execute]", "Compile a plan and scene into motion primitives."),
-    "execute": ("[execute]", "Execute a plan in simulation (pybullet) or as a dry run."),
     "view": ("[execute]", "Open a recording, plan or trace in rerun."),
     "demo": ("[demo]", "Run the whole IKEA pipeline on the bundled example."),
 }

@@ -24,7 +24,15 @@ class Primitive(StrictModel):
     kind: str = Field(min_length=1, description="pick, place, align, screw, tighten, flip, ...")
     part: str | None = Field(default=None, description="part instance it moves: leg#2")
     base: str | None = Field(default=None, description="part it acts against: table_top")
-    target: Pose | None = Field(default=None, description="target pose of the part (world)")
+    target: Pose | None = Field(
+        default=None,
+        description="target pose of the part at the end (world; from the nominal scene poses)",
+    )
+    anchor_target: Pose | None = Field(
+        default=None,
+        description="the same target relative to the anchor (frame object:<anchor>), which an "
+        "executor resolves against the anchor pose it observes",
+    )
     params: dict[str, Any] = Field(default_factory=dict, description="primitive parameters")
 
 
@@ -47,5 +55,6 @@ class Program(StrictModel):
     domain: str | None = None
     scene: str | None = Field(default=None, description="scene file of the cell")
     anchor: str | None = Field(default=None, description="part the plan's poses are relative to")
+    furniture: str | None = Field(default=None, description="furniture name of the scene")
     units: list[ProgramUnit] = Field(default_factory=list)
     extra: dict[str, Any] = Field(default_factory=dict)

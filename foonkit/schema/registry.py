@@ -13,6 +13,8 @@ SCHEMA_MODELS: dict[str, tuple[str, str]] = {
     "detections": ("foonkit.schema.detections:Detections", "recognizer output per frame or run"),
     "domain": ("foonkit.schema.domain:Domain", "object classes, states and action schemas"),
     "scene": ("foonkit.schema.scene:Scene", "a workbench scene: parts, cameras, lighting, robot"),
+    "program": ("foonkit.schema.program:Program", "a plan compiled into motion primitives"),
+    "trace": ("foonkit.schema.trace:Trace", "what an executor did, unit by unit"),
 }
 
 

@@ -25,12 +25,18 @@ class PrimitiveRecord(StrictModel):
 
     kind: str = Field(min_length=1)
     status: StatusValue
+    part: str | None = Field(default=None, description="part it moved or acted on")
+    index: int | None = Field(
+        default=None, ge=0, description="index of the program primitive it carried out"
+    )
     message: str | None = None
     planning_time: float | None = Field(default=None, description="seconds spent planning")
     path_length: float | None = Field(default=None, description="joint-space length, rad")
     duration: float | None = Field(default=None, description="trajectory duration, seconds")
     tracking_error: float | None = Field(default=None, description="largest joint error, rad")
-    contacts: list[str] = Field(default_factory=list, description="unexpected contacts")
+    contacts: list[str] = Field(
+        default_factory=list, description="contacts the robot or held part made (body names)"
+    )
     extra: dict[str, Any] = Field(default_factory=dict)
 
 
