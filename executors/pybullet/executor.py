@@ -1,0 +1,297 @@
+"""The ``pybullet`` executor: a UR5e with a Robotiq 2F-85 assembles the furniture in pybullet.
+
+``setup`` builds the cell from the scene (the workbench, the parts at random poses within
+their placement ranges drawn from the seed, the robot at its base pose and home
+configuration, the setup camera) in two pybullet clients: one simulates at 240 Hz, the other
+holds the planning copy for collision checks. ``run_unit`` carries out the unit's primitives
+(see :mod:`.skills`); the trace records, per motion, the planning time, joint path length,
+trajectory duration, tracking error and the contacts the robot made. At the end every part's
+final pose is compared with its assembled pose relative to the table top.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ...compile.assembly import assembly_results
+from ...compile.cell import placement_pose
+from ...errors import InputError
+from ...geometry import matrix_to_pose, pose_to_matrix
+from ...plugins import Executor, Status, UnitOutcome
+from ...scene.load import load_scene
+from ...schema.common import Pose
+from ...schema.program import Program, ProgramUnit
+from ...schema.trace import PrimitiveRecord
+from ...synth.parts import load_furniture
+from .observe import DEFAULT_NOISE, EstimatedPoses, SimulatedPoses
+
+POSE_SOURCES = ("auto", "simulation", "estimator")
+#: Name of the recognizer that estimates part poses from RGB-D (used when installed).
+ESTIMATOR = "pose"
+
+
+def parse_noise(text) -> tuple[float, float]:
+    """``"0.002,0.0087"`` -> (metres, radians)."""
+    if text is None:
+        return DEFAULT_NOISE
+    if isinstance(text, (tuple, list)):
+        values = [float(v) for v in text]
+    else:
+        try:
+            values = [float(v) for v in str(text).split(",")]
+        except ValueError:
+            values = []
+    if len(values) != 2 or min(values) < 0 or not all(np.isfinite(values)):
+        raise InputError(
+            f"expected --pose-noise METRES,RADIANS (two non-negative numbers), found {text!r}"
+        )
+    return values[0], values[1]
+
+
+class PyBulletExecutor(Executor):
+    name = "pybullet"
+    summary = "UR5e + Robotiq 2F-85 in pybullet: RRT-Connect, TOPP-RA, 240 Hz position control"
+    requires = ("pybullet", "toppra", "airo_models", "ur_analytic_ik")
+    extra = "sim"
+    options = {
+        "seed": "seed of part placements, sensing noise and planning",
+        "gui": "show the simulation in a window",
+        "planner": "motion planner: rrtconnect (foonkit's) or ompl",
+        "pose_source": "where part poses come from: auto, simulation or estimator",
+        "pose_noise": "noise of simulated observations: METRES,RADIANS",
+    }
+
+    def __init__(self, **options) -> None:
+        super().__init__(**options)
+        self.seed = int(self.config["seed"] or 0)
+        self.gui = bool(self.config["gui"])
+        self.planner_name = self.config["planner"] or "rrtconnect"
+        self.pose_source_name = self.config["pose_source"] or "auto"
+        if self.pose_source_name not in POSE_SOURCES:
+            from ...errors import UnknownName
+
+            raise UnknownName("pose source", self.pose_source_name, POSE_SOURCES)
+        self.noise = parse_noise(self.config["pose_noise"])
+        self.cell = None
+        self.world = None
+        self._final: dict[str, np.ndarray] = {}
+
+    # ------------------------------------------------------------------ lifecycle
+
+    def setup(self, program: Program, *, scene: Path | None = None) -> None:
+        from .cell import Cell
+        from .collision import CollisionWorld
+        from .kinematics import Kinematics
+        from .motion import Motion
+        from .planner import make_planner
+        from .robot_model import TCP_OFFSET, combined_urdf
+        from .skills import Skills
+
+        self.program = program
+        scene_path = scene or (Path(program.scene) if program.scene else None)
+        if scene_path is None:
+            raise InputError("the program names no scene; pass --scene SCENE.json")
+        scene_doc = load_scene(scene_path)
+        if scene_doc.robot is None:
+            raise InputError("the scene has no robot entry", where=str(scene_path))
+        if scene_doc.robot.model.lower() != "ur5e":
+            raise InputError(
+                f"the pybullet executor drives a UR5e; the scene's robot is "
+                f"{scene_doc.robot.model!r}",
+                where=str(scene_path),
+            )
+        furniture = load_furniture(Path(scene_path).parent / scene_doc.furniture.parts_file)
+        in_scene = {p.id for p in scene_doc.parts}
+        for unit in program.units:
+            for prim in unit.primitives:
+                for name in (prim.part, prim.base):
+                    if name is not None and name not in in_scene:
+                        raise InputError(
+                            f"unit {unit.unit}: part {name!r} is not in the scene (scene "
+                            f"parts: {', '.join(sorted(in_scene))})",
+                            where=str(scene_path),
+                        )
+        furniture.parts = [p for p in furniture.parts if p.id in in_scene]
+        self.furniture = furniture
+        self.anchor = program.anchor or "table_top"
+        rng = np.random.default_rng(self.seed)
+        poses = {}
+        for sp in scene_doc.parts:
+            if sp.placement is not None:
+                poses[sp.id] = pose_to_matrix(sp.placement)
+            else:
+                poses[sp.id] = placement_pose(
+                    sp.placement_range, rng.uniform(size=3), rng.uniform()
+                )
+        self.initial = {k: v.copy() for k, v in poses.items()}
+        T_world_base = pose_to_matrix(scene_doc.robot.base_pose)
+        home = np.asarray(scene_doc.robot.home or [0.0] * 6, dtype=float)
+        combined_urdf()
+        self.cell = Cell(scene_doc, furniture, poses, T_world_base, home, gui=self.gui)
+        robot = self.cell.robot
+        kin = Kinematics(T_world_base, TCP_OFFSET, robot.lower, robot.upper)
+        self.world = CollisionWorld(scene_doc, furniture, poses, T_world_base, kin)
+        planner = make_planner(self.planner_name)
+        self.motion = Motion(self.cell, self.world, kin, planner, self.seed)
+        self.motion.world_bench = scene_doc.workbench.size
+        camera = scene_doc.cameras[0]
+        self.program_camera = camera
+        self.T_world_camera = pose_to_matrix(camera.T_world_camera)
+        self.pose_source = self._pose_source(camera, rng)
+        self.skills = Skills(
+            self.motion, furniture, self.pose_source.observe, self.T_world_camera, self.anchor
+        )
+        self.handlers = {
+            "pick": self.skills.pick,
+            "place": self.skills.place,
+            "align": self.skills.align,
+            "grasp": self.skills.grasp_primitive,
+            "regrasp": self.skills.regrasp,
+            "screw": self.skills.screw,
+            "tighten": self.skills.tighten,
+            "flip": self.skills.flip,
+            "push": self.skills.push,
+            "rotate": self.skills.rotate,
+            "insert": self.skills.insert,
+            "attach": self.skills.attach,
+        }
+
+    def _pose_source(self, camera, rng):
+        from ... import plugins
+
+        noise_rng = np.random.default_rng([self.seed, 1])
+        simulated = SimulatedPoses(self.cell.true_poses, self.T_world_camera, noise_rng, self.noise)
+        if self.pose_source_name == "simulation":
+            return simulated
+        available = ESTIMATOR in plugins.backend_names("recognizer")
+        if available:
+            estimator = plugins.recognizer(ESTIMATOR)
+            available = estimator.availability().ok
+        if not available:
+            if self.pose_source_name == "estimator":
+                raise InputError(
+                    f"no pose estimator is installed (a recognizer named {ESTIMATOR!r}); use "
+                    "--pose-source simulation"
+                )
+            return simulated
+        return EstimatedPoses(estimator, self._render, self._camera_json(camera))
+
+    def _camera_json(self, camera) -> dict:
+        k = camera.intrinsics
+        return {
+            "K": [[k.fx, 0.0, k.cx], [0.0, k.fy, k.cy], [0.0, 0.0, 1.0]],
+            "width": k.width,
+            "height": k.height,
+            "depth_scale": 0.001,
+            "fps": 1.0,
+        }
+
+    def _render(self):
+        from ...synth.render import CameraModel
+
+        camera = self.program_camera
+        model = CameraModel(
+            width=camera.intrinsics.width,
+            height=camera.intrinsics.height,
+            fx=camera.intrinsics.fx,
+            fy=camera.intrinsics.fy,
+            cx=camera.intrinsics.cx,
+            cy=camera.intrinsics.cy,
+            T_world_camera=self.T_world_camera,
+            near=camera.near,
+            far=camera.far,
+        )
+        p = self.cell.p
+        _, _, rgba, zbuf, _ = p.getCameraImage(
+            model.width,
+            model.height,
+            viewMatrix=model.view_gl(),
+            projectionMatrix=model.projection_gl(),
+            renderer=p.ER_TINY_RENDERER,
+            physicsClientId=self.cell.client,
+        )
+        shape = (model.height, model.width)
+        rgb = np.asarray(rgba, dtype=np.uint8).reshape(shape + (4,))[:, :, :3].copy()
+        z = np.asarray(zbuf, dtype=np.float64).reshape(shape)
+        depth = model.far * model.near / (model.far - (model.far - model.near) * z)
+        depth[z >= 1.0] = 0.0
+        return rgb, depth
+
+    def run_unit(self, unit: ProgramUnit) -> UnitOutcome:
+        from .motion import MotionFailed
+        from .skills import PrimitiveFailed, Unsupported
+
+        skills = self.skills
+        skills.records = []
+        for index, prim in enumerate(unit.primitives):
+            skills.index = index
+            handler = self.handlers.get(prim.kind)
+            if handler is None:
+                skills.records.append(
+                    PrimitiveRecord(
+                        kind=prim.kind, status="unsupported", part=prim.part, index=index
+                    )
+                )
+                return UnitOutcome(
+                    Status.UNSUPPORTED,
+                    f"primitive {prim.kind!r} is not one the pybullet executor performs",
+                    skills.records,
+                )
+            try:
+                handler(prim)
+            except Unsupported as exc:
+                skills.records.append(
+                    PrimitiveRecord(
+                        kind=prim.kind,
+                        status="unsupported",
+                        part=prim.part,
+                        index=index,
+                        message=str(exc),
+                    )
+                )
+                return UnitOutcome(Status.UNSUPPORTED, str(exc), skills.records)
+            except (PrimitiveFailed, MotionFailed) as exc:
+                skills.records.append(
+                    PrimitiveRecord(
+                        kind=prim.kind,
+                        status="failure",
+                        part=prim.part,
+                        index=index,
+                        message=str(exc),
+                    )
+                )
+                return UnitOutcome(
+                    Status.FAILURE, f"{prim.kind} {prim.part}: {exc}", skills.records
+                )
+        return UnitOutcome(Status.SUCCESS, "", skills.records)
+
+    def teardown(self) -> None:
+        if self.cell is not None:
+            self._final = self.cell.true_poses()
+            self.cell.close()
+            self.cell = None
+        if self.world is not None:
+            self.world.close()
+            self.world = None
+
+    def final_state(self) -> dict[str, Pose]:
+        poses = self._final or (self.cell.true_poses() if self.cell is not None else {})
+        return {k: matrix_to_pose(T, "world", 6) for k, T in sorted(poses.items())}
+
+    def results(self) -> dict:
+        poses = self.cell.true_poses() if self.cell is not None else self._final
+        return {
+            "pose_source": self.pose_source.description,
+            "parts": assembly_results(poses, self.furniture, self.anchor),
+            "extra": {
+                "planner": self.planner_name,
+                "simulated_seconds": round(self.cell.steps / 240.0, 3) if self.cell else None,
+                "collision_checks": self.world.checks if self.world else None,
+                "initial_poses": {
+                    k: matrix_to_pose(T, "world", 6).model_dump(mode="json")
+                    for k, T in sorted(self.initial.items())
+                },
+            },
+        }

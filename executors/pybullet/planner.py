@@ -1,0 +1,279 @@
+"""Joint-space motion planning: the planner interface and foonkit's own RRT-Connect.
+
+RRT-Connect (Kuffner and LaValle 2000) as robot motion planners commonly run it: try the
+straight line first; otherwise grow one tree from the start and one from the goal, extending
+one towards a random sample by at most ``step`` radians and greedily connecting the other to
+the new node, swapping roles each iteration. Every edge is checked at a fixed resolution
+(``resolution`` radians on the joint that moves most), interior points in bisection order so
+that a blocked edge is found early. An attempt that grows ``restart_nodes`` nodes without
+connecting starts over with fresh trees (random restarts) until the time limit. The path is
+then shortened by shortcut smoothing (random pairs of waypoints joined when the straight edge
+between them is free).
+
+A planner never returns a path it has not checked: a start or goal in collision, or no path
+within the time limit, is a failure with the reason.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from abc import ABC, abstractmethod
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import ClassVar
+
+import numpy as np
+
+Valid = Callable[[np.ndarray], bool]
+
+#: Edge checking resolution (radians on the joint that moves most between two checks).
+RESOLUTION = 0.05
+#: Largest extension of a tree in one step (radians, Euclidean in joint space).
+STEP = 1.5
+#: Joint-space margin around start and goal that samples are drawn from (radians).
+SAMPLING_MARGIN = math.pi
+
+
+@dataclass
+class PlanResult:
+    """A collision-free joint path (start ... goal), or None with the reason."""
+
+    path: list[np.ndarray] | None
+    planning_time: float
+    message: str = ""
+    straight: bool = False
+    nodes: int = 0
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        return self.path is not None
+
+
+def path_length(path) -> float:
+    """Sum of Euclidean joint-space segment lengths (radians)."""
+    if not path or len(path) < 2:
+        return 0.0
+    arr = np.asarray(path, dtype=float)
+    return float(np.linalg.norm(np.diff(arr, axis=0), axis=1).sum())
+
+
+def _bisection_order(n: int) -> list[int]:
+    """1..n in an order that halves the gaps first (middle, quarters, ...)."""
+    order, seen = [], set()
+    queue = [(1, n)]
+    while queue:
+        lo, hi = queue.pop(0)
+        if lo > hi:
+            continue
+        mid = (lo + hi) // 2
+        if mid not in seen:
+            seen.add(mid)
+            order.append(mid)
+        queue.append((lo, mid - 1))
+        queue.append((mid + 1, hi))
+    return order
+
+
+def edge_valid(a, b, valid: Valid, resolution: float = RESOLUTION) -> bool:
+    """Whether the straight joint-space edge a -> b is free at ``resolution`` (the end points
+    are the caller's to check)."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    steps = int(math.ceil(float(np.abs(b - a).max()) / resolution))
+    if steps <= 1:
+        return True
+    for i in _bisection_order(steps - 1):
+        if not valid(a + (b - a) * (i / steps)):
+            return False
+    return True
+
+
+def densify(path, resolution: float = RESOLUTION) -> list[np.ndarray]:
+    """The path with points inserted so consecutive points are at most ``resolution`` apart
+    on every joint (the points an edge check visited)."""
+    out = [np.asarray(path[0], dtype=float)]
+    for a, b in zip(path[:-1], path[1:], strict=True):
+        a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+        steps = max(1, int(math.ceil(float(np.abs(b - a).max()) / resolution)))
+        out += [a + (b - a) * (i / steps) for i in range(1, steps + 1)]
+    return out
+
+
+def _point_at(path, cumulative, s: float) -> tuple[int, np.ndarray]:
+    """(segment index, point) at arc length ``s`` along ``path``."""
+    i = int(np.searchsorted(cumulative, s, side="right")) - 1
+    i = min(max(i, 0), len(path) - 2)
+    span = cumulative[i + 1] - cumulative[i]
+    t = 0.0 if span <= 0 else (s - cumulative[i]) / span
+    return i, path[i] + (path[i + 1] - path[i]) * t
+
+
+def shortcut(
+    path, valid: Valid, rng: np.random.Generator, iterations: int = 60, resolution=RESOLUTION
+):
+    """Shortcut smoothing: first drop waypoints whose neighbours see each other, then join
+    random points along the path (not only waypoints) whose straight edge is free."""
+    path = [np.asarray(q, dtype=float) for q in path]
+    i = 0
+    while i + 2 < len(path):
+        if edge_valid(path[i], path[i + 2], valid, resolution):
+            del path[i + 1]
+        else:
+            i += 1
+    for _ in range(iterations):
+        if len(path) <= 2:
+            break
+        lengths = np.linalg.norm(np.diff(np.asarray(path), axis=0), axis=1)
+        cumulative = np.concatenate([[0.0], np.cumsum(lengths)])
+        s1, s2 = np.sort(rng.uniform(0.0, cumulative[-1], 2))
+        i, a = _point_at(path, cumulative, s1)
+        j, b = _point_at(path, cumulative, s2)
+        if j <= i:
+            continue  # on one segment: already straight
+        if valid(a) and valid(b) and edge_valid(a, b, valid, resolution):
+            path = path[: i + 1] + [a, b] + path[j + 1 :]
+    return path
+
+
+def sampling_bounds(start, goal, lower, upper, margin: float = SAMPLING_MARGIN):
+    """The box samples are drawn from: start and goal widened by ``margin``, within limits."""
+    start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
+    lo = np.maximum(np.minimum(start, goal) - margin, lower)
+    hi = np.minimum(np.maximum(start, goal) + margin, upper)
+    return lo, hi
+
+
+class Planner(ABC):
+    """A joint-space planner. ``valid(q)`` is the collision check of one configuration."""
+
+    name: ClassVar[str] = ""
+
+    @abstractmethod
+    def plan(
+        self,
+        start,
+        goal,
+        valid: Valid,
+        *,
+        lower,
+        upper,
+        seed: int = 0,
+        time_limit: float = 2.0,
+    ) -> PlanResult:
+        """A checked path from ``start`` to ``goal``, or a failure with the reason."""
+
+
+class _Tree:
+    def __init__(self, root: np.ndarray) -> None:
+        self.nodes = np.empty((64, root.size))
+        self.nodes[0] = root
+        self.parent = [-1]
+        self.size = 1
+
+    def add(self, q: np.ndarray, parent: int) -> int:
+        if self.size == len(self.nodes):
+            self.nodes = np.vstack([self.nodes, np.empty_like(self.nodes)])
+        self.nodes[self.size] = q
+        self.parent.append(parent)
+        self.size += 1
+        return self.size - 1
+
+    def nearest(self, q: np.ndarray) -> int:
+        d = self.nodes[: self.size] - q
+        return int(np.einsum("ij,ij->i", d, d).argmin())
+
+    def branch(self, i: int) -> list[np.ndarray]:
+        """Nodes from the root to node ``i``."""
+        out = []
+        while i != -1:
+            out.append(self.nodes[i].copy())
+            i = self.parent[i]
+        return out[::-1]
+
+
+TRAPPED, ADVANCED, REACHED = 0, 1, 2
+
+
+class RRTConnect(Planner):
+    """foonkit's RRT-Connect (see the module docstring)."""
+
+    name = "rrtconnect"
+
+    def __init__(
+        self,
+        step: float = STEP,
+        resolution: float = RESOLUTION,
+        restart_nodes: int = 400,
+        smoothing: int = 60,
+    ) -> None:
+        self.step, self.resolution = step, resolution
+        self.restart_nodes, self.smoothing = restart_nodes, smoothing
+
+    def _extend(self, tree: _Tree, q: np.ndarray, valid: Valid) -> tuple[int, int]:
+        near = tree.nearest(q)
+        q_near = tree.nodes[near]
+        delta = q - q_near
+        dist = float(np.linalg.norm(delta))
+        reached = dist <= self.step
+        q_new = q.copy() if reached else q_near + delta * (self.step / dist)
+        if not valid(q_new) or not edge_valid(q_near, q_new, valid, self.resolution):
+            return TRAPPED, -1
+        return (REACHED if reached else ADVANCED), tree.add(q_new, near)
+
+    def _connect(self, tree: _Tree, q: np.ndarray, valid: Valid) -> tuple[int, int]:
+        status, node = ADVANCED, -1
+        while status == ADVANCED:
+            status, new = self._extend(tree, q, valid)
+            if new >= 0:
+                node = new
+        return status, node
+
+    def plan(self, start, goal, valid, *, lower, upper, seed=0, time_limit=2.0) -> PlanResult:
+        started = time.perf_counter()
+        start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
+
+        def done(path, message="", straight=False, nodes=0) -> PlanResult:
+            return PlanResult(path, time.perf_counter() - started, message, straight, nodes)
+
+        if not valid(start):
+            return done(None, "the start configuration is in collision")
+        if not valid(goal):
+            return done(None, "the goal configuration is in collision")
+        if edge_valid(start, goal, valid, self.resolution):
+            return done([start, goal], straight=True)
+        rng = np.random.default_rng(seed)
+        lo, hi = sampling_bounds(start, goal, lower, upper)
+        nodes = 0
+        while time.perf_counter() - started < time_limit:
+            trees = [_Tree(start), _Tree(goal)]
+            while trees[0].size + trees[1].size < self.restart_nodes:
+                if time.perf_counter() - started >= time_limit:
+                    break
+                a, b = trees
+                status, new = self._extend(a, rng.uniform(lo, hi), valid)
+                if status != TRAPPED:
+                    status_b, joined = self._connect(b, a.nodes[new], valid)
+                    if status_b == REACHED:
+                        path = a.branch(new) + b.branch(joined)[::-1][1:]
+                        if not np.array_equal(path[0], start):
+                            path = path[::-1]  # the goal tree was the one extended
+                        nodes += a.size + b.size
+                        path = shortcut(path, valid, rng, self.smoothing, self.resolution)
+                        return done(path, nodes=nodes)
+                trees.reverse()
+            nodes += trees[0].size + trees[1].size
+        return done(None, f"no path found in {time_limit:.1f} s", nodes=nodes)
+
+
+def make_planner(name: str) -> Planner:
+    """A planner by name: ``rrtconnect`` (foonkit's) or ``ompl`` (OMPL's RRTConnect)."""
+    from ...errors import UnknownName
+
+    if name == "rrtconnect":
+        return RRTConnect()
+    if name == "ompl":
+        from .ompl_planner import OMPLRRTConnect
+
+        return OMPLRRTConnect()
+    raise UnknownName("planner", name, ["rrtconnect", "ompl"])
