@@ -39,6 +39,8 @@ from ...schema.trace import PrimitiveRecord
 from ...synth.parts import Furniture
 from .motion import Executed, Motion, MotionFailed, cartesian_poses
 
+#: Frames of the setup camera averaged per observation.
+FRAMES = 8
 #: Pre-grasp distance back along the tool axis (metres).
 PREGRASP = 0.08
 #: Height a picked part is lifted by.
@@ -108,11 +110,24 @@ class Skills:
     # ------------------------------------------------------------------ helpers
 
     def observe(self, part: str) -> np.ndarray:
-        """``T_world_part`` as the setup camera sees it."""
-        seen = self.observe_camera([part])
-        if part not in seen:
+        """``T_world_part`` as the setup camera sees it: the mean of :data:`FRAMES`
+        observations (positions averaged, orientations by the rotation mean)."""
+        from scipy.spatial.transform import Rotation
+
+        seen = [self.observe_camera([part]) for _ in range(FRAMES)]
+        poses = [self.T_world_camera @ frame[part] for frame in seen if part in frame]
+        if not poses:
             raise PrimitiveFailed(f"the setup camera does not see {part}")
-        return self.T_world_camera @ seen[part]
+        T = np.eye(4)
+        T[:3, 3] = np.mean([P[:3, 3] for P in poses], axis=0)
+        T[:3, :3] = Rotation.from_matrix(np.array([P[:3, :3] for P in poses])).mean().as_matrix()
+        return T
+
+    def observe_held(self) -> None:
+        """Look at the held part again and update where it sits in the gripper."""
+        part = self.cell.grasped
+        T_world_part = self.observe(part)
+        self.T_tcp_held_belief = invert(self.kin.fk(self.cell.q_target)) @ T_world_part
 
     def record(self, kind: str, part, executed: Executed | None, message=None, **extra):
         rec = PrimitiveRecord(
@@ -373,6 +388,7 @@ class Skills:
         if self.cell.grasped != part:
             raise PrimitiveFailed(f"{part} is not in the gripper (pick it up first)")
         T_aligned = self.anchored_world(prim, base, fresh=True)
+        self.observe_held()
         T_part_tcp = invert(self.T_tcp_held_belief)
         candidates = []
         self.m.sync()
