@@ -265,13 +265,14 @@ class Cell:
                 break
         return last
 
-    def open_gripper(self, max_steps: int = 120) -> None:
+    def open_gripper(self, angle: float = FINGER_OPEN, max_steps: int = 120) -> None:
+        """Let go of what is held and open the fingers to ``angle``."""
         self._release_held()
-        self._fingers(FINGER_OPEN)
+        self._fingers(angle)
         for _ in range(max_steps):
             self._command(self.q_target, np.zeros(6))
             self._step()
-            if self.finger_angle() < FINGER_OPEN + 0.02:
+            if abs(self.finger_angle() - angle) < 0.02:
                 break
 
     def finger_contacts(self, part: str) -> tuple[bool, bool]:

@@ -186,6 +186,19 @@ class CollisionWorld:
             place_body(self.p, self.client, self.proxies[part], T)
         return T_world_tcp
 
+    def overlapping_parts(self) -> list[tuple[str, str]]:
+        """Pairs of parts that interpenetrate as placed (a scene's placement ranges can
+        overlap): the executor lets them pass through each other."""
+        p, c = self.p, {"physicsClientId": self.client}
+        names = sorted(self.bodies.parts)
+        out = []
+        for i, a in enumerate(names):
+            for b in names[i + 1 :]:
+                points = p.getClosestPoints(self.bodies.parts[a], self.bodies.parts[b], 0.0, **c)
+                if any(pt[8] < -1e-4 for pt in points):
+                    out.append((a, b))
+        return out
+
     # ------------------------------------------------------------------ queries
 
     def _label(self, body: int, link: int) -> str:

@@ -133,6 +133,8 @@ class PyBulletExecutor(Executor):
         robot = self.cell.robot
         kin = Kinematics(T_world_base, TCP_OFFSET, robot.lower, robot.upper)
         self.world = CollisionWorld(scene_doc, furniture, poses, T_world_base, kin)
+        self.overlaps = self.world.overlapping_parts()
+        self.world.fixed_pairs |= {frozenset(pair) for pair in self.overlaps}
         planner = make_planner(self.planner_name)
         self.motion = Motion(self.cell, self.world, kin, planner, self.seed)
         self.motion.world_bench = scene_doc.workbench.size
@@ -289,6 +291,7 @@ class PyBulletExecutor(Executor):
                 "planner": self.planner_name,
                 "simulated_seconds": round(self.cell.steps / 240.0, 3) if self.cell else None,
                 "collision_checks": self.world.checks if self.world else None,
+                "overlapping_at_start": [list(pair) for pair in self.overlaps],
                 "initial_poses": {
                     k: matrix_to_pose(T, "world", 6).model_dump(mode="json")
                     for k, T in sorted(self.initial.items())

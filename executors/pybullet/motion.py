@@ -187,7 +187,9 @@ class Motion:
         for k, attempt in enumerate(attempts):
             trajectory = attempt()
             if trajectory is None:
-                raise MotionFailed("TOPP-RA found no timing within the joint limits")
+                if k == len(attempts) - 1:
+                    raise MotionFailed("TOPP-RA found no timing within the joint limits")
+                continue
             try:
                 self._recheck(trajectory, clearance)
                 break

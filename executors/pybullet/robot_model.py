@@ -41,6 +41,17 @@ LEFT_FINGER = ("gripper_left_inner_finger_pad", "gripper_left_inner_finger")
 RIGHT_FINGER = ("gripper_right_inner_finger_pad", "gripper_right_inner_finger")
 #: Finger angle when open and fully closed (radians of ``finger_joint``).
 FINGER_OPEN, FINGER_CLOSED = 0.0, 0.8
+#: Gap between the finger pads against finger angle (measured from the URDF's kinematics).
+PAD_GAP = ((0.0, 0.086), (0.1, 0.0771), (0.2, 0.0675), (0.3, 0.0572), (0.4, 0.0466),
+           (0.5, 0.0356), (0.6, 0.0242), (0.7, 0.0128), (0.8, 0.0014))  # fmt: skip
+
+
+def finger_angle_for(gap: float) -> float:
+    """The finger angle that leaves ``gap`` metres between the pads (clipped to the range)."""
+    angles, gaps = zip(*PAD_GAP, strict=True)
+    return float(np.interp(gap, gaps[::-1], angles[::-1]))
+
+
 #: Tool centre point: between the finger pads, along tool0's z axis (metres). The pads' centre
 #: is at 0.130 m open and 0.142 m closed on a 4 cm part (measured from the URDF's kinematics).
 TCP_OFFSET = 0.142

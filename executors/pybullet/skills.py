@@ -38,7 +38,12 @@ from ...schema.program import Primitive
 from ...schema.trace import PrimitiveRecord
 from ...synth.parts import Furniture
 from .motion import Executed, Motion, MotionFailed, cartesian_poses
+from .robot_model import finger_angle_for
 
+#: How far the fingers open to let go of a part (radians of finger angle, about 1.5 cm).
+RELEASE_OPENING = 0.2
+#: Space left between each finger and the part before closing (metres).
+PRESHAPE_MARGIN = 0.005
 #: Frames of the setup camera averaged per observation.
 FRAMES = 8
 #: Pre-grasp distance back along the tool axis (metres).
@@ -216,13 +221,38 @@ class Skills:
             raise PrimitiveFailed(f"the gripper holds {self.cell.grasped}, not {part}")
 
     def let_go(self, part: str, back: float = PREGRASP) -> None:
-        """Open, let the part settle, and back off along the tool axis."""
-        self.cell.open_gripper()
+        """Open the fingers a little (not all the way: neighbours may be close), let the part
+        settle, and back off: along the tool axis, else straight up, else by a planned move
+        to either."""
+        self.cell.open_gripper(max(0.0, self.cell.finger_angle() - RELEASE_OPENING))
         self.settle(part)
         self.grasp_kind, self.T_tcp_held_belief = None, None
-        T = self.kin.fk(self.cell.q_target) @ make_transform((0.0, 0.0, -back))
+        T_tcp = self.kin.fk(self.cell.q_target)
+        T_back = T_tcp @ make_transform((0.0, 0.0, -back))
+        T_up = T_tcp.copy()
+        T_up[2, 3] += back
+        reasons = []
         with self.m.allowing(gripper=self.cell.group(part), pairs=self._engaged_pairs()):
-            self._motion("retreat", part, self.m.line, T, slow=False)
+            for T in (T_back, T_up):
+                try:
+                    executed = self.m.line(T, slow=False)
+                except MotionFailed as exc:
+                    reasons.append(str(exc))
+                    continue
+                self.record("retreat", part, executed)
+                return
+            for T in (T_back, T_up):
+                for q in self.kin.ik(T, near=self.cell.q_target)[:4]:
+                    if not self.m.valid(q, 0.005):
+                        continue
+                    try:
+                        executed = self.m.transit(q, clearance=0.005)
+                    except MotionFailed as exc:
+                        reasons.append(str(exc))
+                        continue
+                    self.record("retreat", part, executed)
+                    return
+        raise PrimitiveFailed(f"retreat from {part}: {reasons[0] if reasons else 'no IK'}")
 
     def settle(self, part: str) -> None:
         """A released part not engaged in a hole drops onto the bench if it is just above it;
@@ -264,7 +294,15 @@ class Skills:
         self.cell.attach(part)
         self.m.sync()
 
-    def _grasp_candidates(self, part, T_world_part, grasps, pre_dir="tool", check_goal=True):
+    def preshape(self, width: float) -> None:
+        """Open the fingers just wide enough for a part ``width`` across (8 mm each side):
+        a fully open 2F-85 would not fit between legs lying side by side."""
+        angle = finger_angle_for(width + 2 * PRESHAPE_MARGIN)
+        if abs(self.cell.finger_angle() - angle) > 0.02 or self.cell.held:
+            self.cell.open_gripper(angle)
+        self.m.sync()
+
+    def _grasp_candidates(self, part, T_world_part, grasps, check_goal=True):
         """``(q_pre, q_grasp, T_part_tcp)`` for each grasp the arm reaches without contact."""
         out = []
         self.m.sync()
@@ -287,6 +325,7 @@ class Skills:
 
     def grasp(self, part: str, T_world_part, grasps, kind: str) -> None:
         """Transit to a pre-grasp, approach, close, check."""
+        self.preshape(self.grip_width(part, kind))
         candidates = self._grasp_candidates(part, T_world_part, grasps)
         q_pre, q_grasp, T_part_tcp = self._choose(candidates, f"{kind} grasp", part)
         self._motion("transit", part, self.m.transit, q_pre)
@@ -298,6 +337,11 @@ class Skills:
         self.T_tcp_held_belief = invert(T_part_tcp)
         self.record("grasp", part, None, grasp=kind)
 
+    def grip_width(self, part: str, kind: str) -> float:
+        """What the fingers close across: the leg's section, the slab's thickness."""
+        sx, sy, sz = self.furniture.part(part).model.size
+        return sz if kind == "edge" else min(sx, sy)
+
     # ------------------------------------------------------------------ grasp sets
 
     def side_grasps(self, part: str, T_world_part) -> list[np.ndarray]:
@@ -308,7 +352,7 @@ class Skills:
         other = np.cross((0.0, 0.0, 1.0), down)
         _, _, length = self.furniture.part(part).model.size
         out = []
-        for along in (0.5, 0.4, 0.6, 0.3, 0.7):
+        for along in (0.5, 0.4, 0.6, 0.3, 0.7, 0.2, 0.8, 0.12, 0.88):
             for sign in (1.0, -1.0):
                 z_tcp = -along * (length - 0.03)
                 position = np.array([0.0, 0.0, z_tcp]) - down * 0.01
@@ -437,6 +481,7 @@ class Skills:
     def _axial_grasp(self, part: str, turns: float) -> None:
         """Grasp the standing leg at its top so the wrist can turn it by ``turns``."""
         self.require_free_gripper(part)
+        self.preshape(self.grip_width(part, "axial"))
         T_obs = self.observe(part)
         self.part_belief[part] = T_obs
         need = 2.0 * math.pi * turns
@@ -636,6 +681,7 @@ class Skills:
         self.require_free_gripper(part)
         T_obs = self.observe(part)
         for _ in range(3):
+            self.preshape(self.grip_width(part, "edge"))
             outward, need, T_top_tcp, plan = self._flip_choice(part, T_obs)
             if need <= PUSH_SLACK:
                 break
@@ -646,6 +692,7 @@ class Skills:
             raise PrimitiveFailed(f"{part} still does not overhang the bench after 3 pushes")
         q_pre, q_grasp, lift, q_turned, place = plan
         group = self.cell.group(part)
+        self.preshape(self.grip_width(part, "edge"))
         self._motion("transit", part, self.m.transit, q_pre)
         with self.m.allowing(gripper=group):
             self._motion("approach", part, self.m.line, T_obs @ T_top_tcp)
@@ -671,7 +718,9 @@ class Skills:
                     options.append(
                         (max(need, 0.0) + (0.005 if need > 0 else 0.0), outward, T_top_tcp)
                     )
-        options.sort(key=lambda o: o[0])
+        # the bench edge nearest the robot first: the part then ends up within easy reach
+        base = self.kin.T_world_urbase[:2, 3]
+        options.sort(key=lambda o: (-round(float(base @ o[1]), 3), o[0]))
         group = self.cell.group(part)
         tried = 0
         self.m.sync()

@@ -46,7 +46,9 @@ def _toppra():
         import toppra.constraint
     except ImportError:
         raise InputError("the pybullet executor needs toppra: pip install 'foonkit[sim]'") from None
-    toppra.setup_logging("WARNING") if hasattr(toppra, "setup_logging") else None
+    import logging
+
+    logging.getLogger("toppra").setLevel(logging.ERROR)  # infeasible paths are reported here
     return toppra
 
 
