@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ...geometry import invert, make_transform
+from ...geometry import invert, make_transform, matrix_to_quat, quat_to_matrix
 from ...schema.scene import Scene
 from ...synth.parts import Furniture
 from ...synth.render import quiet_c_stdout
@@ -129,7 +129,11 @@ class Cell:
         return out
 
     def set_part(self, part: str, T) -> None:
-        self.poses[part] = np.asarray(T, dtype=float).copy()
+        """Put ``part`` at ``T`` (its rotation re-orthonormalised, so that poses composed
+        step after step do not drift)."""
+        T = np.asarray(T, dtype=float).copy()
+        T[:3, :3] = quat_to_matrix(matrix_to_quat(T[:3, :3]))
+        self.poses[part] = T
         place_body(self.p, self.client, self.bodies.parts[part], T)
 
     def move_group(self, part: str, T) -> None:

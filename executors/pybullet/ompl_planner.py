@@ -35,7 +35,7 @@ class OMPLRRTConnect(Planner):
         self.ob, self.og, self.ou = ob, og, ou
         ou.setLogLevel(ou.LogLevel.LOG_WARN)
 
-    def plan(self, start, goal, valid: Valid, *, lower, upper, seed=0, time_limit=2.0):
+    def _plan(self, start, goal, valid: Valid, lower, upper, seed, time_limit, resolution):
         ob, og, ou = self.ob, self.og, self.ou
         started = time.perf_counter()
         start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
@@ -47,7 +47,7 @@ class OMPLRRTConnect(Planner):
             return done(None, "the start configuration is in collision")
         if not valid(goal):
             return done(None, "the goal configuration is in collision")
-        if edge_valid(start, goal, valid, self.resolution):
+        if edge_valid(start, goal, valid, resolution):
             return done([start, goal], straight=True)
         ou.RNG.setSeed(int(seed) % (2**31 - 1) + 1)  # before any space or planner is made
         n = start.size
@@ -60,7 +60,7 @@ class OMPLRRTConnect(Planner):
         space.setBounds(bounds)
         # OMPL checks motions in steps of a fraction of the space's extent; a Euclidean step
         # of `resolution` is at most `resolution` on any joint, as foonkit's check is
-        space.setLongestValidSegmentFraction(self.resolution / space.getMaximumExtent())
+        space.setLongestValidSegmentFraction(resolution / space.getMaximumExtent())
         si = ob.SpaceInformation(space)
 
         def is_valid(state) -> bool:

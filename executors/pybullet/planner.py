@@ -29,6 +29,8 @@ Valid = Callable[[np.ndarray], bool]
 
 #: Edge checking resolution (radians on the joint that moves most between two checks).
 RESOLUTION = 0.05
+#: Resolution a planned path is certified at before it is returned (radians).
+CERTIFY_RESOLUTION = 0.01
 #: Largest extension of a tree in one step (radians, Euclidean in joint space).
 STEP = 1.5
 #: Joint-space margin around start and goal that samples are drawn from (radians).
@@ -144,12 +146,25 @@ def sampling_bounds(start, goal, lower, upper, margin: float = SAMPLING_MARGIN):
     return lo, hi
 
 
+def certified(path, valid: Valid, resolution: float = CERTIFY_RESOLUTION) -> bool:
+    """Whether every edge of ``path`` is free at the fine ``resolution``."""
+    return all(
+        edge_valid(a, b, valid, resolution) for a, b in zip(path[:-1], path[1:], strict=True)
+    )
+
+
 class Planner(ABC):
-    """A joint-space planner. ``valid(q)`` is the collision check of one configuration."""
+    """A joint-space planner. ``valid(q)`` is the collision check of one configuration.
+
+    ``plan`` searches with edges checked at ``resolution`` and certifies the result at
+    :data:`CERTIFY_RESOLUTION`: a coarse check can step over a thin obstacle between two free
+    points; a path that fails the certificate is planned again with every edge checked at
+    the fine resolution, so what comes back was checked at it.
+    """
 
     name: ClassVar[str] = ""
+    resolution: float = RESOLUTION
 
-    @abstractmethod
     def plan(
         self,
         start,
@@ -162,6 +177,20 @@ class Planner(ABC):
         time_limit: float = 2.0,
     ) -> PlanResult:
         """A checked path from ``start`` to ``goal``, or a failure with the reason."""
+        started = time.perf_counter()
+        result = self._plan(start, goal, valid, lower, upper, seed, time_limit, self.resolution)
+        if not result.ok or certified(result.path, valid):
+            result.planning_time = time.perf_counter() - started
+            return result
+        left = max(0.05, time_limit - (time.perf_counter() - started))
+        result = self._plan(start, goal, valid, lower, upper, seed + 1, left, CERTIFY_RESOLUTION)
+        result.planning_time = time.perf_counter() - started
+        result.extra["recertified"] = True
+        return result
+
+    @abstractmethod
+    def _plan(self, start, goal, valid, lower, upper, seed, time_limit, resolution):
+        """One search with edges checked at ``resolution``."""
 
 
 class _Tree:
@@ -210,26 +239,26 @@ class RRTConnect(Planner):
         self.step, self.resolution = step, resolution
         self.restart_nodes, self.smoothing = restart_nodes, smoothing
 
-    def _extend(self, tree: _Tree, q: np.ndarray, valid: Valid) -> tuple[int, int]:
+    def _extend(self, tree: _Tree, q: np.ndarray, valid: Valid, resolution) -> tuple[int, int]:
         near = tree.nearest(q)
         q_near = tree.nodes[near]
         delta = q - q_near
         dist = float(np.linalg.norm(delta))
         reached = dist <= self.step
         q_new = q.copy() if reached else q_near + delta * (self.step / dist)
-        if not valid(q_new) or not edge_valid(q_near, q_new, valid, self.resolution):
+        if not valid(q_new) or not edge_valid(q_near, q_new, valid, resolution):
             return TRAPPED, -1
         return (REACHED if reached else ADVANCED), tree.add(q_new, near)
 
-    def _connect(self, tree: _Tree, q: np.ndarray, valid: Valid) -> tuple[int, int]:
+    def _connect(self, tree: _Tree, q: np.ndarray, valid: Valid, resolution) -> tuple[int, int]:
         status, node = ADVANCED, -1
         while status == ADVANCED:
-            status, new = self._extend(tree, q, valid)
+            status, new = self._extend(tree, q, valid, resolution)
             if new >= 0:
                 node = new
         return status, node
 
-    def plan(self, start, goal, valid, *, lower, upper, seed=0, time_limit=2.0) -> PlanResult:
+    def _plan(self, start, goal, valid, lower, upper, seed, time_limit, resolution):
         started = time.perf_counter()
         start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
 
@@ -240,7 +269,7 @@ class RRTConnect(Planner):
             return done(None, "the start configuration is in collision")
         if not valid(goal):
             return done(None, "the goal configuration is in collision")
-        if edge_valid(start, goal, valid, self.resolution):
+        if edge_valid(start, goal, valid, resolution):
             return done([start, goal], straight=True)
         rng = np.random.default_rng(seed)
         lo, hi = sampling_bounds(start, goal, lower, upper)
@@ -251,15 +280,15 @@ class RRTConnect(Planner):
                 if time.perf_counter() - started >= time_limit:
                     break
                 a, b = trees
-                status, new = self._extend(a, rng.uniform(lo, hi), valid)
+                status, new = self._extend(a, rng.uniform(lo, hi), valid, resolution)
                 if status != TRAPPED:
-                    status_b, joined = self._connect(b, a.nodes[new], valid)
+                    status_b, joined = self._connect(b, a.nodes[new], valid, resolution)
                     if status_b == REACHED:
                         path = a.branch(new) + b.branch(joined)[::-1][1:]
                         if not np.array_equal(path[0], start):
                             path = path[::-1]  # the goal tree was the one extended
                         nodes += a.size + b.size
-                        path = shortcut(path, valid, rng, self.smoothing, self.resolution)
+                        path = shortcut(path, valid, rng, self.smoothing, resolution)
                         return done(path, nodes=nodes)
                 trees.reverse()
             nodes += trees[0].size + trees[1].size

@@ -159,12 +159,13 @@ class Skills:
         self.record(kind, part, executed)
         return executed
 
-    def _choose(self, candidates, kind: str, part: str):
+    def _choose(self, candidates, kind: str, part: str, T_where=None):
         """The first candidate ``(q_pre, q_goal, data)`` in order of joint distance."""
         if not candidates:
+            where = f" at {_at(T_where)} m" if T_where is not None else ""
             raise PrimitiveFailed(
-                f"no reachable, collision-free {kind} of {part} (IK and collision checks "
-                "rejected every candidate)"
+                f"no reachable, collision-free {kind} of {part}{where} (IK and collision "
+                "checks rejected every candidate)"
             )
         q = self.cell.q_target
         weights = np.array([2.0, 2.0, 1.5, 1.0, 1.0, 0.5])
@@ -327,7 +328,7 @@ class Skills:
         """Transit to a pre-grasp, approach, close, check."""
         self.preshape(self.grip_width(part, kind))
         candidates = self._grasp_candidates(part, T_world_part, grasps)
-        q_pre, q_grasp, T_part_tcp = self._choose(candidates, f"{kind} grasp", part)
+        q_pre, q_grasp, T_part_tcp = self._choose(candidates, f"{kind} grasp", part, T_world_part)
         self._motion("transit", part, self.m.transit, q_pre)
         T_grasp = T_world_part @ T_part_tcp
         with self.m.allowing(gripper=self.cell.group(part)):
@@ -451,7 +452,7 @@ class Skills:
                     if all(self.m.valid(q) for q in path[1:]):
                         candidates.append((q_pre, path[-1], T_tcp))
                         break
-        q_pre, _, T_tcp = self._choose(candidates, "alignment", f"{part} on {base}")
+        q_pre, _, T_tcp = self._choose(candidates, "alignment", f"{part} on {base}", T_aligned)
         self._motion("transit", part, self.m.transit, q_pre)
         with self.m.allowing(pairs=[(part, base)]):
             self._motion("insert", part, self.m.line, T_tcp)
@@ -506,7 +507,7 @@ class Skills:
                     with self.m.allowing(gripper=[part], pairs=self._engaged_pairs()):
                         if all(self.m.valid(x) for x in path[1:]):
                             candidates.append((q, path[-1], T_part_tcp))
-        q_pre, _, T_part_tcp = self._choose(candidates, "axial grasp", part)
+        q_pre, _, T_part_tcp = self._choose(candidates, "axial grasp", part, T_obs)
         self._motion("transit", part, self.m.transit, q_pre)
         with self.m.allowing(gripper=[part], pairs=self._engaged_pairs()):
             self._motion("approach", part, self.m.line, T_obs @ T_part_tcp)
@@ -956,4 +957,5 @@ def _inside_hull(point, points, margin: float) -> bool:
 
 
 def _at(T) -> str:
-    return str(matrix_to_pose(T, "world", 3).position)
+    x, y, z = matrix_to_pose(T, "world", 3).position
+    return f"({x:.3f}, {y:.3f}, {z:.3f})"

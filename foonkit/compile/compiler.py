@@ -33,7 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from ..domains import load_domain
-from ..errors import InputError, UnknownName
+from ..errors import InputError
 from ..geometry import (
     frame_object,
     interpret_pose,
@@ -251,8 +251,9 @@ class _Compiler:
                 raise InputError(f"unit {uid}: role {role!r} names no object node ({oid!r})")
             name = self.objects[oid].name
             if name not in self.scene_parts:
-                raise UnknownName(
-                    f"part of unit {uid} ({action.label}) in the scene", name, self.scene_parts
+                raise InputError(
+                    f"unit {uid} ({action.label}): part {name!r} is not in the scene (scene "
+                    f"parts: {', '.join(self.scene_parts)})"
                 )
             roles[role] = name
         if "part" not in roles:
@@ -420,7 +421,7 @@ class _Compiler:
         T[:3, :3] = rotation_transform(T0[:3, 0], math.pi)[:3, :3] @ T0[:3, :3]
         self.cell.move(part, T)
         self.cell.rest_on_bench(part)
-        carried = [p for p in self.cell.group(part) if p != part]
+        carried = sorted(p for p in self.cell.group(part) if p != part)
         return [
             Primitive(
                 kind="flip",
