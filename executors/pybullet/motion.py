@@ -35,8 +35,6 @@ CARTESIAN_TURN = math.radians(3.0)
 IK_JUMP = 0.35
 #: Speed scale of slow moves (approach, insertion, screwing).
 SLOW = 0.25
-#: Edge checking resolution of a second try when a trajectory grazed something (radians).
-FINE_RESOLUTION = 0.015
 #: Time one planner query may take (seconds).
 PLAN_TIME = 3.0
 
@@ -115,24 +113,24 @@ class Motion:
 
     # ------------------------------------------------------------------ planning
 
-    def transit_valid(self, start, goal, clearance: float = TRANSIT_CLEARANCE):
+    def transit_valid(self, start, goal, clearance: float = TRANSIT_CLEARANCE, near=NEAR_ENDS):
         start, goal = np.asarray(start), np.asarray(goal)
+        start_free = self.world.valid(start, clearance)
+        goal_free = self.world.valid(goal, clearance)
 
         def valid(q) -> bool:
-            near = min(np.abs(q - start).max(), np.abs(q - goal).max()) <= NEAR_ENDS
-            return self.world.valid(q, min(NEAR_CLEARANCE, clearance) if near else clearance)
+            close = (not start_free and np.abs(q - start).max() <= near) or (
+                not goal_free and np.abs(q - goal).max() <= near
+            )
+            return self.world.valid(q, min(NEAR_CLEARANCE, clearance) if close else clearance)
 
         return valid
 
-    def plan_transit(self, goal, clearance: float = TRANSIT_CLEARANCE, resolution=None):
-        """A checked joint path from where the arm is to ``goal`` (edges checked at
-        ``resolution`` radians when given, else at the planner's own)."""
+    def plan_transit(self, goal, clearance: float = TRANSIT_CLEARANCE, near=NEAR_ENDS):
+        """A checked joint path from where the arm is to ``goal``."""
         self.sync()
-        saved = self.planner.resolution
-        if resolution is not None:
-            self.planner.resolution = resolution
         start = self.cell.q_target.copy()
-        valid = self.transit_valid(start, goal, clearance)
+        valid = self.transit_valid(start, goal, clearance, near)
         self.queries += 1
         result = self.planner.plan(
             start,
@@ -143,7 +141,6 @@ class Motion:
             seed=self.seed * 10007 + self.queries,
             time_limit=PLAN_TIME,
         )
-        self.planner.resolution = saved
         if not result.ok:
             where = self.why(goal) if "goal" in result.message else ""
             raise MotionFailed(result.message + (f" ({where})" if where else ""))
@@ -218,16 +215,16 @@ class Motion:
                 )
 
     def transit(self, goal, clearance: float = TRANSIT_CLEARANCE) -> Executed:
-        """Plan and run a transit; when the timed trajectory grazes something the edge
-        checks stepped over, plan again at a finer resolution."""
+        """Plan and run a transit; when the timed trajectory still grazes something, plan
+        again keeping the full clearance closer to the start and goal."""
         planning = 0.0
-        for resolution in (None, FINE_RESOLUTION):
-            result = self.plan_transit(goal, clearance, resolution)
+        for near in (NEAR_ENDS, NEAR_ENDS / 3):
+            result = self.plan_transit(goal, clearance, near=near)
             planning += result.planning_time
             try:
                 out = self.run(result.path, clearance=0.0)
             except MotionFailed:
-                if resolution is not None:
+                if near != NEAR_ENDS:
                     raise
                 continue
             out.planning_time = planning
