@@ -35,8 +35,8 @@ CARTESIAN_TURN = math.radians(3.0)
 IK_JUMP = 0.35
 #: Speed scale of slow moves (approach, insertion, screwing).
 SLOW = 0.25
-#: Time one planner query may take (seconds).
-PLAN_TIME = 3.0
+#: Wall-clock safety net of one planner query (seconds); the budget is in samples.
+PLAN_TIME = 30.0
 
 
 class MotionFailed(Exception):

@@ -26,10 +26,16 @@ def _ompl():
     return ob, og, ou
 
 
+_SEEDED = False
+
+
 class OMPLRRTConnect(Planner):
     name = "ompl"
 
-    def __init__(self, step: float = STEP, resolution: float = RESOLUTION, simplify=True):
+    def __init__(
+        self, step: float = STEP, resolution: float = RESOLUTION, simplify=True, time_limit=3.0
+    ):
+        self.ompl_time = time_limit  # OMPL's budget is in seconds
         self.step, self.resolution, self.simplify = step, resolution, simplify
         ob, og, ou = _ompl()
         self.ob, self.og, self.ou = ob, og, ou
@@ -49,7 +55,10 @@ class OMPLRRTConnect(Planner):
             return done(None, "the goal configuration is in collision")
         if edge_valid(start, goal, valid, resolution):
             return done([start, goal], straight=True)
-        ou.RNG.setSeed(int(seed) % (2**31 - 1) + 1)  # before any space or planner is made
+        global _SEEDED
+        if not _SEEDED:  # OMPL takes a seed once, before any space or planner is made
+            ou.RNG.setSeed(int(seed) % (2**31 - 1) + 1)
+            _SEEDED = True
         n = start.size
         lo, hi = sampling_bounds(start, goal, lower, upper)
         space = ob.RealVectorStateSpace(n)
@@ -77,7 +86,7 @@ class OMPLRRTConnect(Planner):
         planner.setRange(self.step)
         planner.setProblemDefinition(pdef)
         planner.setup()
-        remaining = max(1e-3, time_limit - (time.perf_counter() - started))
+        remaining = max(1e-3, min(time_limit, self.ompl_time) - (time.perf_counter() - started))
         status = planner.solve(remaining)
         if not pdef.hasExactSolution():
             return done(None, f"OMPL found no path in {time_limit:.1f} s ({status})")

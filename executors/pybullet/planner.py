@@ -5,8 +5,10 @@ straight line first; otherwise grow one tree from the start and one from the goa
 one towards a random sample by at most ``step`` radians and greedily connecting the other to
 the new node, swapping roles each iteration. Every edge is checked at a fixed resolution
 (``resolution`` radians on the joint that moves most), interior points in bisection order so
-that a blocked edge is found early. An attempt that grows ``restart_nodes`` nodes without
-connecting starts over with fresh trees (random restarts) until the time limit. The path is
+that a blocked edge is found early. An attempt that draws ``attempt_samples`` samples without
+connecting starts over with fresh trees (random restarts), up to ``attempts`` times; the
+budget is counted in samples, not seconds, so the same seed gives the same path on any
+machine (the time limit is only a safety net). The path is
 then shortened by shortcut smoothing (random pairs of waypoints joined when the straight edge
 between them is free).
 
@@ -19,8 +21,10 @@ from __future__ import annotations
 import math
 import time
 from abc import ABC, abstractmethod
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import cache
 from typing import ClassVar
 
 import numpy as np
@@ -61,32 +65,31 @@ def path_length(path) -> float:
     return float(np.linalg.norm(np.diff(arr, axis=0), axis=1).sum())
 
 
-def _bisection_order(n: int) -> list[int]:
-    """1..n in an order that halves the gaps first (middle, quarters, ...)."""
-    order, seen = [], set()
-    queue = [(1, n)]
+@cache
+def _bisection_fractions(steps: int) -> np.ndarray:
+    """Interior fractions i/steps (0 < i < steps) in an order that halves the gaps first."""
+    order, queue = [], deque([(1, steps - 1)])
     while queue:
-        lo, hi = queue.pop(0)
+        lo, hi = queue.popleft()
         if lo > hi:
             continue
         mid = (lo + hi) // 2
-        if mid not in seen:
-            seen.add(mid)
-            order.append(mid)
+        order.append(mid)
         queue.append((lo, mid - 1))
         queue.append((mid + 1, hi))
-    return order
+    return np.asarray(order, dtype=float) / steps
 
 
 def edge_valid(a, b, valid: Valid, resolution: float = RESOLUTION) -> bool:
     """Whether the straight joint-space edge a -> b is free at ``resolution`` (the end points
     are the caller's to check)."""
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-    steps = int(math.ceil(float(np.abs(b - a).max()) / resolution))
+    delta = b - a
+    steps = int(math.ceil(float(np.abs(delta).max()) / resolution))
     if steps <= 1:
         return True
-    for i in _bisection_order(steps - 1):
-        if not valid(a + (b - a) * (i / steps)):
+    for q in a + np.outer(_bisection_fractions(steps), delta):
+        if not valid(q):
             return False
     return True
 
@@ -182,8 +185,9 @@ class Planner(ABC):
         if not result.ok or certified(result.path, valid):
             result.planning_time = time.perf_counter() - started
             return result
-        left = max(0.05, time_limit - (time.perf_counter() - started))
-        result = self._plan(start, goal, valid, lower, upper, seed + 1, left, CERTIFY_RESOLUTION)
+        result = self._plan(
+            start, goal, valid, lower, upper, seed + 1, time_limit, CERTIFY_RESOLUTION
+        )
         result.planning_time = time.perf_counter() - started
         result.extra["recertified"] = True
         return result
@@ -233,11 +237,13 @@ class RRTConnect(Planner):
         self,
         step: float = STEP,
         resolution: float = RESOLUTION,
-        restart_nodes: int = 400,
-        smoothing: int = 60,
+        attempt_samples: int = 300,
+        attempts: int = 8,
+        smoothing: int = 15,
     ) -> None:
         self.step, self.resolution = step, resolution
-        self.restart_nodes, self.smoothing = restart_nodes, smoothing
+        self.attempt_samples, self.attempts = attempt_samples, attempts
+        self.smoothing = smoothing
 
     def _extend(self, tree: _Tree, q: np.ndarray, valid: Valid, resolution) -> tuple[int, int]:
         near = tree.nearest(q)
@@ -274,9 +280,11 @@ class RRTConnect(Planner):
         rng = np.random.default_rng(seed)
         lo, hi = sampling_bounds(start, goal, lower, upper)
         nodes = 0
-        while time.perf_counter() - started < time_limit:
+        for _ in range(self.attempts):  # random restarts: fresh trees, the same generator
+            if time.perf_counter() - started >= time_limit:
+                break
             trees = [_Tree(start), _Tree(goal)]
-            while trees[0].size + trees[1].size < self.restart_nodes:
+            for _ in range(self.attempt_samples):
                 if time.perf_counter() - started >= time_limit:
                     break
                 a, b = trees
@@ -292,7 +300,12 @@ class RRTConnect(Planner):
                         return done(path, nodes=nodes)
                 trees.reverse()
             nodes += trees[0].size + trees[1].size
-        return done(None, f"no path found in {time_limit:.1f} s", nodes=nodes)
+        return done(
+            None,
+            f"no path found ({self.attempts} attempts of {self.attempt_samples} samples, "
+            f"{time_limit:.0f} s at most)",
+            nodes=nodes,
+        )
 
 
 def make_planner(name: str) -> Planner:
