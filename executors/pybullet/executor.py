@@ -81,13 +81,8 @@ class PyBulletExecutor(Executor):
     # ------------------------------------------------------------------ lifecycle
 
     def setup(self, program: Program, *, scene: Path | None = None) -> None:
-        from .cell import Cell
-        from .collision import CollisionWorld
-        from .kinematics import Kinematics
-        from .motion import Motion
         from .planner import make_planner
-        from .robot_model import TCP_OFFSET, combined_urdf
-        from .skills import Skills
+        from .robot_model import combined_urdf
 
         self.program = program
         scene_path = scene or (Path(program.scene) if program.scene else None)
@@ -129,19 +124,34 @@ class PyBulletExecutor(Executor):
         T_world_base = pose_to_matrix(scene_doc.robot.base_pose)
         home = np.asarray(scene_doc.robot.home or [0.0] * 6, dtype=float)
         combined_urdf()
+        planner = make_planner(self.planner_name)  # option errors before any client starts
+        estimator = self._estimator()
+        try:
+            self._build(scene_doc, furniture, poses, T_world_base, home, planner, estimator)
+        except BaseException:
+            self.teardown()
+            raise
+
+    def _build(self, scene_doc, furniture, poses, T_world_base, home, planner, estimator):
+        from .cell import Cell
+        from .collision import CollisionWorld
+        from .kinematics import Kinematics
+        from .motion import Motion
+        from .robot_model import TCP_OFFSET
+        from .skills import Skills
+
         self.cell = Cell(scene_doc, furniture, poses, T_world_base, home, gui=self.gui)
         robot = self.cell.robot
         kin = Kinematics(T_world_base, TCP_OFFSET, robot.lower, robot.upper)
         self.world = CollisionWorld(scene_doc, furniture, poses, T_world_base, kin)
         self.overlaps = self.world.overlapping_parts()
         self.world.fixed_pairs |= {frozenset(pair) for pair in self.overlaps}
-        planner = make_planner(self.planner_name)
         self.motion = Motion(self.cell, self.world, kin, planner, self.seed)
         self.motion.world_bench = scene_doc.workbench.size
         camera = scene_doc.cameras[0]
         self.program_camera = camera
         self.T_world_camera = pose_to_matrix(camera.T_world_camera)
-        self.pose_source = self._pose_source(camera, rng)
+        self.pose_source = self._pose_source(camera, estimator)
         self.skills = Skills(
             self.motion, furniture, self.pose_source.observe, self.T_world_camera, self.anchor
         )
@@ -160,24 +170,28 @@ class PyBulletExecutor(Executor):
             "attach": self.skills.attach,
         }
 
-    def _pose_source(self, camera, rng):
+    def _estimator(self):
+        """The pose estimator to observe parts with, or None for the simulation's poses."""
         from ... import plugins
 
-        noise_rng = np.random.default_rng([self.seed, 1])
-        simulated = SimulatedPoses(self.cell.true_poses, self.T_world_camera, noise_rng, self.noise)
         if self.pose_source_name == "simulation":
-            return simulated
-        available = ESTIMATOR in plugins.backend_names("recognizer")
-        if available:
-            estimator = plugins.recognizer(ESTIMATOR)
-            available = estimator.availability().ok
-        if not available:
-            if self.pose_source_name == "estimator":
-                raise InputError(
-                    f"no pose estimator is installed (a recognizer named {ESTIMATOR!r}); use "
-                    "--pose-source simulation"
-                )
-            return simulated
+            return None
+        estimator = None
+        if ESTIMATOR in plugins.backend_names("recognizer"):
+            candidate = plugins.recognizer(ESTIMATOR)
+            if candidate.availability().ok:
+                estimator = candidate
+        if estimator is None and self.pose_source_name == "estimator":
+            raise InputError(
+                f"no pose estimator is installed (a recognizer named {ESTIMATOR!r}); use "
+                "--pose-source simulation"
+            )
+        return estimator
+
+    def _pose_source(self, camera, estimator):
+        if estimator is None:
+            noise_rng = np.random.default_rng([self.seed, 1])
+            return SimulatedPoses(self.cell.true_poses, self.T_world_camera, noise_rng, self.noise)
         return EstimatedPoses(estimator, self._render, self._camera_json(camera))
 
     def _camera_json(self, camera) -> dict:

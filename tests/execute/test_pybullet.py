@@ -1,0 +1,184 @@
+"""The pybullet executor end to end: one leg screwed in, grasps, determinism, bad targets.
+
+The fast test assembles one leg on a table top that starts upside down (about 15 s on a
+2-core CPU); the whole demo plan runs under ``-m slow`` and in ``bench/execute.py``.
+"""
+
+import json
+import math
+import shutil
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pybullet")
+pytest.importorskip("toppra")
+pytest.importorskip("airo_models")
+pytest.importorskip("ur_analytic_ik")
+
+from foonkit.compile import compile_plan  # noqa: E402
+from foonkit.compile.assembly import read_final_state  # noqa: E402
+from foonkit.geometry import pose_error, relative_pose  # noqa: E402
+from foonkit.plugins import executor, run_program  # noqa: E402
+from foonkit.resources import example, furniture_dir  # noqa: E402
+from foonkit.schema.plan import Plan  # noqa: E402
+from foonkit.synth.parts import load_furniture  # noqa: E402
+
+PLAN = example("ikea/demo") / "plan.json"
+FURNITURE = furniture_dir("side_table")
+
+
+def cell_folder(tmp_path, change) -> object:
+    """A copy of the side table's folder with ``change(scene_dict)`` applied to its scene."""
+    folder = tmp_path / "cell"
+    shutil.copytree(FURNITURE, folder)
+    scene = json.loads((folder / "scene.json").read_text())
+    change(scene)
+    (folder / "scene.json").write_text(json.dumps(scene))
+    return folder / "scene.json"
+
+
+def upside_down(scene) -> None:
+    top = next(p for p in scene["parts"] if p["id"] == "table_top")
+    top["placement_range"]["base_quaternion"] = [1.0, 0.0, 0.0, 0.0]  # turned over about x
+
+
+def sub_plan(unit_ids) -> Plan:
+    """The demo plan's units ``unit_ids`` with the objects and actions they use; the align
+    of leg#3 (a3) carries its assembled pose (the tighten's) when the tighten is left out."""
+    data = json.loads(PLAN.read_text())
+    target = next(a for a in data["actions"] if a["id"] == "a5")["params"]["target_pose"]
+    next(a for a in data["actions"] if a["id"] == "a3")["params"]["target_pose"] = target
+    units = [u for u in data["units"] if u["id"] in unit_ids]
+    actions = {u["action"] for u in units}
+    objects = {o["object"] for u in units for o in u["inputs"] + u["outputs"]}
+    data["units"] = units
+    data["actions"] = [a for a in data["actions"] if a["id"] in actions]
+    data["objects"] = [o for o in data["objects"] if o["id"] in objects]
+    return Plan.model_validate(data)
+
+
+@pytest.fixture(scope="module")
+def one_leg(tmp_path_factory):
+    """Pick up, align, spin and tighten leg#3 on a top that starts upside down."""
+    tmp = tmp_path_factory.mktemp("leg")
+    scene = cell_folder(tmp, upside_down)
+    program = compile_plan(sub_plan({"u2", "u3", "u4", "u5"}), scene)
+    backend = executor("pybullet", seed=1)
+    trace = run_program(backend, program, seed=1)
+    return trace, backend, program
+
+
+def test_one_leg_is_screwed_in_end_to_end(one_leg):
+    trace, backend, _ = one_leg
+    assert [u.status for u in trace.units] == ["success"] * 4, trace.message
+    furniture = load_furniture(FURNITURE)
+    final = {k: np.asarray(v) for k, v in backend._final.items()}
+    leg = furniture.part("leg#3")
+    position, rotation = pose_error(
+        relative_pose(final["table_top"], final["leg#3"]), leg.T_top_part
+    )
+    assert position < 0.01 and rotation < math.radians(5)
+    result = next(p for p in trace.parts if p.part == "leg#3")
+    assert result.ok and math.isclose(result.position_error, position, abs_tol=1e-5)
+    assert "simulation with noise" in trace.pose_source
+
+
+def test_parts_never_move_unless_held_or_fixed(one_leg):
+    _, backend, _ = one_leg
+    initial, final = backend.initial, backend._final
+    for part in ("table_top", "leg#1", "leg#2", "leg#4"):
+        assert np.array_equal(initial[part], final[part]), part
+    assert not np.allclose(initial["leg#3"], final["leg#3"])
+
+
+def test_the_trace_records_each_motion(one_leg):
+    trace, _, _ = one_leg
+    spin = trace.units[2]
+    kinds = [p.kind for p in spin.primitives]
+    assert kinds.count("screw") >= 2 and kinds.count("grasp") >= 2  # a regrasp between turns
+    moved = [p for u in trace.units for p in u.primitives if p.duration]
+    assert moved and all(p.planning_time is not None and p.path_length >= 0 for p in moved)
+    assert all(p.tracking_error < 0.02 for p in moved)
+    screws = [p for p in spin.primitives if p.kind == "screw"]
+    assert all(abs(p.extra["wrist"]) <= 2 * math.pi for p in screws)
+
+
+def test_a_grasp_holds_only_when_both_fingers_touch(tmp_path):
+    from foonkit.executors.pybullet.skills import PrimitiveFailed
+
+    scene = cell_folder(tmp_path, upside_down)
+    program = compile_plan(sub_plan({"u2"}), scene)
+    backend = executor("pybullet", seed=0)
+    backend.setup(program)
+    try:
+        before = backend.cell.true_poses()
+        with pytest.raises(PrimitiveFailed, match="neither finger touches leg#3"):
+            backend.skills.close_on("leg#3")  # the gripper is nowhere near it
+        assert backend.cell.held == {}
+        after = backend.cell.true_poses()
+        assert all(np.array_equal(before[k], after[k]) for k in before)
+    finally:
+        backend.teardown()
+
+
+def _strip_times(data):
+    if isinstance(data, dict):
+        return {
+            k: _strip_times(v) for k, v in data.items() if k not in ("planning_time", "wall_time")
+        }
+    if isinstance(data, list):
+        return [_strip_times(v) for v in data]
+    return data
+
+
+def test_the_same_seed_gives_the_same_trace(tmp_path):
+    scene = cell_folder(tmp_path, upside_down)
+    program = compile_plan(sub_plan({"u2", "u3"}), scene)
+    traces = []
+    for _ in range(2):
+        trace = run_program(executor("pybullet", seed=5), program, seed=5)
+        assert trace.units[-1].status == "success", trace.message
+        traces.append(_strip_times(trace.model_dump(mode="json")))
+    assert traces[0] == traces[1]
+
+
+def test_an_unreachable_target_names_the_unit_and_the_pose(cli, tmp_path):
+    def far_robot(scene):
+        upside_down(scene)
+        scene["robot"]["base_pose"]["position"] = [0.0, 1.6, 0.0]
+
+    scene = cell_folder(tmp_path, far_robot)
+    plan = tmp_path / "plan.json"
+    plan.write_text(json.dumps(sub_plan({"u2", "u3"}).model_dump(mode="json")))
+    out = tmp_path / "trace.json"
+    res = cli("execute", plan, "--sim", "pybullet", "--scene", scene, "-o", out)
+    assert res.code == 1, res
+    assert "u2" in res.err and "leg#3" in res.err and "at (" in res.err
+    trace = json.loads(out.read_text())
+    assert trace["units"][0]["status"] == "failure" and trace["units"][1]["status"] == "invalid"
+
+
+def test_pybullet_options_are_checked(cli, tmp_path):
+    res = cli("execute", PLAN, "--pose-noise", "lots", "-o", tmp_path / "t.json")
+    assert res.code == 2 and "--pose-noise" in res.err
+    res = cli("execute", PLAN, "--planner", "prm", "-o", tmp_path / "t.json")
+    assert res.code == 2 and "planner" in res.err and "rrtconnect" in res.err
+    res = cli("execute", PLAN, "--pose-source", "estimator", "-o", tmp_path / "t.json")
+    assert res.code == 2 and "pose estimator" in res.err
+    assert not (tmp_path / "t.json").exists()
+
+
+@pytest.mark.slow
+def test_the_demo_plan_assembles_the_side_table(cli, tmp_path):
+    out = tmp_path / "trace.json"
+    res = cli("execute", PLAN, "--sim", "pybullet", "--seed", "0", "-o", out)
+    assert res.code == 0, res
+    final = read_final_state(tmp_path / "final_state.json")
+    furniture = load_furniture(FURNITURE)
+    for leg in furniture.legs:
+        position, rotation = pose_error(
+            relative_pose(final["table_top"], final[leg.id]), leg.T_top_part
+        )
+        assert position < 0.01 and rotation < math.radians(5), leg.id
+    assert final["table_top"][2, 2] > 0.99  # standing on its legs again
