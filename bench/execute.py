@@ -92,6 +92,7 @@ def main() -> None:
             )
         ok = bool(errors) and all(p <= 0.01 and r <= np.radians(5) for p, r in errors.values())
         sim = (trace.get("extra") or {}).get("simulated_seconds") or 0.0
+        cpu = (trace.get("extra") or {}).get("cpu_seconds") or 0.0
         planning = sum(
             (rec.get("planning_time") or 0.0)
             for unit in trace.get("units", [])
@@ -106,6 +107,7 @@ def main() -> None:
                 "errors": errors,
                 "wall": wall,
                 "sim": sim,
+                "cpu": cpu,
                 "planning": planning,
                 "message": trace.get("message"),
             }
@@ -116,8 +118,8 @@ def main() -> None:
         note = f" -- {trace.get('message')}" if trace.get("message") else ""
         print(
             f"seed {seed}: exit {run.returncode}, executor {verdict_text}, final_state check "
-            f"{check_text}, worst leg {worst * 1000:.1f} mm, {wall:.0f} s wall, {sim:.0f} s "
-            f"simulated{note}",
+            f"{check_text}, worst leg {worst * 1000:.1f} mm, {wall:.0f} s wall, {cpu:.0f} s CPU, "
+            f"{sim:.0f} s simulated{note}",
             flush=True,
         )
     n = len(rows)
@@ -137,6 +139,9 @@ def main() -> None:
             f"leg position error mm: median {statistics.median(pos):.2f}, max {max(pos):.2f}; "
             f"rotation deg: median {statistics.median(rot):.2f}, max {max(rot):.2f}"
         )
+    cpus = [r["cpu"] for r in rows if r["cpu"]]
+    if cpus:
+        print(f"executor CPU s per run: median {statistics.median(cpus):.0f}, max {max(cpus):.0f}")
     print(
         f"wall s per run: median {statistics.median(walls):.0f}, max {max(walls):.0f}; "
         f"planning s per run: median {statistics.median([r['planning'] for r in rows]):.1f}"

@@ -37,7 +37,7 @@ def test_help_lists_every_command(cli):
 
 
 def test_placeholder_commands_exit_2_naming_their_issue(cli):
-    res = cli("execute", "plan.json", "--sim", "pybullet")
+    res = cli("view", "trace.json")
     assert res.code == 2 and "[execute] issue" in res.err
 
 

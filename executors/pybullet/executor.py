@@ -11,6 +11,7 @@ final pose is compared with its assembled pose relative to the table top.
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
 import numpy as np
@@ -85,6 +86,7 @@ class PyBulletExecutor(Executor):
         from .robot_model import combined_urdf
 
         self.program = program
+        self.cpu_started = time.process_time()
         scene_path = scene or (Path(program.scene) if program.scene else None)
         if scene_path is None:
             raise InputError("the program names no scene; pass --scene SCENE.json")
@@ -304,6 +306,7 @@ class PyBulletExecutor(Executor):
             "extra": {
                 "planner": self.planner_name,
                 "simulated_seconds": round(self.cell.steps / 240.0, 3) if self.cell else None,
+                "cpu_seconds": round(time.process_time() - self.cpu_started, 2),
                 "collision_checks": self.world.checks if self.world else None,
                 "overlapping_at_start": [list(pair) for pair in self.overlaps],
                 "initial_poses": {
