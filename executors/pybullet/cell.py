@@ -276,7 +276,7 @@ class Cell:
         for _ in range(max_steps):
             self._command(self.q_target, np.zeros(6))
             self._step()
-            if abs(self.finger_angle() - angle) < 0.02:
+            if abs(self.finger_angle() - angle) < 0.003:
                 break
 
     def finger_contacts(self, part: str) -> tuple[bool, bool]:

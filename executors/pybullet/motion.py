@@ -114,15 +114,26 @@ class Motion:
     # ------------------------------------------------------------------ planning
 
     def transit_valid(self, start, goal, clearance: float = TRANSIT_CLEARANCE, near=NEAR_ENDS):
+        """Validity for a transit: ``clearance`` everywhere, except within ``near`` of a
+        start or goal that does not have it, where the largest of the clearance, 4 mm or
+        bare contact-freedom that the end itself has is asked for."""
         start, goal = np.asarray(start), np.asarray(goal)
-        start_free = self.world.valid(start, clearance)
-        goal_free = self.world.valid(goal, clearance)
+
+        def kept(q) -> float:
+            for c in (clearance, min(NEAR_CLEARANCE, clearance)):
+                if self.world.valid(q, c):
+                    return c
+            return 0.0
+
+        start_clear, goal_clear = kept(start), kept(goal)
 
         def valid(q) -> bool:
-            close = (not start_free and np.abs(q - start).max() <= near) or (
-                not goal_free and np.abs(q - goal).max() <= near
-            )
-            return self.world.valid(q, min(NEAR_CLEARANCE, clearance) if close else clearance)
+            c = clearance
+            if start_clear < clearance and np.abs(q - start).max() <= near:
+                c = min(c, start_clear)
+            if goal_clear < clearance and np.abs(q - goal).max() <= near:
+                c = min(c, goal_clear)
+            return self.world.valid(q, c)
 
         return valid
 

@@ -42,6 +42,8 @@ from .robot_model import finger_angle_for
 
 #: How far the fingers open to let go of a part (radians of finger angle, about 1.5 cm).
 RELEASE_OPENING = 0.2
+#: Distance kept from other parts while approaching a grasp (metres).
+APPROACH_MARGIN = 0.002
 #: Space left between each finger and the part before closing (metres).
 PRESHAPE_MARGIN = 0.005
 #: Frames of the setup camera averaged per observation.
@@ -296,10 +298,10 @@ class Skills:
         self.m.sync()
 
     def preshape(self, width: float) -> None:
-        """Open the fingers just wide enough for a part ``width`` across (8 mm each side):
+        """Open the fingers just wide enough for a part ``width`` across (5 mm each side):
         a fully open 2F-85 would not fit between legs lying side by side."""
         angle = finger_angle_for(width + 2 * PRESHAPE_MARGIN)
-        if abs(self.cell.finger_angle() - angle) > 0.02 or self.cell.held:
+        if abs(self.cell.finger_angle() - angle) > 0.005 or self.cell.held:
             self.cell.open_gripper(angle)
         self.m.sync()
 
@@ -318,7 +320,9 @@ class Skills:
                 except MotionFailed:
                     continue
                 with self.m.allowing(gripper=self.cell.group(part) if check_goal else ()):
-                    if not all(self.m.valid(q) for q in path[1:]):
+                    if not all(self.m.valid(q, APPROACH_MARGIN) for q in path[1:-1]):
+                        continue
+                    if not self.m.valid(path[-1]):
                         continue
                 out.append((q_pre, path[-1], T_part_tcp))
                 break

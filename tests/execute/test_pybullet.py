@@ -118,6 +118,16 @@ def test_a_grasp_holds_only_when_both_fingers_touch(tmp_path):
         assert backend.cell.held == {}
         after = backend.cell.true_poses()
         assert all(np.array_equal(before[k], after[k]) for k in before)
+        # the setup camera renders the cell as RGB-D (what a pose estimator would be given)
+        rgb, depth = backend._render()
+        assert rgb.shape == (480, 640, 3) and depth.shape == (480, 640)
+        assert 0.2 * depth.size < np.count_nonzero(depth)  # the bench, the parts, the robot
+        # the table top's centre, projected with the camera's intrinsics, is at its depth
+        camera = backend.program_camera.intrinsics
+        top = np.linalg.inv(backend.T_world_camera) @ backend.cell.poses["table_top"]
+        x, y, z = top[:3, 3]
+        u, v = camera.fx * x / z + camera.cx, camera.fy * y / z + camera.cy
+        assert abs(depth[int(round(v)), int(round(u))] - z) < 0.07  # its upper face, seen aslant
     finally:
         backend.teardown()
 
