@@ -47,7 +47,8 @@ class Kinematics:
 
     def ik(self, T_world_tcp, near=None) -> list[np.ndarray]:
         """Every solution for ``T_world_tcp`` within the joint limits, nearest ``near`` first
-        (each joint shifted by 2 pi where that brings it nearer and stays within limits)."""
+        (each joint shifted by 2 pi where that brings it nearer and stays within limits; the
+        base joint also the other way round when that is not much further)."""
         T = self.T_urbase_world @ np.asarray(T_world_tcp, dtype=float) @ self.T_tcp_tool0
         sols = self.solver.inverse_kinematics(np.ascontiguousarray(T))
         near = np.zeros(6) if near is None else np.asarray(near, dtype=float)
@@ -57,8 +58,19 @@ class Kinematics:
             if not np.all(np.isfinite(q)):
                 continue
             q = self.nearest_copy(q, near)
-            if q is not None:
-                out.append(q)
+            if q is None:
+                continue
+            out.append(q)
+            # the base joint turned the other way round reaches the same pose; the nearer
+            # turn may be blocked (the arm would sweep through the bench or its pedestal)
+            for turn in (-2.0 * math.pi, 2.0 * math.pi):
+                other = q.copy()
+                other[0] += turn
+                if (
+                    self.lower[0] <= other[0] <= self.upper[0]
+                    and abs(other[0] - near[0]) < 1.5 * math.pi
+                ):
+                    out.append(other)
         out.sort(key=lambda q: float(np.abs(q - near).sum()))
         return out
 

@@ -22,8 +22,9 @@ from .planner import Planner, edge_valid, path_length
 from .robot_model import ACCELERATION_LIMIT, VELOCITY_LIMIT
 from .timing import DENSIFY, Trajectory, retime, retime_segments
 
-#: Clearance kept on transit moves (metres).
+#: Clearance kept on transit moves (metres), and on a last try when that finds no path.
 TRANSIT_CLEARANCE = 0.015
+TIGHT_CLEARANCE = 0.005
 #: Within this joint distance (rad, largest joint) of a transit's start or goal only a small
 #: clearance is asked for (the gripper is near a part there by design).
 NEAR_ENDS = 0.15
@@ -227,15 +228,24 @@ class Motion:
 
     def transit(self, goal, clearance: float = TRANSIT_CLEARANCE) -> Executed:
         """Plan and run a transit; when the timed trajectory still grazes something, plan
-        again keeping the full clearance closer to the start and goal."""
+        again keeping the full clearance closer to the start and goal; when no path keeps
+        the clearance, try once more with 5 mm."""
         planning = 0.0
-        for near in (NEAR_ENDS, NEAR_ENDS / 3):
-            result = self.plan_transit(goal, clearance, near=near)
+        tries = [(clearance, NEAR_ENDS), (clearance, NEAR_ENDS / 3)]
+        if clearance > TIGHT_CLEARANCE:
+            tries.append((TIGHT_CLEARANCE, NEAR_ENDS / 3))  # a cluttered bench: less room
+        for k, (room, near) in enumerate(tries):
+            try:
+                result = self.plan_transit(goal, room, near=near)
+            except MotionFailed:
+                if k == len(tries) - 1:
+                    raise
+                continue
             planning += result.planning_time
             try:
                 out = self.run(result.path, clearance=0.0)
             except MotionFailed:
-                if near != NEAR_ENDS:
+                if k == len(tries) - 1:
                     raise
                 continue
             out.planning_time = planning

@@ -42,10 +42,12 @@ from .robot_model import finger_angle_for
 
 #: How far the fingers open to let go of a part (radians of finger angle, about 1.5 cm).
 RELEASE_OPENING = 0.2
-#: Distance kept from other parts while approaching a grasp (metres).
-APPROACH_MARGIN = 0.002
+#: Candidates a primitive tries to reach by a planned transit before it gives up.
+CANDIDATE_TRANSITS = 4
+#: Distance kept from other parts while approaching a grasp (metres, half a millimetre).
+APPROACH_MARGIN = 0.0005
 #: Space left between each finger and the part before closing (metres).
-PRESHAPE_MARGIN = 0.005
+PRESHAPE_MARGIN = 0.0025
 #: Frames of the setup camera averaged per observation.
 FRAMES = 8
 #: Pre-grasp distance back along the tool axis (metres).
@@ -60,10 +62,16 @@ PAD_HALF_WIDTH, PAD_LENGTH = 0.011, 0.0375
 PUSHER_REACH = 0.016
 #: Free space below the lower finger needed beyond the bench edge to grasp an edge.
 OVERHANG_MARGIN = 0.012
+#: Flip plans compared for where they leave the part, and the band of horizontal distance
+#: from the robot's base within which it reaches a hole well from above (metres).
+FLIP_OPTIONS = 4
+HOLE_REACH = (0.30, 0.70)
 #: A push goes this much further than needed, and a shortfall this small needs no push.
 PUSH_SLACK = 0.01
 #: Margin kept from the joint limits of the last wrist joint when screwing (radians).
-WRIST_MARGIN = 0.15
+WRIST_MARGIN = 0.05
+#: Clearance a pre-grasp pose must have (metres).
+PRE_CLEARANCE = 0.002
 #: A released part whose lowest point is this close above the bench settles onto it.
 SETTLE = 0.006
 #: Engagement of a screw tip in a hole: largest lateral offset and axis angle.
@@ -162,7 +170,8 @@ class Skills:
         return executed
 
     def _choose(self, candidates, kind: str, part: str, T_where=None):
-        """The first candidate ``(q_pre, q_goal, data)`` in order of joint distance."""
+        """Transit to the first candidate ``(q_pre, q_goal, data)``, nearest in joint space
+        first, that a planned path reaches; returns that candidate."""
         if not candidates:
             where = f" at {_at(T_where)} m" if T_where is not None else ""
             raise PrimitiveFailed(
@@ -172,7 +181,21 @@ class Skills:
         q = self.cell.q_target
         weights = np.array([2.0, 2.0, 1.5, 1.0, 1.0, 0.5])
         candidates.sort(key=lambda c: float((np.abs(c[0] - q) * weights).sum()))
-        return candidates[0]
+        reasons, failed = [], []
+        for candidate in candidates:
+            if len(failed) >= CANDIDATE_TRANSITS:
+                break
+            if any(np.abs(candidate[0] - f).max() < 0.5 for f in failed):
+                continue  # like one that no path reached: try something else
+            try:
+                executed = self.m.transit(candidate[0])
+            except MotionFailed as exc:
+                reasons.append(str(exc))
+                failed.append(candidate[0])
+                continue
+            self.record("transit", part, executed)
+            return candidate
+        raise PrimitiveFailed(f"transit to a {kind} of {part}: {reasons[0]}")
 
     def sites(self, part: str, name_prefix: str, T_world_part) -> dict[str, Site]:
         model = self.furniture.part(part).model
@@ -298,7 +321,7 @@ class Skills:
         self.m.sync()
 
     def preshape(self, width: float) -> None:
-        """Open the fingers just wide enough for a part ``width`` across (5 mm each side):
+        """Open the fingers just wide enough for a part ``width`` across (2.5 mm each side):
         a fully open 2F-85 would not fit between legs lying side by side."""
         angle = finger_angle_for(width + 2 * PRESHAPE_MARGIN)
         if abs(self.cell.finger_angle() - angle) > 0.005 or self.cell.held:
@@ -313,7 +336,7 @@ class Skills:
             T_grasp = T_world_part @ T_part_tcp
             T_pre = T_grasp @ make_transform((0.0, 0.0, -PREGRASP))
             for q_pre in self.kin.ik(T_pre, near=self.cell.q_target)[:4]:
-                if not self.m.valid(q_pre, 0.005):
+                if not self.m.valid(q_pre, PRE_CLEARANCE):
                     continue
                 try:
                     path = self.m.cartesian(cartesian_poses(T_pre, T_grasp), q_start=q_pre)
@@ -325,7 +348,6 @@ class Skills:
                     if not self.m.valid(path[-1]):
                         continue
                 out.append((q_pre, path[-1], T_part_tcp))
-                break
         return out
 
     def grasp(self, part: str, T_world_part, grasps, kind: str) -> None:
@@ -333,7 +355,6 @@ class Skills:
         self.preshape(self.grip_width(part, kind))
         candidates = self._grasp_candidates(part, T_world_part, grasps)
         q_pre, q_grasp, T_part_tcp = self._choose(candidates, f"{kind} grasp", part, T_world_part)
-        self._motion("transit", part, self.m.transit, q_pre)
         T_grasp = T_world_part @ T_part_tcp
         with self.m.allowing(gripper=self.cell.group(part)):
             self._motion("approach", part, self.m.line, T_grasp)
@@ -357,7 +378,7 @@ class Skills:
         other = np.cross((0.0, 0.0, 1.0), down)
         _, _, length = self.furniture.part(part).model.size
         out = []
-        for along in (0.5, 0.4, 0.6, 0.3, 0.7, 0.2, 0.8, 0.12, 0.88):
+        for along in (0.5, 0.4, 0.6, 0.3, 0.7, 0.2, 0.8, 0.12, 0.88, 0.04, 0.96):
             for sign in (1.0, -1.0):
                 z_tcp = -along * (length - 0.03)
                 position = np.array([0.0, 0.0, z_tcp]) - down * 0.01
@@ -388,7 +409,7 @@ class Skills:
         T = self.kin.fk(self.cell.q_target)
         T[2, 3] += LIFT
         with self.m.allowing(pairs=[(part, "bench")]):
-            self._motion("lift", part, self.m.line, T, slow=False)
+            self._line_or_transit("lift", part, T)
 
     def place(self, prim: Primitive) -> None:
         part = prim.part
@@ -400,6 +421,26 @@ class Skills:
         T_pre[2, 3] += PREGRASP
         self._reach(part, T_pre, T_tcp, "lower", pairs=[(part, "bench")])
         self.let_go(part)
+
+    def _line_or_transit(self, kind: str, part: str, T_goal) -> None:
+        """A straight move to ``T_goal``; where the straight line cannot be followed (an IK
+        branch change, a contact), a planned transit to the pose instead."""
+        try:
+            executed = self.m.line(T_goal, slow=False)
+        except MotionFailed as exc:
+            reason = str(exc)
+            for q in self.kin.ik(T_goal, near=self.cell.q_target)[:4]:
+                if not self.m.valid(q, 0.005):
+                    continue
+                try:
+                    executed = self.m.transit(q, clearance=0.005)
+                except MotionFailed as again:
+                    reason = str(again)
+                    continue
+                break
+            else:
+                raise PrimitiveFailed(f"{kind}: {reason}") from None
+        self.record(kind, part, executed)
 
     def _line_from(self, T_pre, T_goal, gripper=(), pairs=(), near=None, sync=True):
         """IK solutions at ``T_pre`` from which the straight move to ``T_goal`` is free,
@@ -428,7 +469,7 @@ class Skills:
                 f"no collision-free way to {what} {part}: nothing reaches {_at(T_pre)} and "
                 f"moves straight on to {_at(T_goal)}"
             )
-        self._motion("transit", part, self.m.transit, options[0][0])
+        self._choose([(q, path[-1], None) for q, path in options], what, part, T_pre)
         with self.m.allowing(gripper=gripper, pairs=pairs):
             self._motion(what, part, self.m.line, T_goal, slow=slow)
 
@@ -457,7 +498,6 @@ class Skills:
                         candidates.append((q_pre, path[-1], T_tcp))
                         break
         q_pre, _, T_tcp = self._choose(candidates, "alignment", f"{part} on {base}", T_aligned)
-        self._motion("transit", part, self.m.transit, q_pre)
         with self.m.allowing(pairs=[(part, base)]):
             self._motion("insert", part, self.m.line, T_tcp)
         hole, lateral, angle, depth = self.screw_in_hole(part, base)
@@ -481,7 +521,11 @@ class Skills:
             self.record("release", part, None)
 
     def grasp_primitive(self, prim: Primitive) -> None:
-        """``grasp`` in a program: the axial grasp a screw needs (made by ``screw`` itself)."""
+        """``grasp`` in a program: the axial grasp a screw needs. It is made at the start of
+        the next ``screw``, which knows how far the wrist will turn and so which of the four
+        grasps leaves it room; here the part is only checked to stand in its hole."""
+        if prim.part not in self.engaged and prim.part not in self.cell.parent:
+            raise PrimitiveFailed(f"{prim.part} does not stand in a hole to be grasped at its top")
 
     def _axial_grasp(self, part: str, turns: float) -> None:
         """Grasp the standing leg at its top so the wrist can turn it by ``turns``."""
@@ -502,7 +546,7 @@ class Skills:
                     q[5] += shift
                     if not (lo <= q[5] and q[5] + need <= hi):
                         continue
-                    if not self.m.valid(q, 0.005):
+                    if not self.m.valid(q, PRE_CLEARANCE):
                         continue
                     try:
                         path = self.m.cartesian(cartesian_poses(T_pre, T_grasp), q_start=q)
@@ -512,7 +556,6 @@ class Skills:
                         if all(self.m.valid(x) for x in path[1:]):
                             candidates.append((q, path[-1], T_part_tcp))
         q_pre, _, T_part_tcp = self._choose(candidates, "axial grasp", part, T_obs)
-        self._motion("transit", part, self.m.transit, q_pre)
         with self.m.allowing(gripper=[part], pairs=self._engaged_pairs()):
             self._motion("approach", part, self.m.line, T_obs @ T_part_tcp)
         self.close_on(part)
@@ -713,8 +756,10 @@ class Skills:
         self.let_go(part)
 
     def _flip_choice(self, part: str, T_obs):
-        """(push direction, push distance, T_top_tcp, flip plan) needing the shortest push;
-        ``Unsupported`` when no edge grasp lets the arm turn the part over."""
+        """(push direction, push distance, T_top_tcp, flip plan): of the first few plans that
+        work (the bench edge nearest the robot first, then the shortest push), the one that
+        leaves the part's holes best within reach; ``Unsupported`` when no edge grasp lets
+        the arm turn the part over."""
         options = []
         for T_top_tcp in self._edge_grasps(part):
             for outward, offset in self._bench_edges():
@@ -727,7 +772,7 @@ class Skills:
         base = self.kin.T_world_urbase[:2, 3]
         options.sort(key=lambda o: (-round(float(base @ o[1]), 3), o[0]))
         group = self.cell.group(part)
-        tried = 0
+        tried, feasible = 0, []
         self.m.sync()
         for need, outward, T_top_tcp in options:
             shift = make_transform(np.append(outward * need, 0.0))
@@ -745,12 +790,30 @@ class Skills:
             finally:
                 for x in group:
                     self.m.world.set_part_pose(x, saved[x])
-            return outward, need, T_top_tcp, plan
+            # how well the arm will reach the part's holes where the flip puts it down
+            score = self._hole_reach(part, plan[4][1] @ invert(T_top_tcp))
+            feasible.append((score, len(feasible), (outward, need, T_top_tcp, plan)))
+            if score == 0.0 or len(feasible) >= FLIP_OPTIONS:
+                break
+        if feasible:
+            return min(feasible, key=lambda f: (f[0], f[1]))[2]
         what = "the assembled table" if len(group) > 1 else part
         raise Unsupported(
             f"turning {what} over: none of {tried} edge grasps (after pushing it over a bench "
             "edge) lets the arm lift it and turn it"
         )
+
+    def _hole_reach(self, part: str, T_world_part) -> float:
+        """How far the part's holes would lie outside the band the arm reaches them well
+        from above (:data:`HOLE_REACH`, horizontal distance from its base axis); 0 when all
+        lie inside."""
+        base = self.kin.T_world_urbase[:2, 3]
+        near, far = HOLE_REACH
+        score = 0.0
+        for hole in self.sites(part, "hole", T_world_part).values():
+            d = float(np.linalg.norm(hole.position[:2] - base))
+            score += max(0.0, near - d) + max(0.0, d - far)
+        return score
 
     def _can_push(self, part: str, outward, distance: float) -> bool:
         """Whether the arm reaches the push's start and end (IK only)."""
