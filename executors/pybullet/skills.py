@@ -62,6 +62,8 @@ PAD_HALF_WIDTH, PAD_LENGTH = 0.011, 0.0375
 PUSHER_REACH = 0.016
 #: Free space below the lower finger needed beyond the bench edge to grasp an edge.
 OVERHANG_MARGIN = 0.012
+#: How far a leg packed in among others is slid lengthwise to free one end (metres).
+SLIDE = 0.08
 #: Flip plans compared for where they leave the part, and the band of horizontal distance
 #: from the robot's base within which it reaches a hole well from above (metres).
 FLIP_OPTIONS = 4
@@ -405,7 +407,21 @@ class Skills:
         if part in self.engaged or part in self.cell.parent:
             raise Unsupported(f"taking {part} out of the hole it is screwed into")
         T_obs = self.observe(part)
-        self.grasp(part, T_obs, self.side_grasps(part, T_obs), "side")
+        try:
+            self.grasp(part, T_obs, self.side_grasps(part, T_obs), "side")
+        except PrimitiveFailed as exc:
+            if "no reachable" not in str(exc):
+                raise
+            # packed in among its neighbours: slide it lengthwise, towards the robot, until
+            # its end sticks out, and grasp it there
+            axis = T_obs[:3, 2].copy()
+            axis[2] = 0.0
+            towards = self.kin.T_world_urbase[:3, 3] - T_obs[:3, 3]
+            if axis @ towards < 0:
+                axis = -axis
+            self._push(part, axis[:2], SLIDE)
+            T_obs = self.observe(part)
+            self.grasp(part, T_obs, self.side_grasps(part, T_obs), "side")
         T = self.kin.fk(self.cell.q_target)
         T[2, 3] += LIFT
         with self.m.allowing(pairs=[(part, "bench")]):
