@@ -419,7 +419,10 @@ class Skills:
             towards = self.kin.T_world_urbase[:3, 3] - T_obs[:3, 3]
             if axis @ towards < 0:
                 axis = -axis
-            self._push(part, axis[:2], SLIDE)
+            try:
+                self._push(part, axis[:2], SLIDE)
+            except PrimitiveFailed as slide:
+                raise PrimitiveFailed(f"{exc}; sliding it free failed too: {slide}") from None
             T_obs = self.observe(part)
             self.grasp(part, T_obs, self.side_grasps(part, T_obs), "side")
         T = self.kin.fk(self.cell.q_target)
