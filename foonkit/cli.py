@@ -41,6 +41,8 @@ COMMAND_MODULES = [
     "synth",
     "recognize",
     "train",
+    "compile",
+    "execute",
     "backends",
     "domains",
     "view",
@@ -102,13 +104,8 @@ def _root(
 
 
 def _register_all() -> None:
-    registered: set[str] = set()
     for name in COMMAND_MODULES:
-        module = importlib.import_module(f".commands.{name}", __package__)
-        registered |= set(module.register(app) or ())
-    from .commands import later
-
-    later.register(app, skip=registered)
+        importlib.import_module(f".commands.{name}", __package__).register(app)
 
 
 _register_all()

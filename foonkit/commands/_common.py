@@ -74,3 +74,17 @@ def _cell(value: object) -> str:
 
 def _is_number(value: object) -> bool:
     return value is None or (isinstance(value, (int, float)) and not isinstance(value, bool))
+
+
+def backend_options(kind: str, name: str, given: dict) -> dict:
+    """The options in ``given`` that were set, checked against what backend ``name`` takes."""
+    from ..errors import InputError
+    from ..plugins import load_backend
+
+    cls = load_backend(kind, name)
+    chosen = {k: v for k, v in given.items() if v is not None}
+    unknown = sorted(set(chosen) - set(cls.options))
+    if unknown:
+        flags = ", ".join("--" + k.replace("_", "-") for k in unknown)
+        raise InputError(f"{kind} {name!r} takes no {flags}")
+    return chosen

@@ -30,6 +30,10 @@ class Bar:
     def advance(self, step: int = 1) -> None:
         self._progress.advance(self._task, step)
 
+    def log(self, line: str) -> None:
+        """A line above the bar (plain stderr when no bar is drawn)."""
+        self._progress.console.print(line, markup=False, highlight=False, soft_wrap=True)
+
     def describe(self, description: str) -> None:
         self._progress.update(self._task, description=description)
 

@@ -7,21 +7,7 @@ from pathlib import Path
 
 import typer
 
-from ._common import check_out, examples, overwrite_option
-
-
-def _backend_options(kind: str, name: str, given: dict) -> dict:
-    """The options in ``given`` that were set, checked against what backend ``name`` takes."""
-    from ..errors import InputError
-    from ..plugins import load_backend
-
-    cls = load_backend(kind, name)
-    chosen = {k: v for k, v in given.items() if v is not None}
-    unknown = sorted(set(chosen) - set(cls.options))
-    if unknown:
-        flags = ", ".join("--" + k.replace("_", "-") for k in unknown)
-        raise InputError(f"{kind} {name!r} takes no {flags}")
-    return chosen
+from ._common import backend_options, check_out, examples, overwrite_option
 
 
 def recognize(
@@ -81,7 +67,7 @@ def recognize(
         raise InputError("--masks and --pose-weights need --pose")
     backends = []
     for name, given in chain:
-        backend = make_recognizer(name, **_backend_options("recognizer", name, given))
+        backend = make_recognizer(name, **backend_options("recognizer", name, given))
         backend.require()
         backends.append(backend)
     console = Console(stderr=True)

@@ -32,12 +32,12 @@ from ..geometry import (
     quat_to_matrix,
     rotation_transform,
 )
+from ..io.furniture import Furniture, load_furniture
 from ..io.ikea_asm import ACTION_CLASSES as IKEA_ASM_ACTIONS
 from ..io.plan_json import write_plan_json
 from ..io.recording import RecordingWriter, staged_directory, write_json
 from ..resources import bundled_furniture, default_scene
 from ..schema.scene import Scene
-from .parts import Furniture, load_furniture
 from .render import Light, Renderer
 from .script import Demonstration, run_script
 from .truth import PART_CLASS_NAMES, annotations_document, frame_objects, true_plan

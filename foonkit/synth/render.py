@@ -19,7 +19,7 @@ import numpy as np
 from ..camera import PinholeCamera
 from ..errors import InputError
 from ..geometry import T_GL_CV, invert, matrix_to_quat
-from .parts import Furniture
+from ..io.furniture import Furniture
 from .script import HAND_SIZE
 
 HAND_COLOR = (0.86, 0.66, 0.52, 1.0)

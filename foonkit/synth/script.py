@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..geometry import compose, interpolate, invert, make_transform, rotation_transform
-from .parts import Furniture
+from ..io.furniture import Furniture
 
 #: Seconds per segment before the per-seed jitter.
 DURATIONS = {

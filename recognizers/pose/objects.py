@@ -18,9 +18,9 @@ from functools import cache
 import numpy as np
 
 from foonkit.errors import InputError
+from foonkit.io.furniture import DOMAINS, Furniture, PartModel, load_furniture
+from foonkit.io.mesh import sample_surface
 from foonkit.resources import bundled_furniture, furniture_dir
-from foonkit.synth.mesh import sample_surface
-from foonkit.synth.parts import DOMAINS, Furniture, PartModel, load_furniture
 
 
 @dataclass(frozen=True)

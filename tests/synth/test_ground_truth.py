@@ -14,11 +14,11 @@ from foonkit.geometry import (
     rotation_angle,
     transform_points,
 )
+from foonkit.io.furniture import load_furniture
+from foonkit.io.mesh import point_to_mesh_distance, sample_surface
 from foonkit.io.recording import Recording
 from foonkit.schema.common import Pose
 from foonkit.synth.generate import default_scene_path
-from foonkit.synth.mesh import point_to_mesh_distance, sample_surface
-from foonkit.synth.parts import load_furniture
 
 
 def _load(folder):

@@ -4,7 +4,8 @@ from pathlib import Path
 
 import numpy as np
 
-from foonkit.synth.parts import LACK_SCALE, load_furniture, write_coffee_table, write_side_table
+from foonkit.io.furniture import load_furniture
+from foonkit.synth.parts import LACK_SCALE, write_coffee_table, write_side_table
 from foonkit.synth.scenes import DEFAULT_SCENES, scene_json
 from tests.support import shared_path
 

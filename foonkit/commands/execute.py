@@ -1,0 +1,143 @@
+"""``foonkit execute``: run a plan (compiled on the fly) or a program on an executor."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import typer
+
+from ._common import backend_options, check_out, examples, overwrite_option
+from ._progress import is_quiet, progress_bar
+
+
+def read_program_or_plan(path: Path, scene: Path | None, domain: str | None):
+    """A program file as it is, or a plan file compiled for ``scene`` (default: the bundled
+    scene of the plan's furniture)."""
+    from ..check.load import load_document
+    from ..compile import bundled_scene_for, compile_plan
+
+    document = load_document(path)
+    if document.kind == "program":
+        return document
+    if document.kind not in ("plan", "network"):
+        from ..errors import InputError
+
+        raise InputError(f"expected a plan or a program, found a {document.kind}", where=str(path))
+    scene_path = scene if scene is not None else bundled_scene_for(document)
+    return compile_plan(document, scene_path, domain=domain, plan_path=str(path))
+
+
+def execute(
+    plan: Path = typer.Argument(
+        ..., metavar="PLAN|PROGRAM", help="Plan (.json) or program ('foonkit compile') to run."
+    ),
+    out: Path = typer.Option(
+        ...,
+        "--out",
+        "-o",
+        metavar="FILE",
+        help="Trace file to write (.json); final_state.json is written beside it.",
+    ),
+    sim: str = typer.Option(
+        "pybullet", "--sim", metavar="NAME", help="Executor backend ('foonkit executors')."
+    ),
+    scene: Path = typer.Option(
+        None,
+        "--scene",
+        metavar="FILE",
+        help="Scene file of the cell (default: the furniture's bundled scene).",
+    ),
+    domain: str = typer.Option(
+        None, "--domain", metavar="NAME|PATH", help="Domain of a plan (default: the plan's)."
+    ),
+    seed: int = typer.Option(0, "--seed", help="Seed of part placements and sensing noise."),
+    gui: bool = typer.Option(False, "--gui", help="Show the simulation in a window."),
+    skip_unsupported: bool = typer.Option(
+        False, "--skip-unsupported", help="Pass over actions the executor cannot perform."
+    ),
+    planner: str = typer.Option(
+        None, "--planner", metavar="NAME", help="Motion planner: rrtconnect or ompl."
+    ),
+    pose_source: str = typer.Option(
+        None,
+        "--pose-source",
+        metavar="NAME",
+        help="Where part poses come from: simulation (default) or estimator.",
+    ),
+    pose_noise: str = typer.Option(
+        None,
+        "--pose-noise",
+        metavar="METRES,RADIANS",
+        help="Noise of simulated pose observations (standard deviations).",
+    ),
+    overwrite: bool = overwrite_option(),
+) -> None:
+    """Execute a plan unit by unit and write the trace, with final_state.json beside it.
+
+    Exit codes: 0 the assembly succeeded, 1 a unit failed or a part ended out of tolerance
+    (the message names the unit and why), 2 usage or input error.
+    """
+    from ..compile.assembly import write_final_state
+    from ..errors import ExecutionFailed, InputError
+    from ..geometry import pose_to_matrix
+    from ..io.atomic import write_text_atomic
+    from ..plugins import executor as make_executor
+    from ..plugins import load_backend, run_program
+
+    if out.suffix.lower() != ".json":
+        raise InputError(f"expected -o to name a .json file, found {out.name!r}", where=str(out))
+    final_path = out.parent / "final_state.json"
+    if final_path == out:
+        raise InputError("the trace cannot be named final_state.json", where=str(out))
+    check_out(out, overwrite)
+    check_out(final_path, overwrite)
+    program = read_program_or_plan(plan, scene, domain)
+    given = {"gui": gui or None, "planner": planner, "pose_source": pose_source}
+    given["pose_noise"] = pose_noise
+    options = backend_options("executor", sim, given)
+    if "seed" in load_backend("executor", sim).options:
+        options["seed"] = seed
+    backend = make_executor(sim, **options)
+
+    with progress_bar(f"{sim}: {plan.name}", total=len(program.units)) as bar:
+
+        def on_unit(done, total, unit, outcome) -> None:
+            part = unit.roles.get("part", "")
+            message = f": {outcome.message}" if outcome.message else ""
+            if not is_quiet():
+                bar.log(f"[{done}/{total}] {unit.unit} {unit.action} {part}: "
+                        f"{outcome.status.value}{message}")  # fmt: skip
+            bar(done, total)
+
+        trace = run_program(
+            backend,
+            program,
+            scene=scene,
+            skip_unsupported=skip_unsupported,
+            source=str(plan),
+            seed=seed,
+            on_unit=on_unit,
+        )
+    final = {k: pose_to_matrix(p) for k, p in backend.final_state().items()}
+    write_final_state(final, final_path)
+    trace.final_state = final_path.name
+    data = trace.model_dump(mode="json", exclude_none=True)
+    write_text_atomic(out, json.dumps(data, indent=2, sort_keys=True) + "\n")
+    worst = max(trace.parts, key=lambda p: p.position_error, default=None)
+    summary = f"; worst part {worst.part}: {worst.position_error * 1000:.1f} mm" if worst else ""
+    if not trace.success:
+        raise ExecutionFailed(f"execution failed: {trace.message}{summary} (trace: {out})")
+    typer.echo(f"wrote {out} and {final_path}: success, {len(trace.units)} units{summary}")
+
+
+EXAMPLES = examples(
+    "foonkit execute plan.json --sim pybullet -o trace.json",
+    "foonkit execute program.json --sim dryrun -o trace.json",
+    "foonkit execute plan.json --seed 3 --planner ompl -o run3/trace.json",
+)
+
+
+def register(app: typer.Typer) -> set[str]:
+    app.command("execute", epilog=EXAMPLES)(execute)
+    return {"execute"}
