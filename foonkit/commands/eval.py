@@ -1,4 +1,4 @@
-"""``foonkit eval actions`` and ``foonkit eval plans``."""
+"""``foonkit eval actions``, ``foonkit eval plans`` and ``foonkit eval recognizer``."""
 
 from __future__ import annotations
 
@@ -113,6 +113,71 @@ def plans(
         f"ged           {'n/a' if result['ged'] is None else format(result['ged'], '.3f')} "
         f"({len(geds)} plan(s) within the size cutoff)"
     )
+
+
+@eval_app.command("recognizer")
+def recognizer(
+    data: Path = typer.Option(
+        ..., "--data", help="dataset from 'foonkit synth --count' (or a folder of them)"
+    ),
+    split: str = typer.Option("test", "--split", help="train, val, test or all"),
+    name: str = typer.Option("hfswin", "--recognizer", "-r", help="recognizer backend"),
+    weights: Path = typer.Option(
+        None, "--weights", help="model weights; default: the bundled model"
+    ),
+    fps: float = typer.Option(None, "--fps", help="recognize at this frame rate (frames skipped)"),
+    device: str = typer.Option(None, "--device", help="cpu or cuda (default: cpu)"),
+    head: str = typer.Option(None, "--head", help="hfswin: temporal (default) or frame"),
+    official: bool = typer.Option(
+        False, "--official/--plain", help="IKEA ASM's last-frame-NA rasterisation for actions"
+    ),
+    fmt: OutputFormat = typer.Option(OutputFormat.text, "--format", help="text or json"),
+) -> None:
+    """Recognize every recording of a split and score it: actions (top-1, top-3, macro recall,
+    mAP), segmentation (mean accuracy, mIoU) and the plan after build (unit F1, edit score)."""
+    import time
+
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
+
+    from ..io.dataset import dataset_recordings
+    from ..metrics.recognizer import score_recording, summarise
+    from ..plugins import recognizer as make_recognizer
+    from .recognize import _backend_options
+
+    recordings = dataset_recordings(data, split)
+    if not recordings:
+        raise InputError(f"the {split!r} split is empty", where=str(data))
+    given = {"weights": weights, "fps": fps, "device": device, "head": head}
+    backend = make_recognizer(name, **_backend_options("recognizer", name, given))
+    backend.require()
+    rows, seconds = [], 0.0
+    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn())
+    with Progress(*columns, console=Console(stderr=True), transient=True) as bar:
+        task = bar.add_task(f"{name} on {len(recordings)} recordings", total=len(recordings))
+        for rec in recordings:
+            started = time.perf_counter()
+            det = backend.recognize(rec)
+            seconds += time.perf_counter() - started
+            rows.append(score_recording(rec, det, official=official))
+            bar.advance(task)
+    result = summarise(rows)
+    result["recognize_seconds"] = seconds
+    result["frames_per_s"] = result["frames"] / seconds if seconds > 0 else None
+    result["split"] = split
+    if fmt is OutputFormat.json:
+        print_json(result)
+        return
+    typer.echo(f"recordings    {result['recordings']} ({split}), {result['frames']} frames")
+    for key in ("top1", "top3", "macro_recall", "mAP"):
+        typer.echo(f"{key:<14}{result[key]:.2f}")
+    typer.echo(f"mean_accuracy {result['mean_accuracy']:.3f}")
+    typer.echo(f"mIoU          {result['mIoU']:.3f}")
+    typer.echo(f"unit_f1       {result['unit_f1']:.3f}")
+    typer.echo(f"edit_score    {result['edit_score']:.3f}")
+    typer.echo(f"domain        {result['domain_accuracy'] * 100:.0f} % named correctly")
+    rate = result["frames_per_s"]
+    typer.echo(f"speed         {rate:.1f} frames/s" if rate else "speed         n/a")
 
 
 def register(app: typer.Typer) -> set[str]:

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 from foonkit.errors import InputError, UnknownName
 
@@ -99,7 +99,9 @@ class HFSwinConfig:
                     data[key] = tuple(value)
             return cls(**data)
         except (ValueError, TypeError) as exc:
-            raise InputError(f"malformed model config in the weights file: {exc}", where=where)
+            raise InputError(
+                f"malformed model config in the weights file: {exc}", where=where
+            ) from None
 
     def replace(self, **changes) -> HFSwinConfig:
         return dataclasses.replace(self, **changes)

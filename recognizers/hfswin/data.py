@@ -9,19 +9,18 @@ kept in memory (uint8) for the next epochs. Labels: the per-frame IKEA ASM actio
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from foonkit.errors import InputError, UnknownName
+from foonkit.errors import InputError
+from foonkit.io.dataset import dataset_recordings  # noqa: F401 (re-exported for train)
 from foonkit.io.ikea_asm import ACTION_CLASSES
 from foonkit.io.recording import Recording
 
 from .config import HFSwinConfig
 
-SPLITS = ("train", "val", "test", "all")
 #: IKEA ASM part-class ids of the masks (0 = background), PART_CLASS_NAMES order + 1
 IKEA_PART_IDS = {
     "table_top": 1,
@@ -32,45 +31,6 @@ IKEA_PART_IDS = {
     "bottom_panel": 6,
     "rear_panel": 7,
 }
-
-
-def dataset_recordings(data: Path, split: str) -> list[Path]:
-    """The recordings of ``split`` in a dataset or a folder of datasets, sorted."""
-    if split not in SPLITS:
-        raise UnknownName("split", split, SPLITS)
-    data = Path(data)
-    if not data.is_dir():
-        raise InputError("expected a dataset folder (from 'foonkit synth --count')", where=str(data))
-    if (data / "splits.json").is_file():
-        datasets = [data]
-    else:
-        datasets = sorted(p for p in data.iterdir() if (p / "splits.json").is_file())
-    if not datasets:
-        raise InputError(
-            "expected splits.json here or in its sub-folders (a dataset from "
-            "'foonkit synth --count K'), found none",
-            where=str(data),
-        )
-    out = []
-    for ds in datasets:
-        path = ds / "splits.json"
-        try:
-            splits = json.loads(path.read_text(encoding="utf-8"))
-        except (OSError, ValueError) as exc:
-            raise InputError(f"cannot read splits.json: {exc}", where=str(path)) from None
-        names = (
-            [n for k in ("train", "val", "test") for n in splits.get(k, [])]
-            if split == "all"
-            else splits.get(split)
-        )
-        if not isinstance(names, list):
-            raise InputError(f"splits.json has no {split!r} list", where=str(path))
-        for name in names:
-            rec = ds / str(name)
-            if not rec.is_dir():
-                raise InputError(f"splits.json names {name!r}, which is not there", where=str(path))
-            out.append(rec)
-    return sorted(out)
 
 
 def frame_labels(recording: Recording, n: int) -> tuple[np.ndarray, str | None]:

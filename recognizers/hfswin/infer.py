@@ -76,7 +76,9 @@ class FrameSource:
             try:
                 frame = np.asarray(self._reader.get_data(index))[:, :, :3]
             except Exception as exc:
-                raise InputError(f"cannot read frame {index}: {exc}", where=str(self.path)) from None
+                raise InputError(
+                    f"cannot read frame {index}: {exc}", where=str(self.path)
+                ) from None
         else:
             frame = self._rec.rgb(index)
         if frame.ndim != 3 or frame.shape[2] != 3 or frame.dtype != np.uint8:

@@ -76,9 +76,7 @@ def window_reverse(windows: torch.Tensor, window: int, H: int, W: int) -> torch.
     return x.permute(0, 1, 3, 2, 4, 5).reshape(B, H, W, -1)
 
 
-def attention_mask(
-    H: int, W: int, window: int, shift: int, device=None
-) -> torch.Tensor | None:
+def attention_mask(H: int, W: int, window: int, shift: int, device=None) -> torch.Tensor | None:
     """(nW, W², W²) additive mask for an H x W token map padded to window multiples.
 
     Keys that are padding get -100; with ``shift``, so do key/query pairs from different
@@ -101,8 +99,8 @@ def attention_mask(
     valid[:, :H, :W, :] = 1.0
     if shift > 0:
         valid = torch.roll(valid, shifts=(-shift, -shift), dims=(1, 2))
-    reg = window_partition(region, window).view(-1, window * window)
-    val = window_partition(valid, window).view(-1, window * window)
+    reg = window_partition(region, window).reshape(-1, window * window)
+    val = window_partition(valid, window).reshape(-1, window * window)
     mask = (reg[:, None, :] != reg[:, :, None]) | (val[:, None, :] == 0)
     return mask.float() * MASK_VALUE
 

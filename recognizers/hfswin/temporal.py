@@ -125,7 +125,9 @@ def train_temporal(model, store, val_store, cfg: HFSwinConfig, seed: int, device
         for group in opt.param_groups:
             group["lr"] = cfg.temporal_lr * 0.5 * (1 + np.cos(np.pi * it / iters))
         logits = head(torch.stack(xs))
-        loss = F.cross_entropy(logits.reshape(-1, logits.shape[-1]), torch.stack(ys).reshape(-1), weight=weight)
+        loss = F.cross_entropy(
+            logits.reshape(-1, logits.shape[-1]), torch.stack(ys).reshape(-1), weight=weight
+        )
         opt.zero_grad(set_to_none=True)
         loss.backward()
         opt.step()

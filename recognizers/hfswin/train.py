@@ -325,7 +325,9 @@ def save_checkpoint(path: Path, state: dict, cfg: HFSwinConfig, meta: dict) -> N
 
     from foonkit.io.atomic import atomic_path
 
-    opt = {k: v.detach().cpu().contiguous().clone() for k, v in state.items() if k not in model_keys}
+    opt = {
+        k: v.detach().cpu().contiguous().clone() for k, v in state.items() if k not in model_keys
+    }
     with atomic_path(optimizer_path(path)) as tmp:
         save_file(opt, str(tmp), metadata={"format": "foonkit.hfswin.optimizer/1"})
 
@@ -342,4 +344,6 @@ def read_optimizer_tensors(ckpt: Path) -> dict:
         with safe_open(str(path), framework="pt") as f:
             return {k: f.get_tensor(k) for k in f.keys()}
     except Exception as exc:
-        raise InputError(f"--resume: cannot read the optimizer state: {exc}", where=str(path))
+        raise InputError(
+            f"--resume: cannot read the optimizer state: {exc}", where=str(path)
+        ) from None

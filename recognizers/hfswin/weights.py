@@ -48,7 +48,9 @@ def save_weights(
         save_file(tensors, str(tmp), metadata=metadata)
 
 
-def read_weights(path: Path, *, expect_config: str | None = None) -> tuple[HFSwinConfig, dict, dict]:
+def read_weights(
+    path: Path, *, expect_config: str | None = None
+) -> tuple[HFSwinConfig, dict, dict]:
     """(config, tensors, metadata) of a weights file, checked; ``InputError`` naming the first
     problem otherwise (missing, corrupt, truncated, another format, config or class list)."""
     from safetensors import safe_open
