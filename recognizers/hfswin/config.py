@@ -46,7 +46,7 @@ class HFSwinConfig:
     temporal_dilations: tuple[int, ...] = (1, 2, 4)  #: 3-tap convs: window 1 + 2 * sum(dil)
     # input
     input_size: tuple[int, int] = (160, 120)  #: (width, height) the frames are resized to
-    fps: float = 8.0  #: frame rate the temporal head works at (features are resampled)
+    fps: float = 8.0  #: frame rate the temporal head works at (features are resampled to it)
     parts: tuple[str, ...] = ("table_top", "leg", "shelf")  #: segmented part classes
     # training defaults
     epochs: int = 3
@@ -126,8 +126,10 @@ _SMALL = HFSwinConfig(
     window_size=4,
     drop_path_rate=0.1,
     input_size=(128, 96),
-    epochs=2,
+    fps=4.0,
+    epochs=1,
     frame_stride=2,
+    batch_size=8,
 )
 _TINY = HFSwinConfig(
     name="tiny",

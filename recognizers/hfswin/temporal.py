@@ -81,11 +81,15 @@ def train_temporal(model, store, val_store, cfg: HFSwinConfig, seed: int, device
     from .train import class_weights
 
     def features_of(s):
+        """Per recording: features, single-frame logits, labels and the rate they are at
+        (every n-th frame when the recording's rate is a multiple of the model's)."""
         out = []
         for r in range(len(s)):
             rec = s.recording(r)
-            f, lg = extract_features(model, rec.rgb, device)
-            out.append((f, lg, torch.from_numpy(rec.actions).to(device), rec.fps))
+            step = max(1, int(rec.fps // cfg.fps))
+            f, lg = extract_features(model, rec.rgb[::step], device)
+            labels = torch.from_numpy(rec.actions[::step]).to(device)
+            out.append((f, lg, labels, rec.fps / step))
         return out
 
     train_seqs = features_of(store)

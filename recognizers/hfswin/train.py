@@ -300,8 +300,7 @@ def train(
         }
         training = {
             **summary,
-            "data": [str(p.parent.name) for p in train_paths[:1]]
-            + sorted({p.parent.name for p in train_paths}),
+            "datasets": sorted({p.parent.name for p in train_paths}),
             "world_size": dist.world,
             "device": device,
         }
