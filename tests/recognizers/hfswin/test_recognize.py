@@ -7,11 +7,11 @@ import shutil
 
 import numpy as np
 import pytest
+from foonkit.recognizers.hfswin.infer import decide_domain, frame_indices
 from PIL import Image
 
 from foonkit.io.ikea_asm import ACTION_CLASSES
 from foonkit.io.rle import decode_rle, encode_rle
-from foonkit.recognizers.hfswin.infer import decide_domain, frame_indices
 
 
 def test_rle_round_trip():

@@ -8,7 +8,6 @@ import math
 
 import pytest
 import torch
-
 from foonkit.recognizers.hfswin.config import get_config
 from foonkit.recognizers.hfswin.model import HFSwin, HierarchicalFusion
 from foonkit.recognizers.hfswin.swin import (

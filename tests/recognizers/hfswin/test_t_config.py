@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import torch
 import torch.nn.functional as F
-
 from foonkit.recognizers.hfswin.config import get_config
 from foonkit.recognizers.hfswin.model import HFSwin
 

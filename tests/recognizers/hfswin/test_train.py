@@ -11,7 +11,6 @@ import numpy as np
 import pytest
 import torch
 import torch.nn.functional as F
-
 from foonkit.recognizers.hfswin.config import get_config
 from foonkit.recognizers.hfswin.data import FrameStore, dataset_recordings
 from foonkit.recognizers.hfswin.model import HFSwin
