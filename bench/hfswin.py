@@ -83,6 +83,33 @@ def speed(config: str, recording: Path, n: int) -> float:
         return len(result.indices) / (time.perf_counter() - started)
 
 
+def train_step_seconds(config: str, batch: int = 2, steps: int = 2) -> float:
+    """Seconds per training step (forward, losses, backward, AdamW) at the config's input
+    size, after one warm-up step."""
+    import torch
+    import torch.nn.functional as F
+    from foonkit.recognizers.hfswin.config import get_config
+    from foonkit.recognizers.hfswin.model import HFSwin
+
+    cfg = get_config(config)
+    model = HFSwin(cfg).train()
+    opt = torch.optim.AdamW([p for p in model.parameters() if p.requires_grad], lr=1e-4)
+    W, H = cfg.input_size
+    x = torch.rand(batch, 3, H, W)
+    masks = torch.randint(0, len(cfg.seg_classes), (batch, H, W))
+    labels = torch.randint(0, 33, (batch,))
+    times = []
+    for _ in range(steps + 1):
+        started = time.perf_counter()
+        seg, _, act = model(x)
+        loss = F.cross_entropy(seg, masks) + F.cross_entropy(act, labels)
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+        times.append(time.perf_counter() - started)
+    return min(times[1:])
+
+
 def main() -> None:
     from foonkit.io.dataset import dataset_recordings
 
@@ -129,10 +156,18 @@ def main() -> None:
     if args.speed:
         small = speed("small", recordings[0], args.speed)
         t = speed("t", recordings[0], args.speed)
-        results["speed"] = {"small": small, "t": t, "frames": args.speed}
+        step_small = train_step_seconds("small")
+        step_t = train_step_seconds("t")
+        results["speed"] = {
+            "small": small,
+            "t": t,
+            "frames": args.speed,
+            "train_step_s_batch2": {"small": step_small, "t": step_t},
+        }
         print(
-            f"speed on {args.speed} frames: small {small:.2f} frames/s, t {t:.3f} frames/s "
-            f"(t / small {t / small:.3f}x)"
+            f"recognition on {args.speed} frames: small {small:.2f} frames/s, t {t:.3f} frames/s "
+            f"(t / small {t / small:.3f}x); training step, batch 2: small {step_small:.2f} s, "
+            f"t {step_t:.2f} s (t / small {step_t / step_small:.1f}x)"
         )
     if args.json:
         text = json.dumps(results, indent=1, sort_keys=True, default=str)

@@ -31,9 +31,12 @@ from foonkit.schema.detections import (
 
 from .data import check_frame_size, resize_rgb
 
-#: a part class counts in a frame from this fraction of the image's pixels on
+#: a part class is reported in a frame from this fraction of the image's pixels on
 MIN_PART_FRACTION = 0.001
-#: ... and as seen in the recording when it is in at least this fraction of the frames
+#: for the domain, a part class counts in a frame from this fraction of the pixels on (stray
+#: pixels of a class must not name the furniture) ...
+DOMAIN_PART_FRACTION = 0.005
+#: ... and as seen in the recording when it counts in at least this fraction of the frames
 SEEN_FRAME_FRACTION = 0.1
 HEADS = ("temporal", "frame")
 
@@ -173,9 +176,11 @@ def run(model, source: FrameSource, *, device: str, fps: float | None, progress=
         frame_probs = torch.cat(frame_logits).softmax(1).cpu().numpy()
         temporal = temporal_scores(model, features, times).softmax(1).cpu().numpy()
     seen: dict[str, int] = {}
+    big = DOMAIN_PART_FRACTION * W * H
     for objs in objects:
         for o in objs:
-            seen[o.label] = seen.get(o.label, 0) + 1
+            if sum(o.mask.counts[1::2]) >= big:
+                seen[o.label] = seen.get(o.label, 0) + 1
     return Recognition(
         indices, times, frame_probs, temporal, objects, time.perf_counter() - started, seen
     )

@@ -49,8 +49,11 @@ class Distributed:
         self.enabled = self.world > 1
         self.device = device
         if self.enabled and not dist.is_initialized():
+            from datetime import timedelta
+
             backend = "nccl" if device.startswith("cuda") else "gloo"
-            dist.init_process_group(backend)
+            # the other ranks wait while rank 0 trains the temporal head: allow for it
+            dist.init_process_group(backend, timeout=timedelta(hours=4))
         if self.enabled and device.startswith("cuda"):
             local = int(os.environ.get("LOCAL_RANK", "0"))
             torch.cuda.set_device(local)
@@ -195,6 +198,7 @@ def train(
     _freeze_unused(model)
     optimizer = torch.optim.AdamW(_param_groups(model, cfg.weight_decay), lr=cfg.lr)
     first_epoch = 0
+    resumed_seconds, resumed_frames = 0.0, 0  # phase 1 of the run a checkpoint continues
     ckpt = checkpoint_path(out)
     if resume:
         if not ckpt.is_file():
@@ -211,6 +215,8 @@ def train(
         opt_tensors = read_optimizer_tensors(ckpt)
         _load_optimizer_state(optimizer, opt_tensors)
         first_epoch = int(state["epoch"])
+        resumed_seconds = float(state.get("phase1_seconds", 0.0))
+        resumed_frames = int(state.get("frames", 0))
     net = model
     if dist.enabled:
         from torch.nn.parallel import DistributedDataParallel
@@ -269,11 +275,19 @@ def train(
             if progress is not None and dist.main:
                 progress(global_step + 1, total, figures)
         if dist.main:
-            meta = {"checkpoint": json.dumps({"epoch": epoch + 1, "epochs": epochs, "seed": seed})}
+            done = {
+                "epoch": epoch + 1,
+                "epochs": epochs,
+                "seed": seed,
+                "phase1_seconds": resumed_seconds + time.perf_counter() - phase1_started,
+                "frames": resumed_frames + frames_done,
+            }
+            meta = {"checkpoint": json.dumps(done)}
             state = {**model.state_dict(), **_optimizer_state(optimizer)}
             save_checkpoint(ckpt, state, cfg, meta)
         dist.barrier()
-    phase1_seconds = time.perf_counter() - phase1_started
+    phase1_seconds = resumed_seconds + time.perf_counter() - phase1_started
+    frames_done += resumed_frames
 
     summary: dict = {}
     if dist.main:
