@@ -65,14 +65,14 @@ def relative_position_index(window: int) -> torch.Tensor:
 def window_partition(x: torch.Tensor, window: int) -> torch.Tensor:
     """(B, H, W, C) -> (B * nW, window, window, C); H and W are window multiples."""
     B, H, W, C = x.shape
-    x = x.view(B, H // window, window, W // window, window, C)
+    x = x.reshape(B, H // window, window, W // window, window, C)
     return x.permute(0, 1, 3, 2, 4, 5).reshape(-1, window, window, C)
 
 
 def window_reverse(windows: torch.Tensor, window: int, H: int, W: int) -> torch.Tensor:
     """Inverse of :func:`window_partition`."""
     B = windows.shape[0] // ((H // window) * (W // window))
-    x = windows.view(B, H // window, W // window, window, window, -1)
+    x = windows.reshape(B, H // window, W // window, window, window, -1)
     return x.permute(0, 1, 3, 2, 4, 5).reshape(B, H, W, -1)
 
 
@@ -170,9 +170,9 @@ class SwinTransformerBlock(nn.Module):
         Hp, Wp = H + pad_b, W + pad_r
         if shift:
             x = torch.roll(x, shifts=(-shift, -shift), dims=(1, 2))
-        windows = window_partition(x, ws).view(-1, ws * ws, C)
+        windows = window_partition(x, ws).reshape(-1, ws * ws, C)
         windows = self.attn(windows, mask=self._mask(H, W, shift, x.device))
-        x = window_reverse(windows.view(-1, ws, ws, C), ws, Hp, Wp)
+        x = window_reverse(windows.reshape(-1, ws, ws, C), ws, Hp, Wp)
         if shift:
             x = torch.roll(x, shifts=(shift, shift), dims=(1, 2))
         x = x[:, :H, :W, :].reshape(B, H * W, C)
