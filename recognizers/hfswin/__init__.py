@@ -35,6 +35,7 @@ class HFSwinRecognizer(Recognizer, Trainable):
         "fps": "recognize this many frames a second (frames skipped); default: every frame",
         "device": "cpu (default) or cuda[:N]",
         "head": "temporal (default) or frame: the action head to report",
+        "threads": "CPU threads for the network (default 1: see below)",
     }
     configs: ClassVar[tuple[str, ...]] = tuple(CONFIGS)
 
@@ -49,6 +50,9 @@ class HFSwinRecognizer(Recognizer, Trainable):
         fps = self.config.get("fps")
         if fps is not None and not float(fps) > 0:
             raise InputError(f"expected a positive --fps, found {fps}")
+        threads = self.config.get("threads")
+        if threads is not None and not (isinstance(threads, int) and threads >= 1):
+            raise InputError(f"expected threads to be a positive whole number, found {threads!r}")
         self._model = None
         self._metadata: dict = {}
 
@@ -85,19 +89,30 @@ class HFSwinRecognizer(Recognizer, Trainable):
         detections: Detections | None = None,
         progress: Progress | None = None,
     ) -> Detections:
+        import torch
+
         from .infer import FrameSource, domains_of, run, to_detections
 
         self.require()
         model = self.model()
         source = FrameSource(Path(recording))
         fps = self.config.get("fps")
-        result = run(
-            model,
-            source,
-            device=self.device(),
-            fps=float(fps) if fps is not None else None,
-            progress=progress,
-        )
+        # One intra-op thread by default: the network's tensors are small, and on a shared
+        # 2-core machine two OpenMP threads spin-waiting for each other made recognition of
+        # the demo 6x slower (39 s against 7 s) while burning 6x the CPU time.
+        threads = int(self.config.get("threads") or 1)
+        previous = torch.get_num_threads()
+        torch.set_num_threads(threads)
+        try:
+            result = run(
+                model,
+                source,
+                device=self.device(),
+                fps=float(fps) if fps is not None else None,
+                progress=progress,
+            )
+        finally:
+            torch.set_num_threads(previous)
         self.last_run = result
         return to_detections(
             result,

@@ -36,13 +36,13 @@ def test_small_model_overfits_a_handful_of_frames(tiny_dataset):
         seg, _, act = model(images)
         return F.cross_entropy(seg, masks) + F.cross_entropy(act, labels)
 
-    first = float(loss_now())
+    first = float(loss_now().detach())
     for _ in range(60):
         loss = loss_now()
         opt.zero_grad()
         loss.backward()
         opt.step()
-    last = float(loss_now())
+    last = float(loss_now().detach())
     assert last < first / 5, (first, last)
     model.eval()
     with torch.no_grad():
