@@ -73,6 +73,15 @@ def test_recognize_then_build_on_a_tiny_recording(tiny_dataset, tiny_weights, tm
     assert len(json.loads(det.read_text())["frames"]) == (data["n_frames"] + 1) // 2
 
 
+def test_options_are_checked():
+    from foonkit.errors import FoonkitError
+    from foonkit.plugins import recognizer
+
+    for bad in ({"threads": 0}, {"head": "spatial"}, {"fps": -1.0}, {"stride": 2}):
+        with pytest.raises(FoonkitError):
+            recognizer("hfswin", **bad)
+
+
 def test_recognizers_lists_hfswin(cli):
     r = cli("recognizers")
     assert r.code == 0
