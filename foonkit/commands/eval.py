@@ -1,4 +1,5 @@
-"""``foonkit eval actions``, ``foonkit eval plans`` and ``foonkit eval pose``."""
+"""``foonkit eval actions``, ``plans``, ``recognizer`` and ``pose``: scores against ground
+truth."""
 
 from __future__ import annotations
 
@@ -288,6 +289,82 @@ def pose(
         [[row["object"], *(row[k] for k in keys)]
          for row in [*result["classes"], {"object": "all", **result}]],
     )  # fmt: skip
+
+
+@eval_app.command(
+    "recognizer",
+    epilog=examples(
+        "foonkit eval recognizer --data data/",
+        "foonkit eval recognizer --data data/ --split all --head frame --format json",
+    ),
+)
+def recognizer(
+    data: Path = typer.Option(
+        ...,
+        "--data",
+        metavar="FOLDER",
+        help="dataset from 'foonkit synth --count' (or a folder of them)",
+    ),
+    split: str = typer.Option("test", "--split", metavar="NAME", help="train, val, test or all"),
+    name: str = typer.Option(
+        "hfswin", "--recognizer", "-r", metavar="NAME", help="recognizer backend"
+    ),
+    weights: Path = typer.Option(
+        None, "--weights", metavar="FILE", help="model weights; default: the bundled model"
+    ),
+    fps: float = typer.Option(None, "--fps", help="recognize at this frame rate (frames skipped)"),
+    device: str = typer.Option(None, "--device", metavar="DEVICE", help="cpu or cuda"),
+    head: str = typer.Option(
+        None, "--head", metavar="NAME", help="hfswin: temporal (default) or frame"
+    ),
+    official: bool = typer.Option(
+        False, "--official/--plain", help="IKEA ASM's last-frame-NA rasterisation for actions"
+    ),
+    fmt: OutputFormat = FORMAT_OPTION,
+) -> None:
+    """Recognize every recording of a split and score it: actions (top-1, top-3, macro recall,
+    mAP, percent), segmentation (mean accuracy, mIoU) and the plan after build (unit F1, edit
+    score)."""
+    import time
+
+    from ..errors import InputError
+    from ..io.dataset import dataset_recordings
+    from ..metrics.recognizer import score_recording, summarise
+    from ..plugins import recognizer as make_recognizer
+    from ._common import backend_options
+
+    recordings = dataset_recordings(data, split)
+    if not recordings:
+        raise InputError(f"the {split!r} split is empty", where=str(data))
+    given = {"weights": weights, "fps": fps, "device": device, "head": head}
+    backend = make_recognizer(name, **backend_options("recognizer", name, given))
+    backend.require()
+    rows, seconds = [], 0.0
+    with progress_bar(f"{name} on {len(recordings)} recordings", total=len(recordings)) as bar:
+        for rec in recordings:
+            started = time.perf_counter()
+            det = backend.recognize(rec)
+            seconds += time.perf_counter() - started
+            rows.append(score_recording(rec, det, official=official))
+            bar.advance()
+    result = summarise(rows)
+    result["recognize_seconds"] = seconds
+    result["frames_per_s"] = result["frames"] / seconds if seconds > 0 else None
+    result["split"] = split
+    if fmt is OutputFormat.json:
+        print_json(result)
+        return
+    typer.echo(f"{result['recordings']} recording(s) of the {split!r} split, "
+               f"{result['frames']} frames")  # fmt: skip
+    print_table(
+        ["top-1 %", "top-3 %", "macro recall %", "mAP %", "mean acc.", "mIoU", "unit F1",
+         "edit score"],
+        [[result[k] for k in ("top1", "top3", "macro_recall", "mAP", "mean_accuracy", "mIoU",
+                              "unit_f1", "edit_score")]],
+    )  # fmt: skip
+    rate = result["frames_per_s"]
+    typer.echo(f"domain named correctly in {result['domain_accuracy'] * 100:.0f} % of the "
+               f"recordings; {f'{rate:.1f} frames/s' if rate else 'speed n/a'}")  # fmt: skip
 
 
 def register(app: typer.Typer) -> set[str]:
