@@ -1,4 +1,4 @@
-"""What a program should achieve: every part at its assembled pose relative to the anchor.
+"""What a program should achieve: every part at an assembled pose relative to the anchor.
 
 Executors report, per part, the error of its final pose against the furniture's assembled
 pose (``parts.json``), both relative to the anchor (the table top); a run succeeds when every
@@ -12,12 +12,14 @@ import math
 from pathlib import Path
 
 import numpy as np
+from scipy.optimize import linear_sum_assignment
 
 from ..geometry import matrix_to_pose, pose_error, pose_to_matrix, relative_pose
 from ..io.atomic import write_text_atomic
 from ..io.furniture import Furniture
 from ..schema.common import Pose
 from ..schema.trace import PartResult
+from .seat import self_turns
 
 POSITION_TOLERANCE = 0.01  # metres
 ROTATION_TOLERANCE = math.radians(5.0)
@@ -27,26 +29,45 @@ def assembly_results(
     T_world: dict[str, np.ndarray], furniture: Furniture, anchor: str
 ) -> list[PartResult]:
     """Per part other than the anchor: its pose relative to the anchor against the assembled
-    one. ``T_world`` maps part ids to final world poses."""
+    one. ``T_world`` maps part ids to final world poses.
+
+    Identical parts (the same part model: four legs) are interchangeable: each is compared
+    with the assembled pose of the one it was matched to (the matching with the least total
+    position error), and turns about its connection axis that map the part onto itself (a
+    square leg turned a quarter) do not count as rotation error."""
     if anchor not in T_world:
         return []
     T_anchor_world = T_world[anchor]
-    out = []
+    T_top_anchor = furniture.part(anchor).T_top_part
+    groups: dict[str, list] = {}
     for part in furniture.parts:
-        if part.id == anchor or part.id not in T_world:
-            continue
-        T_anchor_part = relative_pose(T_anchor_world, T_world[part.id])
-        T_anchor_assembled = relative_pose(furniture.part(anchor).T_top_part, part.T_top_part)
-        position, rotation = pose_error(T_anchor_part, T_anchor_assembled)
-        out.append(
-            PartResult(
-                part=part.id,
-                position_error=round(position, 6),
-                rotation_error=round(rotation, 6),
-                ok=position <= POSITION_TOLERANCE and rotation <= ROTATION_TOLERANCE,
+        if part.id != anchor and part.id in T_world:
+            groups.setdefault(part.model.name, []).append(part)
+    out = []
+    for parts in groups.values():
+        finals = [relative_pose(T_anchor_world, T_world[p.id]) for p in parts]
+        slots = [relative_pose(T_top_anchor, p.T_top_part) for p in parts]
+        turns = self_turns(parts[0].model)
+        errors = [[_error(T, S, turns) for S in slots] for T in finals]
+        cost = np.array([[position for position, _ in row] for row in errors])
+        rows, cols = linear_sum_assignment(cost)
+        for r, c in zip(rows, cols, strict=True):
+            position, rotation = errors[r][c]
+            out.append(
+                PartResult(
+                    part=parts[r].id,
+                    matched=parts[c].id,
+                    position_error=round(position, 6),
+                    rotation_error=round(rotation, 6),
+                    ok=position <= POSITION_TOLERANCE and rotation <= ROTATION_TOLERANCE,
+                )
             )
-        )
-    return out
+    return sorted(out, key=lambda r: [p.id for p in furniture.parts].index(r.part))
+
+
+def _error(T: np.ndarray, T_slot: np.ndarray, turns: list[np.ndarray]) -> tuple[float, float]:
+    """(position, rotation) error of ``T`` against ``T_slot`` turned by its best self-turn."""
+    return min((pose_error(T, T_slot @ turn) for turn in turns), key=lambda e: (e[1], e[0]))
 
 
 def final_state_json(T_world: dict[str, np.ndarray]) -> str:

@@ -54,6 +54,7 @@ from ..schema.plan import Plan
 from ..schema.program import Primitive, Program, ProgramUnit
 from ..schema.scene import Scene
 from .cell import NominalCell, nominal_placements
+from .seat import box_symmetries, nearest_turn, seat_target
 from .thread import Thread
 
 #: Domain primitive templates foonkit compiles.
@@ -114,7 +115,8 @@ class _Compiler:
         self.states = {p: _PartState() for p in self.scene_parts}
         self.order = unit_order(plan)
         self.position = {u.id: i for i, u in enumerate(plan.units)}
-        self.targets = self._anchored_targets()
+        self.seats: dict[str, dict] = {}
+        self.targets = self._seated(self._anchored_targets())
 
     # ------------------------------------------------------------------ poses
 
@@ -164,6 +166,57 @@ class _Compiler:
             for name, T in found.items():
                 out.setdefault(name, []).append((k, T))
         return out
+
+    def _seated(
+        self, targets: dict[str, list[tuple[int, np.ndarray]]]
+    ) -> dict[str, list[tuple[int, np.ndarray]]]:
+        """Each target onto a free connection site of the anchor (:mod:`.seat`), read through
+        the one anchor symmetry that seats all of them best (the anchor's frame is one frame
+        for the whole plan); a target no site is near stays as demonstrated, and the program
+        says so."""
+        anchor = self.furniture.part(self.anchor).model
+        best = None
+        for symmetry in box_symmetries(anchor.size):
+            result = self._seat_all(targets, anchor, [symmetry])
+            if best is None or result[0] < best[0]:
+                best = result
+        _, out, self.seats = best
+        return out
+
+    def _seat_all(self, targets, anchor, symmetries):
+        """(total score, seated targets, notes) through ``symmetries``: each part takes the
+        free site nearest its target, in execution order; an unseated target costs 1."""
+        site_of: dict[str, str] = {}
+        out: dict[str, list[tuple[int, np.ndarray]]] = {}
+        notes: dict[str, dict] = {}
+        total = 0.0
+        order = sorted((k, part, T) for part, found in targets.items() for k, T in found)
+        for k, part, T in order:
+            model = self.furniture.part(part).model if part in self.scene_parts else None
+            taken = {site for other, site in site_of.items() if other != part}
+            seat = None if model is None else seat_target(T, model, anchor, taken, symmetries)
+            if seat is None:
+                if model is not None and model.sites and anchor.sites:
+                    notes[part] = {"site": None, "note": "no free site near the target"}
+                    total += 1.0
+                out.setdefault(part, []).append((k, T))
+                continue
+            site_of[part] = seat.site
+            notes[part] = seat.note()
+            total += seat.score()
+            out.setdefault(part, []).append((k, self._assembled_on(seat, model, T)))
+        return total, out, notes
+
+    def _assembled_on(self, seat, model, T_demonstrated: np.ndarray) -> np.ndarray:
+        """The furniture's assembled pose on ``seat.site`` (of the part of this model that
+        parts.json puts there), turned to the demonstration's nearest self-turn; the seated
+        pose itself when parts.json puts no such part there."""
+        T_top_anchor = self.furniture.part(self.anchor).T_top_part
+        for other in self.furniture.parts:
+            if other.site == seat.site and other.model.name == model.name:
+                T_slot = relative_pose(T_top_anchor, other.T_top_part)
+                return nearest_turn(T_demonstrated, T_slot, model)
+        return seat.T_anchor_part
 
     def _target_of(self, part: str, k: int, uid: str, label: str) -> np.ndarray:
         for at, T in self.targets.get(part, []):
@@ -505,6 +558,7 @@ def compile_plan(
             "nominal_poses": "parts at the centres of the scene's placement ranges",
             "setup_camera": compiler.camera.name,
             "robot": compiler.robot,
+            "seated": compiler.seats,
         },
     )
 

@@ -99,6 +99,8 @@ class Assembler:
         self.poses = poses or []
         self.track_of: dict[tuple[str, str], int] = {}
         self.step_no = 0
+        #: first frame since the anchor last moved (it stands still from there on)
+        self.anchor_still_from = 0
 
     # -- nodes -----------------------------------------------------------------------------
     def _node(self, obj: _Obj, pose: Pose | None = None) -> str:
@@ -286,6 +288,8 @@ class Assembler:
         if step.inferred:
             params["inferred"] = True
         target = self._target_pose(chosen, step)
+        if any(cls == self.domain.anchor and role in schema.moving for role, _, _, cls in chosen):
+            self.anchor_still_from = step.end + 1
         if target is not None:
             params["target_pose"] = target.model_dump(mode="json")
             out_id = outputs[0].object
@@ -343,6 +347,12 @@ class Assembler:
             self.domain.objects[cls].count > 1,
             self.track_of,
             anchor_id=anchor if self.domain.objects[anchor].count == 1 else f"{anchor}#1",
+            anchor_from=min(self.anchor_still_from, step.start),
+            taken=[
+                pose_to_matrix(node.pose)
+                for node in self.nodes.values()
+                if node.label == cls and node.pose is not None and node.instance != obj.k
+            ],
         )
 
     def plan(self, metadata: Metadata) -> Plan:
@@ -354,32 +364,94 @@ class Assembler:
         )
 
 
+#: A candidate within this distance (metres) of a pose already given to another instance of
+#: the class is that instance, not this one.
+TAKEN_RADIUS = 0.03
+#: Estimates of one part in different frames agree when their positions are this close.
+AGREE_RADIUS = 0.02
+
+
 def relative_pose(
-    poses, cls, k, anchor, start, end, multi, track_of, anchor_id: str | None = None
+    poses,
+    cls,
+    k,
+    anchor,
+    start,
+    end,
+    multi,
+    track_of,
+    anchor_id: str | None = None,
+    taken: list[np.ndarray] | None = None,
+    anchor_from: int | None = None,
 ) -> Pose | None:
-    """The pose of instance ``k`` of ``cls`` relative to the anchor (class ``anchor``; its
-    instance id ``anchor_id`` names the frame ``object:<anchor id>``): ``T_anchor_part`` from
-    the last frame in [start, end] whose detections carry poses; None when that frame lacks
-    the part or the anchor."""
-    want_track = next((t for (c, t), kk in track_of.items() if c == cls and kk == k), None)
-    best = None
-    for frame, det in poses:
-        if not (start <= frame <= end) or det.pose is None:
-            continue
-        best = frame if best is None or frame > best else best
-    if best is None:
+    """The assembled pose of instance ``k`` of ``cls`` relative to the anchor (class
+    ``anchor``; its instance id ``anchor_id`` names the frame ``object:<anchor id>``):
+    ``T_anchor_part`` at the end of the step [start, end]; None when the detections there
+    lack the part or the anchor.
+
+    Per-frame estimates can be wrong (a mask fragment placed metres away) and track ids can
+    swap between identical parts, so poses are chosen by agreement, not from one frame. An
+    estimate's support is the number of frames with an estimate within
+    :data:`AGREE_RADIUS` of it. The anchor does not move while a part is attached to it:
+    its pose is its best supported estimate from ``anchor_from`` (the first frame since it
+    last moved; default ``start``) to the end of the step. The part's estimates come from
+    the last third of the step (at least 3 frames), relative to that anchor pose; with
+    several instances of the class, those near a pose already given to another instance
+    (``taken``, :data:`TAKEN_RADIUS`) are left out and the well supported one nearest the
+    anchor is taken (an attached part touches what it is attached to). The most supported
+    estimate of the chosen group is returned, unaveraged (averaging the orientations of a
+    symmetric part could give a pose it never had)."""
+    in_step = [(f, det) for f, det in poses if start <= f <= end and det.pose is not None]
+    still = start if anchor_from is None else anchor_from
+    tops = [
+        (f, pose_to_matrix(det.pose))
+        for f, det in poses
+        if still <= f <= end and det.pose is not None and det.label == anchor
+    ]
+    if not tops:
         return None
-    part = top = None
-    for frame, det in poses:
-        if frame != best or det.pose is None:
-            continue
-        if det.label == anchor:
-            top = det.pose
-        elif det.label == cls:
-            key = det.id or (str(det.instance) if det.instance is not None else None)
-            if not multi or want_track is None or key == want_track or det.instance == k:
-                part = part or det.pose
-    if part is None or top is None:
+    T_anchor = _best_supported(tops)[1]
+    frames = sorted({f for f, det in in_step if det.label == cls})
+    if not frames:
         return None
-    T_anchor_part = geometry.relative_pose(pose_to_matrix(top), pose_to_matrix(part))
-    return matrix_to_pose(T_anchor_part, object_frame(anchor_id or anchor))
+    window = set(frames[-max(3, -(-len(frames) // 3)) :])
+    found = [
+        (f, det.id or (str(det.instance) if det.instance is not None else None),
+         geometry.relative_pose(T_anchor, pose_to_matrix(det.pose)))
+        for f, det in in_step
+        if det.label == cls and f in window
+    ]  # fmt: skip
+    if multi and taken:
+        found = [
+            c
+            for c in found
+            if all(np.linalg.norm(c[2][:3, 3] - t[:3, 3]) > TAKEN_RADIUS for t in taken)
+        ]
+    if not found:
+        return None
+    pick = None
+    if multi:
+        scored = [(_support(found, c[2]), c) for c in found]
+        enough = max(1, len({f for f, _, _ in found}) // 2)
+        good = [c for n, c in scored if n >= enough]
+        if good:
+            nearest = min(good, key=lambda c: float(np.linalg.norm(c[2][:3, 3])))
+            group = [(c[0], c[2]) for c in found if _close(c[2], nearest[2])]
+            pick = _best_supported(group)[1]
+    if pick is None:
+        pick = _best_supported([(f, T) for f, _, T in found])[1]
+    return matrix_to_pose(pick, object_frame(anchor_id or anchor))
+
+
+def _close(T_a: np.ndarray, T_b: np.ndarray) -> bool:
+    return float(np.linalg.norm(T_a[:3, 3] - T_b[:3, 3])) <= AGREE_RADIUS
+
+
+def _support(estimates, T: np.ndarray) -> int:
+    """How many frames hold an estimate within :data:`AGREE_RADIUS` of ``T``."""
+    return len({est[0] for est in estimates if _close(est[-1], T)})
+
+
+def _best_supported(estimates: list[tuple[int, np.ndarray]]) -> tuple[int, np.ndarray]:
+    """The (frame, pose) that most frames agree with; the later one on a tie."""
+    return max(estimates, key=lambda est: (_support(estimates, est[1]), est[0]))

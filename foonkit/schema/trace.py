@@ -55,6 +55,11 @@ class PartResult(StrictModel):
     """A part's final pose against its assembled pose relative to the anchor."""
 
     part: str = Field(min_length=1)
+    matched: str | None = Field(
+        default=None,
+        description="the part whose assembled pose it was compared with (identical parts are "
+        "interchangeable: the matching with the least total position error)",
+    )
     position_error: float = Field(description="metres")
     rotation_error: float = Field(description="radians")
     ok: bool = Field(description="within the success tolerances")

@@ -138,7 +138,8 @@ def test_units_carry_states_roles_and_moving_flags():
 
 
 def posed_track(moving_track_per_step, seq):
-    """Frames with two leg tracks A and B and the top; the named track moves during each step."""
+    """Frames with two leg tracks A and B and the top; the named track moves during the first
+    12 frames of each step and then rests (a part ends a step still)."""
     P, dets, t = [], [], 0
     for label, mover in zip(seq, moving_track_per_step, strict=False):
         for k in range(20):
@@ -146,7 +147,7 @@ def posed_track(moving_track_per_step, seq):
             row[CLASS_INDEX[label]] = 0.9
             P.append(row / row.sum())
             for tid, x in (("A", 0.0), ("B", 1.0)):
-                dx = 0.02 * k if tid == mover else 0.0
+                dx = 0.02 * min(k, 12) if tid == mover else 0.0
                 dets.append(
                     (
                         t,
@@ -204,7 +205,39 @@ def test_tighten_output_carries_the_pose_relative_to_the_top():
     tighten = plan.actions[-1]
     pose = tighten.params["target_pose"]
     assert pose["frame"] == "object:table_top"
-    np.testing.assert_allclose(pose["position"], [0.02 * 19 - 0.5, -0.5, 0.0], atol=1e-9)
+    np.testing.assert_allclose(pose["position"], [0.02 * 12 - 0.5, -0.5, 0.0], atol=1e-9)
     out = {o.id: o for o in plan.objects}[plan.units[-1].outputs[0].object]
     assert out.states[0].label == "attached" and out.pose is not None
     assert all("target_pose" not in a.params for a in plan.actions[:-1])
+
+
+def _det(tid, label, x, y=0.0, z=0.0):
+    return ObjectDetection(
+        id=tid,
+        label=label,
+        pose=Pose(position=(x, y, z), quaternion=(0, 0, 0, 1), frame="demo_camera"),
+    )
+
+
+def test_assembled_pose_survives_wrong_estimates_and_swapped_tracks():
+    """The tighten step's pose comes from what most frames agree on: the top's pose when a
+    third of its estimates are metres off, the leg that rests beside the top, not the free leg
+    whose track the detections mixed up with it."""
+    from foonkit.decode.assemble import relative_pose
+
+    poses = []
+    for f in range(30):
+        top = (0.0, 0.0, 3.7) if f % 3 == 0 else (0.0, 0.0, 1.5)  # a third 2.2 m off
+        poses.append((f, _det("top", "table_top", *top)))
+        near, far = ("A", "B") if f % 2 else ("B", "A")  # the two tracks swap every frame
+        poses.append((f, _det(near, "leg", 0.155, 0.155, 1.48)))  # the attached leg
+        poses.append((f, _det(far, "leg", 0.6, -0.3, 1.5)))  # a free leg on the bench
+        if f == 29:
+            poses.append((f, _det("C", "leg", 2.0, 2.0, 4.0)))  # a fragment, metres away
+    pose = relative_pose(poses, "leg", 1, "table_top", 0, 29, True, {("leg", "B"): 1})
+    assert pose.frame == "object:table_top"
+    np.testing.assert_allclose(pose.position, [0.155, 0.155, -0.02], atol=1e-9)
+    # a pose another leg already has is not this leg's
+    taken = [np.array([[1, 0, 0, 0.155], [0, 1, 0, 0.155], [0, 0, 1, -0.02], [0, 0, 0, 1.0]])]
+    other = relative_pose(poses, "leg", 2, "table_top", 0, 29, True, {}, taken=taken)
+    np.testing.assert_allclose(other.position, [0.6, -0.3, 0.0], atol=1e-9)
