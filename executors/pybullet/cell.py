@@ -100,6 +100,7 @@ class Cell:
         p.resetJointStatesMultiDof(self.robot.body, self.robot.arm, [[v] for v in q], **c)
         self.q_target = q.copy()
         self.steps = 0
+        self.on_step = None  # called with the cell after every step (a motion recorder)
         self._command(q, np.zeros(6))
 
     def close(self) -> None:
@@ -181,6 +182,8 @@ class Cell:
             T_world_tcp = self.tcp()
             for part, T_tcp_part in self.held.items():
                 self.set_part(part, T_world_tcp @ T_tcp_part)
+        if self.on_step is not None:
+            self.on_step(self)
 
     def _robot_contacts(self, pushed: str | None = None) -> set[str]:
         """Bodies the robot touches, other than what it holds or pushes."""

@@ -62,6 +62,7 @@ class PyBulletExecutor(Executor):
         "planner": "motion planner: rrtconnect (foonkit's) or ompl",
         "pose_source": "where part poses come from: simulation (default) or estimator",
         "pose_noise": "noise of simulated observations: METRES,RADIANS",
+        "record": "folder to write a motion record into (motion.json, robot.urdf, snapshots/)",
     }
 
     def __init__(self, **options) -> None:
@@ -75,6 +76,12 @@ class PyBulletExecutor(Executor):
 
             raise UnknownName("pose source", self.pose_source_name, POSE_SOURCES)
         self.noise = parse_noise(self.config["pose_noise"])
+        self.record = Path(self.config["record"]) if self.config["record"] else None
+        if self.record is not None and self.record.exists() and not self.record.is_dir():
+            raise InputError(
+                "expected --record to name a folder, found a file", where=str(self.record)
+            )
+        self.recorder = None
         self.cell = None
         self.world = None
         self._final: dict[str, np.ndarray] = {}
@@ -171,6 +178,15 @@ class PyBulletExecutor(Executor):
             "insert": self.skills.insert,
             "attach": self.skills.attach,
         }
+        if self.record is not None:
+            from .record import MotionRecorder
+
+            self.recorder = MotionRecorder(
+                self.record, self.cell, self.program, scene_doc, furniture, T_world_base,
+                seed=self.seed,
+            )  # fmt: skip
+            self.cell.on_step = self.recorder.on_step
+            self.recorder.start_snapshot = self.recorder.snapshot("start.png", self._render)
 
     def _estimator(self):
         """The pose estimator to observe parts with, or None for the simulation's poses."""
@@ -226,6 +242,14 @@ class PyBulletExecutor(Executor):
         return rgb, depth
 
     def run_unit(self, unit: ProgramUnit) -> UnitOutcome:
+        if self.recorder is None:
+            return self._run_unit(unit)
+        self.recorder.unit_started(unit)
+        outcome = self._run_unit(unit)
+        self.recorder.unit_finished(unit, outcome, self._render)
+        return outcome
+
+    def _run_unit(self, unit: ProgramUnit) -> UnitOutcome:
         from .motion import MotionFailed
         from .skills import PrimitiveFailed, Unsupported
 
@@ -276,8 +300,12 @@ class PyBulletExecutor(Executor):
     def teardown(self) -> None:
         if self.cell is not None:
             self._final = self.cell.true_poses()
-            self.cell.close()
-            self.cell = None
+            try:
+                if self.recorder is not None:
+                    self.recorder.write()
+            finally:
+                self.cell.close()
+                self.cell = None
         if self.world is not None:
             self.world.close()
             self.world = None

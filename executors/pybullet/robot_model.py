@@ -142,6 +142,24 @@ def combined_urdf_text(arm: str = "ur5e", gripper: str = "robotiq_2f_85") -> str
     return ET.tostring(arm_root, encoding="unicode")
 
 
+def display_urdf_text(arm: str = "ur5e", gripper: str = "robotiq_2f_85") -> str:
+    """:func:`combined_urdf_text` for viewers, to write beside a motion record: the visual
+    geometry only (collision shapes dropped), each mesh named ``package://airo_models/<path
+    in that package>`` so that the file does not depend on where this process found it."""
+    import airo_models
+
+    package = Path(airo_models.__file__).resolve().parent
+    root = ET.fromstring(combined_urdf_text(arm, gripper))
+    for link in root.findall("link"):
+        for collision in link.findall("collision"):
+            link.remove(collision)
+    for mesh in root.iter("mesh"):
+        path = Path(mesh.get("filename")).resolve()
+        if path.is_relative_to(package):
+            mesh.set("filename", "package://airo_models/" + path.relative_to(package).as_posix())
+    return ET.tostring(root, encoding="unicode")
+
+
 @cache
 def combined_urdf(arm: str = "ur5e", gripper: str = "robotiq_2f_85") -> Path:
     """A file with :func:`combined_urdf_text` (written once per process)."""

@@ -102,6 +102,12 @@ def _trace():
     return Trace
 
 
+def _motion():
+    from ..schema.motion import Motion
+
+    return Motion
+
+
 def _none():
     return None
 
@@ -116,6 +122,7 @@ KINDS: dict[str, Kind] = {
         Kind("detections", "detections", _detections, _detections_checker, "recognizer output"),
         Kind("program", "program", _program, _none, "a plan compiled into motion primitives"),
         Kind("trace", "trace", _trace, _none, "what an executor did, unit by unit"),
+        Kind("motion", "motion", _motion, _none, "an execution sampled over simulated time"),
     )
 }
 

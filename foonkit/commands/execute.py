@@ -71,6 +71,13 @@ def execute(
         metavar="METRES,RADIANS",
         help="Noise of simulated pose observations (standard deviations).",
     ),
+    record: Path = typer.Option(
+        None,
+        "--record",
+        metavar="DIR",
+        help="Write a motion record here: motion.json (joints and part poses over simulated "
+        "time, 'foonkit view' shows it), robot.urdf and setup camera snapshots per unit.",
+    ),
     overwrite: bool = overwrite_option(),
 ) -> None:
     """Execute a plan unit by unit and write the trace, with final_state.json beside it.
@@ -92,9 +99,12 @@ def execute(
         raise InputError("the trace cannot be named final_state.json", where=str(out))
     check_out(out, overwrite)
     check_out(final_path, overwrite)
+    if record is not None:
+        check_out(record, overwrite, folder=True)
     program = read_program_or_plan(plan, scene, domain)
     given = {"gui": gui or None, "planner": planner, "pose_source": pose_source}
     given["pose_noise"] = pose_noise
+    given["record"] = str(record) if record is not None else None
     options = backend_options("executor", sim, given)
     if "seed" in load_backend("executor", sim).options:
         options["seed"] = seed
@@ -135,6 +145,7 @@ EXAMPLES = examples(
     "foonkit execute plan.json --sim pybullet -o trace.json",
     "foonkit execute program.json --sim dryrun -o trace.json",
     "foonkit execute plan.json --seed 3 --planner ompl -o run3/trace.json",
+    "foonkit execute plan.json -o out/trace.json --record out/record",
 )
 
 
