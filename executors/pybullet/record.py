@@ -133,7 +133,14 @@ class MotionRecorder:
         units = []
         for unit in self.program.units:
             if unit.unit not in self.units:
-                units.append(MotionUnit(unit=unit.unit, action=unit.action, status="invalid"))
+                units.append(
+                    MotionUnit(
+                        unit=unit.unit,
+                        action=unit.action,
+                        part=unit.roles.get("part"),
+                        status="invalid",
+                    )
+                )
                 continue
             _, start, end, outcome = self.units[unit.unit]
             snapshot = f"{SNAPSHOTS}/{snapshot_name(unit.unit)}" if end is not None else None
@@ -141,6 +148,7 @@ class MotionRecorder:
                 MotionUnit(
                     unit=unit.unit,
                     action=unit.action,
+                    part=unit.roles.get("part"),
                     status=outcome.status.value if outcome is not None else "running",
                     message=(outcome.message or None) if outcome is not None else None,
                     start=round(start, 6),

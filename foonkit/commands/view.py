@@ -1,4 +1,5 @@
-"""``foonkit view``: plans, detections, programs, traces and recordings in rerun."""
+"""``foonkit view``: plans, detections, programs, traces, motion records and recordings in
+rerun."""
 
 from __future__ import annotations
 
@@ -13,7 +14,8 @@ def view(
     paths: list[Path] = typer.Argument(
         ...,
         metavar="FILE",
-        help="Plans, detections, programs or traces (.json), or recording folders.",
+        help="Plans, detections, programs, traces or motion records (.json), recording "
+        "folders, or folders holding a motion.json ('foonkit execute --record').",
     ),
     out: Path = typer.Option(
         None, "--out", "-o", metavar="FILE", help="Write a rerun recording (.rrd) here."
@@ -21,7 +23,12 @@ def view(
     every: int = typer.Option(1, "--every", min=1, help="Log every n-th frame of a recording."),
     overwrite: bool = overwrite_option(),
 ) -> None:
-    """Show documents on one timeline in the rerun viewer, or write them to an .rrd file."""
+    """Show documents in the rerun viewer, or write them to an .rrd file.
+
+    Recordings and detections are on the 'frame' timeline, programs, traces and plan units on
+    'step', a motion record on 'time' (simulated seconds): the robot, the parts and the units;
+    with one plan beside it, the plan's graph highlights the unit being executed.
+    """
     from ..errors import InputError
     from ..io.atomic import atomic_path
     from ..viz.rerun_docs import write_view
@@ -43,6 +50,7 @@ def view(
 EXAMPLES = examples(
     "foonkit view examples/ikea/demo examples/ikea/demo/plan.json -o demo.rrd",
     "foonkit view detections.json trace.json",
+    "foonkit view plan.json out/trace.json out/record/motion.json -o execution.rrd",
 )
 
 

@@ -86,6 +86,7 @@ class MotionUnit(StrictModel):
 
     unit: str = Field(min_length=1)
     action: str = Field(min_length=1)
+    part: str | None = Field(default=None, description="the part it acts on (its part role)")
     status: StatusValue = Field(description="as in the trace; invalid for a unit never started")
     message: str | None = None
     start: float | None = Field(default=None, ge=0, description="simulated seconds")

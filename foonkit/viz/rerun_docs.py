@@ -6,7 +6,12 @@
   score as a plot, and predicted part poses as axes in the camera;
 * a plan: its graph (``foonkit.viz.rerun_plan``);
 * a program (``step``): each unit's primitives as text, target poses as axes in the world;
-* a trace (``step``): each unit's status and per-primitive figures.
+* a trace (``step``): each unit's status and per-primitive figures;
+* a motion record (``time``, seconds): the robot, the parts and the unit events
+  (``foonkit.viz.rerun_motion``).
+
+Recordings and detections can also go on the ``time`` timeline (``timeline="time"``, seconds
+from the frame rate), the one timeline of the main job's recording.
 
 ``write_view`` puts any mix of these in one ``.rrd`` file.
 """
@@ -21,32 +26,16 @@ from ..errors import InputError
 from ..geometry import pose_to_matrix
 from ..masks import decode
 from ..schema.detections import Detections
+from ..schema.motion import Motion
 from ..schema.plan import Plan
 from ..schema.program import Program
 from ..schema.trace import Trace
-from .rerun_common import import_rerun, recording_stream
+from .rerun_common import CLASS_IDS, PART_COLOURS, STATUS_COLOURS, import_rerun, recording_stream
+from .rerun_motion import MOTION_FILE, TIMELINE, log_motion
 from .rerun_plan import log_plan, unit_text
 
-#: part classes (IKEA ASM ids) and their colours in masks
-PART_COLOURS = {
-    0: ("background", (0, 0, 0)),
-    1: ("table_top", (220, 120, 40)),
-    2: ("leg", (60, 140, 220)),
-    3: ("shelf", (120, 200, 90)),
-    4: ("side_panel", (200, 80, 160)),
-    5: ("front_panel", (240, 200, 60)),
-    6: ("bottom_panel", (100, 100, 220)),
-    7: ("rear_panel", (160, 160, 160)),
-}
-CLASS_IDS = {name: i for i, (name, _) in PART_COLOURS.items()}
-STATUS_COLOURS = {
-    "success": (60, 170, 60),
-    "failure": (210, 50, 50),
-    "unsupported": (230, 150, 30),
-    "skipped": (150, 150, 150),
-    "invalid": (120, 120, 120),
-    "running": (80, 120, 220),
-}
+#: Documents ``foonkit view`` shows.
+VIEWABLE = (Plan, Detections, Program, Trace, Motion)
 
 
 def _transform(rr, T: np.ndarray):
@@ -67,8 +56,32 @@ def log_classes(rec, entity: str) -> None:
     )
 
 
-def log_recording(rec, folder: Path, entity: str = "demo", every: int = 1) -> int:
-    """Log a recording folder's frames; returns how many were logged."""
+def set_frame_time(
+    rec, index: int, timeline: str = "frame", fps: float | None = None, offset: float = 0.0
+) -> None:
+    """Put frame ``index`` on ``timeline``: the ``frame`` sequence, or any other name for
+    seconds (``offset + index / fps``; the main job's one ``time`` timeline)."""
+    if timeline == "frame":
+        rec.set_time("frame", sequence=index)
+        return
+    if fps is None:
+        raise InputError(
+            f"cannot put frames on the {timeline!r} timeline: the frame rate is unknown"
+        )
+    rec.set_time(timeline, duration=offset + index / fps)
+
+
+def log_recording(
+    rec,
+    folder: Path,
+    entity: str = "demo",
+    every: int = 1,
+    *,
+    timeline: str = "frame",
+    offset: float = 0.0,
+) -> int:
+    """Log a recording folder's frames; returns how many were logged. ``timeline``: the
+    ``frame`` sequence, or seconds (``offset + frame / fps``) on a timeline of that name."""
     from ..io.recording import Recording
 
     rr = import_rerun()
@@ -84,7 +97,7 @@ def log_recording(rec, folder: Path, entity: str = "demo", every: int = 1) -> in
     )
     logged = 0
     for i in range(0, len(recording), every):
-        rec.set_time("frame", sequence=i)
+        set_frame_time(rec, i, timeline, recording.fps, offset)
         rec.log(f"{entity}/camera/image/rgb", rr.Image(recording.rgb(i)))
         if recording.has_depth:
             rec.log(f"{entity}/camera/image/depth", rr.DepthImage(recording.depth(i), meter=1.0))
@@ -94,13 +107,24 @@ def log_recording(rec, folder: Path, entity: str = "demo", every: int = 1) -> in
     return logged
 
 
-def log_detections(rec, doc: Detections, entity: str = "demo", where: str = "") -> int:
-    """Log frame-form detections: masks, the top action, part poses; returns frames logged."""
+def log_detections(
+    rec,
+    doc: Detections,
+    entity: str = "demo",
+    where: str = "",
+    *,
+    timeline: str = "frame",
+    offset: float = 0.0,
+    fps: float | None = None,
+) -> int:
+    """Log frame-form detections: masks, the top action, part poses; returns frames logged.
+    ``timeline`` as for :func:`log_recording`; ``fps`` defaults to the file's."""
     rr = import_rerun()
+    fps = fps or doc.fps
     log_classes(rec, entity)
     frames = doc.frames or []
     for frame in frames:
-        rec.set_time("frame", sequence=frame.index)
+        set_frame_time(rec, frame.index, timeline, fps, offset)
         if frame.actions:
             best = max(frame.actions, key=lambda a: a.score)
             rec.log(f"{entity}/action", rr.TextLog(f"{best.label} ({best.score:.2f})"))
@@ -153,11 +177,30 @@ def log_trace(rec, trace: Trace, entity: str = "trace") -> None:
 
 
 def write_view(paths: list[Path], out: Path | None, every: int = 1) -> list[str]:
-    """Log every document (or recording folder) in ``paths`` to one recording saved to
-    ``out`` (None: a viewer is spawned); returns a line per input saying what was logged."""
+    """Log every document (or recording folder, or motion record folder) in ``paths`` to one
+    recording saved to ``out`` (None: a viewer is spawned); returns a line per input saying
+    what was logged. Recordings and detections are on the ``frame`` timeline, programs, traces
+    and plan units on ``step``, a motion record on ``time`` (simulated seconds); given with one
+    plan, the plan's graph highlights the unit being executed."""
     from ..check.load import load_document
 
     rr = import_rerun()
+    documents = []
+    for path in paths:
+        if path.is_dir():
+            documents.append((path, "motion" if (path / MOTION_FILE).is_file() else None))
+        else:
+            documents.append((path, load_document(path)))
+    for path, doc in documents:
+        if not (doc is None or doc == "motion" or isinstance(doc, VIEWABLE)):
+            raise InputError(
+                "expected a plan, detections, program, trace or motion record, or a recording "
+                f"folder, found a {type(doc).__name__.lower()}",
+                where=str(path),
+            )
+    motions = sum(doc == "motion" or isinstance(doc, Motion) for _, doc in documents)
+    plans = [doc for _, doc in documents if isinstance(doc, Plan)]
+    highlight = plans[0] if motions and len(plans) == 1 else None
     rec = recording_stream("foonkit", "view", out)
     if out is None:
         try:
@@ -168,14 +211,18 @@ def write_view(paths: list[Path], out: Path | None, every: int = 1) -> list[str]
                 "pass -o FILE.rrd and open it where a viewer runs"
             ) from None
     said = []
-    for path in paths:
+    for path, doc in documents:
         rec.reset_time()  # each document starts its own timelines
-        if path.is_dir():
+        if doc is None:
             said.append(f"{path}: {log_recording(rec, path, every=every)} frames")
-            continue
-        doc = load_document(path)
-        if isinstance(doc, Plan):
-            log_plan(rec, doc)
+        elif doc == "motion" or isinstance(doc, Motion):
+            motion = log_motion(rec, path, plan=highlight)
+            said.append(
+                f"{path}: motion of {len(motion.samples)} samples, {motion.duration:.1f} s "
+                f"simulated, {len(motion.units)} units"
+            )
+        elif isinstance(doc, Plan):
+            log_plan(rec, doc, timeline=TIMELINE if doc is highlight else None)
             for step, unit in enumerate(doc.units):
                 rec.set_time("step", sequence=step)
                 rec.log("plan/units", rr.TextLog(unit_text(doc, unit)))
@@ -188,11 +235,7 @@ def write_view(paths: list[Path], out: Path | None, every: int = 1) -> list[str]
         elif isinstance(doc, Trace):
             log_trace(rec, doc)
             said.append(f"{path}: trace of {len(doc.units)} units")
-        else:
-            raise InputError(
-                f"expected a plan, detections, program, trace or recording folder, found a "
-                f"{type(doc).__name__.lower()}",
-                where=str(path),
-            )
     rec.flush()
+    if out is not None:
+        rec.disconnect()  # the file is complete (with its footer) before it is renamed
     return said
