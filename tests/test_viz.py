@@ -3,6 +3,7 @@ Chromium), and rerun recordings read back."""
 
 from __future__ import annotations
 
+import json
 import shutil
 import subprocess
 
@@ -122,3 +123,117 @@ def test_view_writes_a_recording_with_every_document(cli, tmp_path):
     assert any(p.startswith("/demo/camera/parts/") for p in paths)  # poses of the detections
     res = cli("view", DEMO / "camera.json", "-o", tmp_path / "x.rrd")
     assert res.code == 2 and not (tmp_path / "x.rrd").exists()
+
+
+MINIMAL_URDF = """<robot name="arm">
+  <link name="base"><visual><geometry><box size="0.1 0.1 0.1"/></geometry></visual></link>
+  <link name="link1"><visual><geometry><box size="0.05 0.05 0.3"/></geometry></visual></link>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="link1"/>
+    <origin xyz="0 0 0.1"/><axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/>
+  </joint>
+</robot>
+"""
+
+
+def seconds_of(batch) -> np.ndarray:
+    """The ``time`` column of a chunk's record batch, in seconds."""
+    import pyarrow as pa
+
+    return np.asarray(batch.column("time").cast(pa.int64()).to_pylist()) / 1e9
+
+
+def small_motion(folder, **change) -> dict:
+    """A hand-made motion record: a one-joint arm, the side table's parts, two samples."""
+    pose = {"position": [0.0, 0.3, 0.0], "quaternion": [0.0, 0.0, 0.0, 1.0], "frame": "world"}
+    parts = ["table_top", "leg#1", "leg#2", "leg#3", "leg#4"]
+    start = {p: [0.1 * i, 0.0, 0.02, 0.0, 0.0, 0.0, 1.0] for i, p in enumerate(parts)}
+    data = {
+        "schema_version": "1.0",
+        "kind": "motion",
+        "executor": "pybullet",
+        "rate": 24.0,
+        "duration": 0.5,
+        "robot": {"urdf": "arm.urdf", "T_world_base": pose, "joints": ["j1"]},
+        "furniture": {"name": "side_table"},
+        "parts": [{"id": p} for p in parts],
+        "workbench": [0.9, 0.6, 0.75],
+        "samples": [
+            {"t": 0.0, "q": [0.0], "parts": start},
+            {"t": 1 / 24, "q": [0.5], "parts": {"leg#3": [0, 0, 0.1, 0, 0, 0, 1]},
+             "grasped": "leg#3"},
+            {"t": 0.5, "q": [1.0]},
+        ],
+        "units": [
+            {"unit": "u2", "action": "pick_up", "part": "leg#3", "status": "success",
+             "start": 0.0, "end": 0.5},
+            {"unit": "u3", "action": "align", "status": "invalid"},
+        ],
+    }  # fmt: skip
+    data.update(change)
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "arm.urdf").write_text(MINIMAL_URDF)
+    (folder / "motion.json").write_text(json.dumps(data))
+    return data
+
+
+def test_log_motion_puts_the_execution_after_the_offset(tmp_path):
+    from rerun.chunk import RrdReader
+
+    from foonkit.viz.rerun_common import recording_stream
+    from foonkit.viz.rerun_motion import log_motion
+
+    small_motion(tmp_path / "rec")
+    rrd = tmp_path / "m.rrd"
+    rec = recording_stream("foonkit", "test", rrd)
+    motion = log_motion(rec, tmp_path / "rec", offset=30.0)
+    rec.flush()
+    rec.disconnect()
+    assert len(motion.samples) == 3
+    store = RrdReader(str(rrd)).store()
+    assert {"/execution/parts/leg\\#3", "/execution/bench"} <= set(store.schema().entity_paths())
+    seconds = {}
+    for chunk in store.stream():
+        batch = chunk.to_record_batch()
+        if "time" in batch.schema.names:
+            values = seconds_of(batch)
+            seconds.setdefault(str(chunk.entity_path), []).extend(values)
+    # the cell waits in its first state from 0 until the execution starts at the offset
+    assert np.allclose(seconds["/execution/robot/joints/j1"], [0.0, 30.0, 30 + 1 / 24, 30.5])
+    assert np.allclose(seconds["/execution/parts/leg\\#3"], [0.0, 30.0, 30 + 1 / 24])
+    assert np.allclose(seconds["/execution/parts/leg\\#1"], [0.0, 30.0])
+    assert np.allclose(seconds["/execution/units"], [30.0, 30.5])  # u3 never started
+
+
+def test_view_refuses_a_bad_motion_record(cli, tmp_path):
+    small_motion(tmp_path / "a", samples=[{"t": 0.0, "q": [0.0, 1.0], "parts": {}}])
+    for path in (tmp_path / "a", tmp_path / "a" / "motion.json"):
+        res = cli("view", path, "-o", tmp_path / "x.rrd")
+        assert res.code == 2 and len(res.err.strip().splitlines()) == 1, res
+        assert "motion.json" in res.err and not (tmp_path / "x.rrd").exists()
+    small_motion(tmp_path / "b", robot={"urdf": "missing.urdf", "T_world_base": {
+        "position": [0, 0, 0], "quaternion": [0, 0, 0, 1]}, "joints": ["j1"]})  # fmt: skip
+    res = cli("view", tmp_path / "b", "-o", tmp_path / "x.rrd")
+    assert res.code == 2 and "missing.urdf" in res.err and not (tmp_path / "x.rrd").exists()
+
+
+def test_a_recording_goes_on_the_time_timeline_in_seconds(tmp_path):
+    from rerun.chunk import RrdReader
+
+    from foonkit.io.recording import Recording
+    from foonkit.viz.rerun_common import recording_stream
+    from foonkit.viz.rerun_docs import log_recording
+
+    rrd = tmp_path / "r.rrd"
+    rec = recording_stream("foonkit", "test", rrd)
+    assert log_recording(rec, DEMO, every=100, timeline="time", offset=2.0) > 2
+    rec.flush()
+    rec.disconnect()
+    fps = Recording(DEMO).fps
+    for chunk in RrdReader(str(rrd)).store().stream():
+        if str(chunk.entity_path) == "/demo/camera/image/rgb":
+            times = seconds_of(chunk.to_record_batch())
+            assert np.allclose(times, 2.0 + np.arange(0, len(times) * 100, 100) / fps)
+            assert "frame" not in chunk.timeline_names
+            break
+    else:
+        raise AssertionError("no RGB images in the recording")

@@ -108,7 +108,6 @@ class MotionRecorder:
     def unit_finished(self, unit: ProgramUnit, outcome: UnitOutcome, render) -> None:
         """Note the unit's end and write its snapshot. The outcome is kept, not its status now:
         ``run_program`` turns an unsupported unit it skips into ``skipped`` afterwards."""
-        self.sample()
         _, start, _, _ = self.units[unit.unit]
         self.units[unit.unit] = (unit, start, self.cell.steps / CONTROL_RATE, outcome)
         self.snapshot(snapshot_name(unit.unit), render)
@@ -188,7 +187,7 @@ class MotionRecorder:
         )
 
     def write(self) -> None:
-        """Take the last sample and write ``robot.urdf`` and ``motion.json`` (once)."""
+        """Take the last sample (off the fixed rate, at the run's end) and write ``robot.urdf`` and ``motion.json`` (once)."""
         if self.written:
             return
         self.written = True

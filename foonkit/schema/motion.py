@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import Field, model_validator
+from pydantic import Field, ValidationInfo, field_validator, model_validator
 
 from .common import Pose, StrictModel
 from .scene import RGBA, Intrinsics, Vec3
@@ -95,6 +95,12 @@ class MotionUnit(StrictModel):
         default=None, description="setup camera image at the unit's end (relative path)"
     )
 
+    @model_validator(mode="after")
+    def _in_order(self) -> MotionUnit:
+        if self.start is not None and self.end is not None and self.end < self.start:
+            raise ValueError(f"ends ({self.end}) before it starts ({self.start})")
+        return self
+
 
 class Motion(StrictModel):
     """A motion record."""
@@ -119,18 +125,22 @@ class Motion(StrictModel):
     samples: list[MotionSample] = Field(min_length=1)
     units: list[MotionUnit] = Field(default_factory=list)
 
-    @model_validator(mode="after")
-    def _consistent(self) -> Motion:
-        """Rules the schema cannot say: sample sizes, part names, the order of times."""
-        joints, parts = len(self.robot.joints), {p.id for p in self.parts}
-        missing = parts - set(self.samples[0].parts)
+    @field_validator("samples")
+    @classmethod
+    def _samples_fit(cls, samples: list[MotionSample], info: ValidationInfo):
+        """Rules the schema cannot say: one position per joint, every part at the first
+        sample, parts the record lists, times in order."""
+        if "robot" not in info.data or "parts" not in info.data:
+            return samples  # already reported
+        joints, parts = len(info.data["robot"].joints), {p.id for p in info.data["parts"]}
+        missing = parts - set(samples[0].parts) if samples else set()
         if missing:
             raise ValueError(
                 "the first sample must give every part's pose; missing: "
                 + ", ".join(sorted(missing))
             )
         last = -1.0
-        for i, sample in enumerate(self.samples):
+        for i, sample in enumerate(samples):
             if len(sample.q) != joints:
                 raise ValueError(
                     f"samples[{i}]: expected {joints} joint positions (one per robot.joints), "
@@ -139,14 +149,10 @@ class Motion(StrictModel):
             if sample.t < last:
                 raise ValueError(f"samples[{i}]: time {sample.t} comes before {last}")
             last = sample.t
-            unknown = set(sample.parts) - parts
-            if sample.grasped is not None:
-                unknown |= {sample.grasped} - parts
+            unknown = set(sample.parts) | ({sample.grasped} - {None})
+            unknown -= parts
             if unknown:
                 raise ValueError(
                     f"samples[{i}]: {', '.join(sorted(unknown))} is not one of the parts"
                 )
-        for i, unit in enumerate(self.units):
-            if unit.start is not None and unit.end is not None and unit.end < unit.start:
-                raise ValueError(f"units[{i}]: ends ({unit.end}) before it starts ({unit.start})")
-        return self
+        return samples

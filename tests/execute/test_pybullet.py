@@ -1,4 +1,5 @@
-"""The pybullet executor end to end: one leg screwed in, grasps, determinism, bad targets.
+"""The pybullet executor end to end: one leg screwed in, grasps, determinism, bad targets,
+the motion record (``--record``) and its rerun recording.
 
 The fast test assembles one leg on a table top that starts upside down (about 15 s on a
 2-core CPU); the whole demo plan runs under ``-m slow`` and in ``bench/execute.py``.
@@ -145,15 +146,122 @@ def _strip_times(data):
     return data
 
 
-def test_the_same_seed_gives_the_same_trace(tmp_path):
-    scene = cell_folder(tmp_path, upside_down)
-    program = compile_plan(sub_plan({"u2", "u3"}), scene)
-    traces = []
-    for _ in range(2):
-        trace = run_program(executor("pybullet", seed=5), program, seed=5)
-        assert trace.units[-1].status == "success", trace.message
-        traces.append(_strip_times(trace.model_dump(mode="json")))
-    assert traces[0] == traces[1]
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory):
+    """Leg#3 picked up and aligned (u2, u3) with seed 5 twice: through ``run_program``, and
+    through ``foonkit execute --record``. Returns (plain trace, out folder, scene)."""
+    from foonkit.cli import main
+
+    tmp = tmp_path_factory.mktemp("record")
+    scene = cell_folder(tmp, upside_down)
+    plan = sub_plan({"u2", "u3"})
+    plain = run_program(executor("pybullet", seed=5), compile_plan(plan, scene), seed=5)
+    plan_path = tmp / "plan.json"
+    plan_path.write_text(json.dumps(plan.model_dump(mode="json")))
+    out = tmp / "out"
+    args = ["execute", plan_path, "--scene", scene, "--seed", "5", "-o", out / "trace.json"]
+    # exit 1: the units succeed, but three legs are not in the top, so the table is not done
+    assert main([str(a) for a in args + ["--record", out / "rec"]]) == 1
+    return plain, out, plan_path
+
+
+def test_the_same_seed_gives_the_same_trace_recorded_or_not(recorded):
+    plain, out, _ = recorded
+    assert plain.units[-1].status == "success", plain.message
+    recorded_trace = json.loads((out / "trace.json").read_text())
+    expected = plain.model_dump(mode="json", exclude_none=True)
+    for data in (recorded_trace, expected):
+        data.pop("program", None), data.pop("final_state", None)
+    assert _strip_times(recorded_trace) == _strip_times(expected)
+
+
+def test_the_record_holds_samples_units_and_snapshots(recorded):
+    import jsonschema
+    from PIL import Image
+
+    from foonkit.check.load import load_document
+    from foonkit.resources import schemas_dir
+
+    _, out, _ = recorded
+    record = out / "rec"
+    data = json.loads((record / "motion.json").read_text())
+    jsonschema.validate(data, json.loads((schemas_dir() / "motion.schema.json").read_text()))
+    motion = load_document(record / "motion.json", "motion")
+    assert motion.rate == 24.0 and motion.robot.urdf == "robot.urdf"
+    times = np.array([s.t for s in motion.samples])
+    assert np.allclose(np.diff(times)[:-1], 1 / 24, atol=2e-6) and times[-1] == motion.duration
+    assert [(u.unit, u.status, u.part) for u in motion.units] == [
+        ("u2", "success", "leg#3"),
+        ("u3", "success", "leg#3"),
+    ]
+    u2, u3 = motion.units
+    assert 0 == u2.start < u2.end == u3.start < u3.end == motion.duration
+    # the leg is in the gripper from its grasp in u2 to its release in u3
+    held = [s.t for s in motion.samples if s.grasped == "leg#3"]
+    assert held and u2.start < held[0] < u2.end < held[-1] < u3.end
+    # parts that never move are only in the first sample; the held leg moves with the gripper
+    assert all("leg#1" not in s.parts for s in motion.samples[1:])
+    assert sum("leg#3" in s.parts for s in motion.samples) > len(held) * 0.9
+    # the last pose of every part is the one final_state.json holds
+    final = read_final_state(out / "final_state.json")
+    for part in final:
+        last = next(s.parts[part] for s in reversed(motion.samples) if part in s.parts)
+        assert np.allclose(last[:3], final[part][:3, 3], atol=2e-6), part
+        quat = final_state_quaternion(out / "final_state.json", part)
+        assert np.allclose(last[3:], quat, atol=2e-6) or np.allclose(last[3:], -quat, atol=2e-6)
+    # a setup camera snapshot before the first unit and at the end of every unit
+    names = [motion.start_snapshot] + [u.snapshot for u in motion.units]
+    assert names == ["snapshots/start.png", "snapshots/u2.png", "snapshots/u3.png"]
+    first, last = (np.asarray(Image.open(record / n)) for n in (names[0], names[-1]))
+    assert first.shape == (480, 640, 3) and np.abs(first.astype(int) - last).sum() > 0
+    # the URDF beside it names every recorded joint and no collision geometry
+    urdf = (record / "robot.urdf").read_text()
+    assert all(f'joint name="{j}"' in urdf for j in motion.robot.joints)
+    assert "<collision" not in urdf and "package://airo_models/" in urdf
+
+
+def final_state_quaternion(path, part) -> np.ndarray:
+    return np.array(json.loads(path.read_text())["parts"][part]["quaternion"])
+
+
+def test_view_writes_the_execution_with_robot_parts_and_units(recorded, cli, tmp_path):
+    from rerun.chunk import RrdReader
+
+    _, out, plan_path = recorded
+    rrd = tmp_path / "execution.rrd"
+    res = cli("view", plan_path, out / "trace.json", out / "rec", "-o", rrd)
+    assert res.code == 0, res
+    assert "motion of" in res.out and "2 units" in res.out
+    store = RrdReader(str(rrd)).store()
+    paths = set(store.schema().entity_paths())
+    links = {p.split("/")[-2] for p in paths if "/visual_geometries/" in p}
+    assert {"shoulder_link", "wrist_3_link", "gripper_left_inner_finger_pad"} <= links
+    assert {"/execution/parts/leg\\#3", "/execution/parts/table_top", "/plan"} <= paths
+    texts, plan_rows = [], 0
+    for chunk in store.stream():
+        batch = chunk.to_record_batch()
+        if str(chunk.entity_path) == "/execution/units":
+            texts += [t[0] for t in batch.column("TextLog:text").to_pylist()]
+        if str(chunk.entity_path) == "/plan" and "GraphNodes:colors" in batch.schema.names:
+            plan_rows += batch.num_rows  # the plan's colours change as units run
+    assert texts == [
+        "u2 pick_up leg#3: started",
+        "u2 pick_up leg#3: success",
+        "u3 align leg#3: started",
+        "u3 align leg#3: success",
+    ]
+    assert plan_rows == 5
+
+
+def test_a_record_whose_robot_meshes_are_missing_is_refused(recorded, cli, tmp_path):
+    _, out, _ = recorded
+    record = tmp_path / "rec"
+    shutil.copytree(out / "rec", record)
+    urdf = record / "robot.urdf"
+    urdf.write_text(urdf.read_text().replace("package://airo_models/", "package://no_such_pkg/"))
+    res = cli("view", record, "-o", tmp_path / "x.rrd")
+    assert res.code == 2 and "no_such_pkg" in res.err and len(res.err.strip().splitlines()) == 1
+    assert not (tmp_path / "x.rrd").exists()
 
 
 def test_an_unreachable_target_names_the_unit_and_the_pose(cli, tmp_path):
@@ -180,6 +288,9 @@ def test_pybullet_options_are_checked(cli, tmp_path):
     res = cli("execute", PLAN, "--pose-source", "estimator", "-o", tmp_path / "t.json")
     assert res.code == 2 and "pose estimator" in res.err and "--pose-source simulation" in res.err
     assert len(res.err.strip().splitlines()) == 1
+    (tmp_path / "file").write_text("")
+    res = cli("execute", PLAN, "--record", tmp_path / "file", "-o", tmp_path / "t.json")
+    assert res.code == 2 and "folder" in res.err and len(res.err.strip().splitlines()) == 1
     assert not (tmp_path / "t.json").exists()
 
 
