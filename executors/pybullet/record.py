@@ -77,6 +77,8 @@ class MotionRecorder:
         self.snapshots = 0
         self.start_snapshot: str | None = None
         self.written = False
+        for stale in (self.folder / SNAPSHOTS).glob("*.png"):
+            stale.unlink()  # an earlier record's (the folder is being overwritten)
         self.sample()
 
     # ------------------------------------------------------------------ sampling

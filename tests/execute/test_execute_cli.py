@@ -114,6 +114,7 @@ def test_a_failing_unit_stops_the_run_and_leaves_the_rest_invalid(cli, tmp_path)
         (["--sim", "nosuch"], "unknown executor 'nosuch'"),
         (["--sim", "dryrun", "--gui"], "takes no --gui"),
         (["--sim", "dryrun", "--planner", "ompl"], "takes no --planner"),
+        (["--sim", "dryrun", "--record", "rec"], "takes no --record"),
     ],
 )
 def test_usage_errors_exit_2_without_output(cli, tmp_path, args, message):
