@@ -3,4 +3,4 @@
 The version is written here only; the package metadata reads it from here.
 """
 
-__version__ = "0.2.0"
+__version__ = "0.3.0"

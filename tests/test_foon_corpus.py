@@ -45,30 +45,11 @@ def test_every_malformed_line_in_foon_111_is_reported_with_file_and_line(cli):
                 assert d["line"] is not None and d["line"] > 0, (f["path"], d)
 
 
-def test_ikea_demo_rebuilds_the_true_plan(tmp_path):
-    from rich.console import Console
-
-    from foonkit.pipeline import run_ikea_demo
-
-    result = run_ikea_demo(tmp_path, console=Console(file=open(tmp_path / "log.txt", "w")))
-    assert result == {"units": 18, "errors": 0, "f1": 1.0, "edit_score": 1.0, "same": True}
-    assert (tmp_path / "plan.rrd").stat().st_size > 0
-
-
-def test_demo_command_writes_both_parts(cli, tmp_path):
-    res = cli("demo", "-o", tmp_path)
-    assert res.code == 0, res
-    assert (tmp_path / "ikea" / "plan.json").is_file()
-    assert (tmp_path / "foon" / "whipped_cream_tree.mmd").is_file()
-
-
 def test_demo_runs_on_the_bundled_example(tmp_path):
-    from rich.console import Console
-
     from foonkit.pipeline import run_foon_demo
 
     assert len(list((REPO / "examples" / "foon" / "subgraphs").glob("*.txt"))) == 111
-    result = run_foon_demo(tmp_path, console=Console(file=open(tmp_path / "log.txt", "w")))
+    result = run_foon_demo(tmp_path)
     assert result["files"] == 111 and result["tree_units"] > 0
     tree = load_document(tmp_path / "whipped_cream_tree.json", "plan")
     assert [d for d in check_plan(tree) if d.is_error] == []

@@ -5,11 +5,8 @@ from __future__ import annotations
 
 import json
 import shutil
-import subprocess
 
 import numpy as np
-import pytest
-from PIL import Image
 
 from foonkit.check.load import load_document
 from foonkit.io.foon_text import read_foon_text
@@ -17,6 +14,7 @@ from foonkit.resources import example
 from foonkit.viz.html import plan_html
 from foonkit.viz.layout import layered_layout
 from foonkit.viz.svg import plan_svg
+from tests.browser import render
 
 DEMO = example("ikea/demo")
 
@@ -70,29 +68,6 @@ def test_convert_writes_svg_and_html_and_refuses_png_without_graphviz(cli, tmp_p
     if shutil.which("dot") is None:
         res = cli("convert", DEMO / "plan.json", "-o", tmp_path / "plan.png")
         assert res.code == 2 and "Graphviz" in res.err and not (tmp_path / "plan.png").exists()
-
-
-def chromium() -> str:
-    path = shutil.which("chromium") or shutil.which("chromium-browser")
-    if path is None:
-        pytest.skip("headless Chromium is not installed (Debian: apt-get install chromium)")
-    return path
-
-
-def render(page, tmp_path, name: str) -> tuple[np.ndarray, str]:
-    """A screenshot of ``page`` and its DOM after its scripts ran, from headless Chromium."""
-    browser = chromium()
-    shot = tmp_path / f"{name}.png"
-    flags = [browser, "--headless", "--no-sandbox", "--disable-gpu", "--hide-scrollbars"]
-    subprocess.run(
-        [*flags, f"--screenshot={shot}", "--window-size=1280,900", page.as_uri()],
-        check=True, capture_output=True, timeout=120,
-    )  # fmt: skip
-    dom = subprocess.run(
-        [*flags, "--dump-dom", page.as_uri()], check=True, capture_output=True, text=True,
-        timeout=120,
-    ).stdout  # fmt: skip
-    return np.asarray(Image.open(shot).convert("RGB")), dom
 
 
 def test_plan_page_renders_in_a_browser(cli, tmp_path):

@@ -18,6 +18,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..schema.detections import Detections
+
 MAX_THRESHOLD = 0.1  # metres
 THRESHOLDS = {"adds_lt_1cm": 0.01, "adds_lt_2cm": 0.02, "adds_lt_5cm": 0.05}
 
@@ -85,4 +87,35 @@ def summarise(add_distances, adds_distances) -> dict:
     for key, threshold in THRESHOLDS.items():
         out[key] = fraction_below(adds_distances, threshold)
     out["add_lt_1cm"] = fraction_below(add_distances, 0.01)
+    return out
+
+
+def match_frame_poses(
+    pred: Detections, truth: Detections
+) -> list[tuple[str, np.ndarray, np.ndarray]]:
+    """(label, T_pred, T_true) of every estimated part pose, each matched within its frame to
+    a true pose of the same class: identical parts (four legs) are interchangeable, so the
+    matching with the least total position error pairs them; an estimate left without a true
+    partner (more estimates than parts) is paired with the nearest true pose of its class."""
+    from scipy.optimize import linear_sum_assignment
+
+    from ..geometry import pose_to_matrix
+
+    true_frames = {f.index: f for f in truth.frames or []}
+    out = []
+    for frame in pred.frames or []:
+        seen = true_frames.get(frame.index)
+        if seen is None:
+            continue
+        for label in sorted({o.label for o in frame.objects if o.pose is not None}):
+            mine = [pose_to_matrix(o.pose) for o in frame.objects if o.label == label and o.pose]
+            true = [pose_to_matrix(o.pose) for o in seen.objects if o.label == label and o.pose]
+            if not true:
+                continue
+            cost = np.array([[np.linalg.norm(a[:3, 3] - b[:3, 3]) for b in true] for a in mine])
+            rows, cols = linear_sum_assignment(cost)
+            paired = dict(zip(rows.tolist(), cols.tolist(), strict=True))
+            for i, T in enumerate(mine):
+                j = paired.get(i, int(np.argmin(cost[i])))
+                out.append((label, T, true[j]))
     return out

@@ -74,9 +74,14 @@ def png_data_uri(pixels: np.ndarray) -> str:
     return "data:image/png;base64," + base64.b64encode(buffer.getvalue()).decode("ascii")
 
 
+def number(value: float) -> str:
+    """A figure as people read it: three decimals below 10, one above."""
+    return f"{value:.3f}" if abs(value) < 10 else f"{value:.1f}"
+
+
 def _cell(value: object) -> str:
     if isinstance(value, float):
-        return f'<td class="num">{value:.3f}</td>'
+        return f'<td class="num">{number(value)}</td>'
     if isinstance(value, int) and not isinstance(value, bool):
         return f'<td class="num">{value}</td>'
     return f"<td>{escape(str(value))}</td>"
@@ -93,7 +98,8 @@ def report_html(title: str, summary: str, stages: list[Stage], sections: list[Se
     rows = []
     for stage in stages:
         figures = "; ".join(
-            f"{k} {v:.3f}" if isinstance(v, float) else f"{k} {v}" for k, v in stage.figures.items()
+            f"{k} {number(v)}" if isinstance(v, float) else f"{k} {v}"
+            for k, v in stage.figures.items()
         )
         verdict = ""
         if stage.ok is not None:

@@ -146,10 +146,23 @@ def log_detections(
     return len(frames)
 
 
-def log_program(rec, program: Program, entity: str = "program") -> None:
+def _set_unit_time(rec, step: int, unit_id: str, times: dict[str, float] | None) -> None:
+    """Put unit ``step`` on the ``step`` sequence, or, given ``times`` (unit id -> seconds),
+    at its time on the ``time`` timeline (units without a time stay on ``step``)."""
+    if times is not None and unit_id in times:
+        rec.set_time(TIMELINE, duration=times[unit_id])
+    else:
+        rec.set_time("step", sequence=step)
+
+
+def log_program(
+    rec, program: Program, entity: str = "program", times: dict[str, float] | None = None
+) -> None:
+    """Each unit's primitives as text and its world targets as axes, on the ``step`` sequence
+    or, with ``times`` (unit id -> seconds), when the unit started on the ``time`` timeline."""
     rr = import_rerun()
     for step, unit in enumerate(program.units):
-        rec.set_time("step", sequence=step)
+        _set_unit_time(rec, step, unit.unit, times)
         kinds = ", ".join(p.kind + (f" {p.part}" if p.part else "") for p in unit.primitives)
         rec.log(f"{entity}/units", rr.TextLog(f"{unit.unit} {unit.action}: {kinds}"))
         for k, prim in enumerate(unit.primitives):
@@ -159,10 +172,14 @@ def log_program(rec, program: Program, entity: str = "program") -> None:
                 rec.log(path, _axes(rr, 0.04))
 
 
-def log_trace(rec, trace: Trace, entity: str = "trace") -> None:
+def log_trace(
+    rec, trace: Trace, entity: str = "trace", times: dict[str, float] | None = None
+) -> None:
+    """Each unit's status and per-primitive figures, on the ``step`` sequence or, with
+    ``times`` (unit id -> seconds), when the unit ended on the ``time`` timeline."""
     rr = import_rerun()
     for step, unit in enumerate(trace.units):
-        rec.set_time("step", sequence=step)
+        _set_unit_time(rec, step, unit.unit, times)
         colour = STATUS_COLOURS.get(unit.status, (0, 0, 0))
         message = f" ({unit.message})" if unit.message else ""
         rec.log(
