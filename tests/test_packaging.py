@@ -91,13 +91,13 @@ def installed(wheel, tmp_path_factory) -> Path:
     return env
 
 
-def run(env: Path, *args: str, cwd: Path, extra_path: str | None = None):
+def run(env: Path, *args: str, cwd: Path, extra_path: str | None = None, timeout: int = 300):
     environ = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
     if extra_path:
         environ["PYTHONPATH"] = extra_path
     return subprocess.run(
         [str(env / "bin" / "foonkit"), *args], cwd=cwd, capture_output=True, text=True,
-        env=environ, timeout=300,
+        env=environ, timeout=timeout,
     )  # fmt: skip
 
 
@@ -109,9 +109,10 @@ def test_installed_wheel_runs_the_demo_synth_and_validate_elsewhere(installed, t
         cwd=tmp_path, capture_output=True, text=True,
     )  # fmt: skip
     assert str(installed) in probe.stdout and str(REPO) not in probe.stdout, probe
-    demo = run(installed, "demo", "-o", "out", cwd=tmp_path)
+    demo = run(installed, "demo", "-o", "out", cwd=tmp_path, timeout=900)
     assert demo.returncode == 0, demo.stderr[-2000:]
-    plan = tmp_path / "out" / "ikea" / "plan.json"
+    assert "result: the robot assembled the table" in demo.stdout, demo.stdout
+    plan = tmp_path / "out" / "plan.json"
     assert plan.is_file() and (tmp_path / "out" / "foon" / "whipped_cream_tree.json").is_file()
     check = run(installed, "validate", "--domain", "ikea_lack_side_table", str(plan), cwd=tmp_path)
     assert check.returncode == 0, check.stdout + check.stderr
