@@ -189,7 +189,8 @@ class MotionRecorder:
         )
 
     def write(self) -> None:
-        """Take the last sample (off the fixed rate, at the run's end) and write ``robot.urdf`` and ``motion.json`` (once)."""
+        """Take the last sample (off the fixed rate, at the run's end) and write ``robot.urdf``
+        and ``motion.json`` (once)."""
         if self.written:
             return
         self.written = True
