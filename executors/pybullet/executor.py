@@ -31,6 +31,8 @@ from .observe import DEFAULT_NOISE, EstimatedPoses, SimulatedPoses
 POSE_SOURCES = ("simulation", "estimator")
 #: Name of the recognizer that estimates part poses from RGB-D (``--pose-source estimator``).
 ESTIMATOR = "pose"
+#: ... and of the recognizer that segments the parts it is given (``--pose-source estimator``).
+SEGMENTER = "hfswin"
 
 
 def parse_noise(text) -> tuple[float, float]:
@@ -60,7 +62,8 @@ class PyBulletExecutor(Executor):
         "seed": "seed of part placements, sensing noise and planning",
         "gui": "show the simulation in a window",
         "planner": "motion planner: rrtconnect (foonkit's) or ompl",
-        "pose_source": "where part poses come from: simulation (default) or estimator",
+        "pose_source": "where part poses come from: simulation (default) or estimator (hfswin "
+        "masks and pose on the setup camera's image)",
         "pose_noise": "noise of simulated observations: METRES,RADIANS",
         "record": "folder to write a motion record into (motion.json, robot.urdf, snapshots/)",
     }
@@ -98,6 +101,7 @@ class PyBulletExecutor(Executor):
         if scene_path is None:
             raise InputError("the program names no scene; pass --scene SCENE.json")
         scene_doc = load_document(scene_path, "scene")
+        self.scene_doc = scene_doc
         if scene_doc.robot is None:
             raise InputError("the scene has no robot entry", where=str(scene_path))
         if scene_doc.robot.model.lower() != "ur5e":
@@ -162,7 +166,7 @@ class PyBulletExecutor(Executor):
         self.T_world_camera = pose_to_matrix(camera.T_world_camera)
         self.pose_source = self._pose_source(camera, estimator)
         self.skills = Skills(
-            self.motion, furniture, self.pose_source.observe, self.T_world_camera, self.anchor
+            self.motion, furniture, self.pose_source, self.T_world_camera, self.anchor
         )
         self.handlers = {
             "pick": self.skills.pick,
@@ -189,28 +193,47 @@ class PyBulletExecutor(Executor):
             self.recorder.start_snapshot = self.recorder.snapshot("start.png", self._render)
 
     def _estimator(self):
-        """The pose estimator to observe parts with, or None for the simulation's poses."""
+        """(segmenter, pose estimator) to observe parts with, or None for the simulation's
+        poses."""
         from ... import plugins
 
         if self.pose_source_name == "simulation":
             return None
-        estimator = None
-        if ESTIMATOR in plugins.backend_names("recognizer"):
-            candidate = plugins.recognizer(ESTIMATOR)
-            if candidate.availability().ok:
-                estimator = candidate
-        if estimator is None and self.pose_source_name == "estimator":
-            raise InputError(
-                f"no pose estimator is installed (a recognizer named {ESTIMATOR!r}); use "
-                "--pose-source simulation"
-            )
-        return estimator
+        chain = []
+        for name in (SEGMENTER, ESTIMATOR):
+            candidate = None
+            if name in plugins.backend_names("recognizer"):
+                candidate = plugins.recognizer(name)
+                if not candidate.availability().ok:
+                    candidate = None
+            if candidate is None:
+                what = "part segmenter" if name == SEGMENTER else "pose estimator"
+                raise InputError(
+                    f"--pose-source estimator needs the {what} (a recognizer named {name!r}), "
+                    "which is not installed; use --pose-source simulation"
+                )
+            chain.append(candidate)
+        return tuple(chain)
 
     def _pose_source(self, camera, estimator):
         if estimator is None:
             noise_rng = np.random.default_rng([self.seed, 1])
             return SimulatedPoses(self.cell.true_poses, self.T_world_camera, noise_rng, self.noise)
-        return EstimatedPoses(estimator, self._render, self._camera_json(camera))
+        from ...compile.cell import nominal_placements
+
+        segmenter, poses = estimator
+        return EstimatedPoses(
+            segmenter,
+            poses,
+            self._render_observation,
+            self._camera_json(camera),
+            domain=self.program.domain,
+            furniture=self.furniture,
+            T_world_camera=self.T_world_camera,
+            bench_size=self.scene_doc.workbench.size,
+            nominal=nominal_placements(self.scene_doc),
+            placements={p.id: p.placement_range for p in self.scene_doc.parts},
+        )
 
     def _camera_json(self, camera) -> dict:
         """camera.json of a one-frame recording of the setup camera (depth in millimetres)."""
@@ -221,12 +244,19 @@ class PyBulletExecutor(Executor):
 
     def _render(self):
         """RGB and depth in metres (0 = no reading) of the setup camera."""
+        rgb, depth, _ = self._render_observation()
+        return rgb, depth
+
+    def _render_observation(self):
+        """RGB, depth in metres (0 = no reading) and the robot's own silhouette (the arm,
+        gripper and pedestal, as the robot knows them from its model and joint state) of
+        the setup camera."""
         from ...camera import scene_camera
         from ...synth.render import gl_projection, gl_view
 
         camera = scene_camera(self.program_camera)
         p = self.cell.p
-        _, _, rgba, zbuf, _ = p.getCameraImage(
+        _, _, rgba, zbuf, seg = p.getCameraImage(
             camera.width,
             camera.height,
             viewMatrix=gl_view(camera),
@@ -239,7 +269,9 @@ class PyBulletExecutor(Executor):
         z = np.asarray(zbuf, dtype=np.float64).reshape(shape)
         depth = camera.far * camera.near / (camera.far - (camera.far - camera.near) * z)
         depth[z >= 1.0] = 0.0
-        return rgb, depth
+        seg = np.asarray(seg, dtype=np.int64).reshape(shape)
+        robot = np.isin(seg, [self.cell.bodies.robot.body, self.cell.bodies.pedestal])
+        return rgb, depth, robot
 
     def run_unit(self, unit: ProgramUnit) -> UnitOutcome:
         if self.recorder is None:

@@ -6,35 +6,72 @@ takes them to the world frame with the camera's calibration ``T_world_camera``.
 * :class:`SimulatedPoses`: the simulation's true poses as the camera would see them, with
   Gaussian noise on position (metres) and orientation (radians, as a random rotation
   vector) drawn from the executor's seeded generator.
-* :class:`EstimatedPoses`: a pose estimator (a recognizer registered as ``pose``) run on the
-  setup camera's RGB-D image of the cell, written as a one-frame recording.
+* :class:`EstimatedPoses`: foonkit's recognizers on the setup camera's rendered RGB-D image
+  of the cell, the chain the demonstration goes through: a segmenter (``hfswin``) gives part
+  class masks, the masks are cleaned with what the robot knows of its cell (see
+  :func:`clean_masks`), the pose estimator (``pose``) turns them into part instances with
+  poses, and the instances are matched to the executor's part ids (see :func:`match_parts`).
+  Nothing of the simulation's part poses is used; a part the chain misses, or places where
+  the part cannot be, fails the observation (:class:`ObservationFailed`).
 """
 
 from __future__ import annotations
 
+import hashlib
+import itertools
 import json
 import tempfile
 from abc import ABC, abstractmethod
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
 from ...errors import FoonkitError, InputError
-from ...geometry import invert, pose_to_matrix
+from ...geometry import invert, pose_to_matrix, rotation_angle
 
 #: Default noise of simulated observations: 2 mm and 0.5 degrees (standard deviations).
 DEFAULT_NOISE = (0.002, float(np.radians(0.5)))
+#: Mask cleaning: pixels whose point lies less than this above the bench top are the bench
+#: (metres); parts lie on it, the thinnest 2 cm thick.
+BENCH_CLEARANCE = 0.004
+#: ... and pixels beyond the bench's footprint by more than this are not in the cell (m).
+FOOTPRINT_MARGIN = 0.25
+#: ... and neighbouring pixels further apart in depth than this are cut apart (m): two legs
+#: lying side by side meet in the image only along such an occlusion edge.
+DEPTH_EDGE = 0.01
+#: ... and connected pieces smaller than this fraction of the image are dropped.
+MIN_PIECE_FRACTION = 0.0008
+#: A piece is one class when that class has this fraction of its labelled pixels ...
+PIECE_MAJORITY = 0.7
+#: ... and a piece with fewer than this fraction of its pixels labelled at all is dropped.
+PIECE_SUPPORT = 0.15
+#: An estimate is implausible when its centre is further than this from where the robot
+#: believes the part is (it put it there, or holds it) (m) ...
+EXPECTED_GATE = 0.06
+#: ... or, at the first look, further than this beyond the farthest a placement within the
+#: part's placement range in the scene puts its centre (m).
+NOMINAL_MARGIN = 0.03
+
+
+class ObservationFailed(Exception):
+    """The setup camera's image did not give a usable pose of a part; the message says why."""
 
 
 class PoseSource(ABC):
     #: what the trace says the poses came from
     description: str = ""
+    #: observations a skill averages: noisy sources want several, a deterministic one one
+    frames: int = 8
 
     @abstractmethod
-    def observe(self, parts: list[str]) -> dict[str, np.ndarray]:
-        """``T_camera_part`` of each of ``parts`` the camera sees."""
+    def observe(
+        self, parts: list[str], expected: dict[str, np.ndarray] | None = None
+    ) -> dict[str, np.ndarray]:
+        """``T_camera_part`` of each of ``parts`` the camera sees. ``expected``: where the
+        robot believes some parts are (``T_world_part``: it holds them, or put them there)."""
 
 
 class SimulatedPoses(PoseSource):
@@ -50,8 +87,9 @@ class SimulatedPoses(PoseSource):
         mm, deg = noise[0] * 1000, np.degrees(noise[1])
         self.description = f"simulation with noise ({mm:.1f} mm, {deg:.2f} deg)"
 
-    def observe(self, parts: list[str]) -> dict[str, np.ndarray]:
+    def observe(self, parts, expected=None) -> dict[str, np.ndarray]:
         truth = self.true_poses()
+        out = {}
         out = {}
         for part in parts:
             T = self.T_camera_world @ truth[part]
@@ -64,17 +102,256 @@ class SimulatedPoses(PoseSource):
         return out
 
 
+# ---------------------------------------------------------------------- part geometry
+
+
+@dataclass
+class PartShape:
+    """What matching needs of a part: its label, the centre of its box in the part frame and
+    the rotations about that centre that map the box onto itself."""
+
+    label: str
+    centre: np.ndarray
+    symmetries: list[np.ndarray]
+
+    @classmethod
+    def of(cls, part) -> PartShape:
+        lo, hi = part.model.mesh.bounds()
+        return cls(part.model.label, (lo + hi) / 2.0, box_rotations(hi - lo))
+
+    def centre_of(self, T: np.ndarray) -> np.ndarray:
+        return T[:3, :3] @ self.centre + T[:3, 3]
+
+    def equivalents(self, T: np.ndarray) -> list[np.ndarray]:
+        """``T`` and the poses that put the box exactly where ``T`` puts it."""
+        out = []
+        for R in self.symmetries:
+            S = np.eye(4)
+            S[:3, :3] = R
+            S[:3, 3] = self.centre - R @ self.centre
+            out.append(T @ S)
+        return out
+
+    def nearest(self, T: np.ndarray, T_ref: np.ndarray) -> np.ndarray:
+        """The equivalent of ``T`` whose orientation is nearest ``T_ref``'s."""
+        return min(self.equivalents(T), key=lambda E: rotation_angle(E, T_ref))
+
+    def error(self, T: np.ndarray, T_true: np.ndarray) -> tuple[float, float]:
+        """(centre distance in metres, smallest rotation angle over the symmetries in
+        radians) of an estimate against the truth."""
+        position = float(np.linalg.norm(self.centre_of(T) - self.centre_of(T_true)))
+        return position, min(rotation_angle(E, T_true) for E in self.equivalents(T))
+
+
+def box_rotations(size) -> list[np.ndarray]:
+    """Rotations mapping a box of ``size`` about its centre onto itself: the signed axis
+    permutations (determinant +1) that only exchange axes of equal length (8 for a leg with
+    a square section, 4 for a plain box)."""
+    size = np.asarray(size, dtype=float)
+    out = []
+    for perm in itertools.permutations(range(3)):
+        if not np.allclose(size[list(perm)], size, rtol=1e-3):
+            continue
+        for signs in itertools.product((1.0, -1.0), repeat=3):
+            R = np.zeros((3, 3))
+            R[np.arange(3), perm] = signs
+            if np.linalg.det(R) > 0:
+                out.append(R)
+    return out
+
+
+def placement_spread(shape: PartShape, placement) -> float:
+    """How far from the centre of its placement range (``PlacementRange``, or None for a
+    fixed placement) a placement can put the part's centre (m)."""
+    from ...compile.cell import placement_pose
+
+    if placement is None:
+        return 0.0
+    middle = shape.centre_of(placement_pose(placement, (0.5, 0.5, 0.5), 0.5))
+    corners = itertools.product((0.0, 1.0), (0.0, 1.0), (0.0, 1.0), (0.0, 1.0))
+    return max(
+        float(np.linalg.norm(shape.centre_of(placement_pose(placement, c[:3], c[3])) - middle))
+        for c in corners
+    )
+
+
+# ---------------------------------------------------------------------- mask cleaning
+
+
+def clean_masks(
+    masks: dict[str, np.ndarray],
+    depth: np.ndarray,
+    robot: np.ndarray,
+    K: np.ndarray,
+    T_world_camera: np.ndarray,
+    bench_size,
+) -> dict[str, np.ndarray]:
+    """Part class masks with what cannot be a part taken out, from what the robot knows of
+    its own cell, never from the parts: its own silhouette (``robot``: drawn from its joint
+    state and model), the bench (points within :data:`BENCH_CLEARANCE` of its top or below
+    it) and what lies outside the bench's footprint, pixels without depth, occlusion edges
+    (:data:`DEPTH_EDGE`, which separate neighbouring parts) and pieces too small to be a
+    part."""
+
+    H, W = depth.shape
+    v, u = np.mgrid[0:H, 0:W]
+    points = np.stack(
+        [(u - K[0, 2]) / K[0, 0] * depth, (v - K[1, 2]) / K[1, 1] * depth, depth], axis=-1
+    )
+    world = points @ T_world_camera[:3, :3].T + T_world_camera[:3, 3]
+    sx, sy, _ = bench_size
+    keep = (
+        (depth > 0)
+        & ~robot
+        & (world[..., 2] > BENCH_CLEARANCE)
+        & (np.abs(world[..., 0]) < sx / 2 + FOOTPRINT_MARGIN)
+        & (np.abs(world[..., 1]) < sy / 2 + FOOTPRINT_MARGIN)
+    )
+    edge = np.zeros((H, W), dtype=bool)
+    step_x = np.abs(np.diff(depth, axis=1)) > DEPTH_EDGE
+    step_y = np.abs(np.diff(depth, axis=0)) > DEPTH_EDGE
+    edge[:, 1:] |= step_x
+    edge[:, :-1] |= step_x
+    edge[1:] |= step_y
+    edge[:-1] |= step_y
+    keep &= ~edge
+    min_pixels = max(1, int(MIN_PIECE_FRACTION * H * W))
+    return label_pieces(masks, keep, min_pixels)
+
+
+def label_pieces(
+    masks: dict[str, np.ndarray], keep: np.ndarray, min_pixels: int
+) -> dict[str, np.ndarray]:
+    """Class masks from the connected pieces of ``keep`` (what can be a part, cut at
+    occlusion edges) and the segmenter's class masks: a piece most of whose labelled pixels
+    one class has (:data:`PIECE_MAJORITY`) is that class whole, so the segmenter's ragged
+    borders and stray pixels do not cut parts short or spill over onto neighbours; in a
+    piece where classes mix (a leg standing on the table top) each pixel keeps the class
+    the segmenter gave it. Pieces the segmenter hardly labels at all
+    (:data:`PIECE_SUPPORT`), and pieces smaller than ``min_pixels``, are dropped."""
+    from scipy import ndimage
+
+    pieces, count = ndimage.label(keep)
+    labels = sorted(masks)
+    out = {label: np.zeros(keep.shape, dtype=bool) for label in labels}
+    if count == 0 or not labels:
+        return {}
+    sizes = np.bincount(pieces.ravel(), minlength=count + 1)
+    votes = np.stack([np.bincount(pieces[masks[label]], minlength=count + 1) for label in labels])
+    votes[:, 0] = 0
+    for piece in np.nonzero(sizes >= min_pixels)[0]:
+        if piece == 0:
+            continue
+        labelled = votes[:, piece].sum()
+        if labelled < PIECE_SUPPORT * sizes[piece]:
+            continue
+        inside = pieces == piece
+        best = int(np.argmax(votes[:, piece]))
+        if votes[best, piece] >= PIECE_MAJORITY * labelled:
+            out[labels[best]] |= inside
+        else:
+            for label in labels:
+                out[label] |= inside & masks[label]
+    result = {}
+    for label, m in out.items():
+        parts, n = ndimage.label(m)
+        if n == 0:
+            continue
+        big = np.nonzero(np.bincount(parts.ravel(), minlength=n + 1) >= min_pixels)[0]
+        m = np.isin(parts, big[big > 0])
+        if m.any():
+            result[label] = m
+    return result
+
+
+# ---------------------------------------------------------------------- matching
+
+
+def match_parts(
+    estimates: dict[str, list[np.ndarray]],
+    priors: dict[str, np.ndarray],
+    shapes: dict[str, PartShape],
+) -> dict[str, tuple[np.ndarray, float]]:
+    """Part id -> (``T_camera_part``, distance of its centre from the prior's) for the
+    estimated instances of each class: the assignment of instances to the part ids of that
+    class with the least total centre distance to the priors (where each part is believed,
+    or was last seen), each pose turned into its symmetric equivalent nearest the prior's
+    orientation. ``estimates``: label -> instance poses; ``priors``: part id -> pose."""
+    from scipy.optimize import linear_sum_assignment
+
+    out = {}
+    for label, poses in estimates.items():
+        ids = sorted(k for k in priors if shapes[k].label == label)
+        if not ids or not poses:
+            continue
+        cost = np.array(
+            [
+                [
+                    np.linalg.norm(shapes[k].centre_of(T) - shapes[k].centre_of(priors[k]))
+                    for k in ids
+                ]
+                for T in poses
+            ]
+        )
+        rows, cols = linear_sum_assignment(cost)
+        for r, c in zip(rows, cols, strict=True):
+            part = ids[c]
+            out[part] = (shapes[part].nearest(poses[r], priors[part]), float(cost[r, c]))
+    return out
+
+
 class EstimatedPoses(PoseSource):
-    """A recognizer named ``estimator`` run on a rendered RGB-D frame of the setup camera."""
+    """The setup camera's frame through ``segmenter`` (part masks) and ``estimator`` (poses);
+    see the module docstring. ``render()`` gives RGB, depth in metres and the robot's own
+    silhouette; ``nominal``: each part's ``T_world_part`` at the centre of its placement
+    range (the cell's layout: the prior of the first look); ``placements``: the scene's
+    placement range of each part (None: fixed), which bounds where the first look may find
+    it."""
 
-    def __init__(self, estimator, render: Callable[[], tuple], camera_json: dict) -> None:
-        self.estimator, self.render, self.camera_json = estimator, render, camera_json
-        self.description = f"estimated by {estimator.name!r} on the setup camera"
+    frames = 1  # the same image gives the same poses: one look per observation
 
-    def observe(self, parts: list[str]) -> dict[str, np.ndarray]:
+    def __init__(
+        self,
+        segmenter,
+        estimator,
+        render: Callable[[], tuple],
+        camera_json: dict,
+        *,
+        domain: str | None,
+        furniture,
+        T_world_camera: np.ndarray,
+        bench_size,
+        nominal: dict[str, np.ndarray],
+        placements: dict | None = None,
+    ) -> None:
+        self.segmenter, self.estimator = segmenter, estimator
+        self.render, self.camera_json, self.domain = render, camera_json, domain
+        self.T_world_camera = np.asarray(T_world_camera, dtype=float)
+        self.T_camera_world = invert(self.T_world_camera)
+        self.K = np.asarray(camera_json["K"], dtype=float)
+        self.bench_size = bench_size
+        self.shapes = {p.id: PartShape.of(p) for p in furniture.parts}
+        self.nominal = {k: self.T_camera_world @ T for k, T in nominal.items()}
+        placements = placements or {}
+        self.spread = {k: placement_spread(self.shapes[k], placements.get(k)) for k in self.shapes}
+        self.last: dict[str, np.ndarray] = {}  # part id -> T_camera_part last accepted
+        self._frame_key: str | None = None
+        self._estimates: dict[str, list[np.ndarray]] = {}
+        self.looks = 0  # frames run through the chain
+        self.description = (
+            f"estimated on the setup camera by {segmenter.name!r} (part masks) and "
+            f"{estimator.name!r} (poses)"
+        )
+
+    # .................................................................. the chain
+
+    def estimate_frame(self, rgb, depth, robot) -> dict[str, list[np.ndarray]]:
+        """Label -> ``T_camera_part`` of each instance the chain finds in one frame."""
         from PIL import Image
 
-        rgb, depth = self.render()
+        from ...masks import decode, encode
+
+        labels = {shape.label for shape in self.shapes.values()}
         with tempfile.TemporaryDirectory(prefix="foonkit-observe-") as folder:
             root = Path(folder)
             (root / "rgb").mkdir()
@@ -83,22 +360,99 @@ class EstimatedPoses(PoseSource):
             millimetres = np.clip(np.round(depth * 1000.0), 0, 65535).astype(np.uint16)
             Image.fromarray(millimetres).save(root / "depth" / "000000.png")
             (root / "camera.json").write_text(json.dumps(self.camera_json), encoding="utf-8")
+            depth_read = millimetres.astype(np.float64) / 1000.0
             try:
-                detections = self.estimator.recognize(root)
+                masked = self.segmenter.recognize(root)
+                frame = masked.frames[0]
+                raw: dict[str, np.ndarray] = {}
+                for k, obj in enumerate(frame.objects):
+                    if obj.mask is not None and obj.label in labels:
+                        m = decode(obj.mask, f"/frames/0/objects/{k}/mask")
+                        raw[obj.label] = raw[obj.label] | m if obj.label in raw else m
+                cleaned = clean_masks(
+                    raw, depth_read, robot, self.K, self.T_world_camera, self.bench_size
+                )
+                objects, done = [], set()
+                for obj in frame.objects:
+                    if obj.label in cleaned and obj.label not in done:
+                        objects.append(obj.model_copy(update={"mask": encode(cleaned[obj.label])}))
+                        done.add(obj.label)
+                masked = masked.model_copy(
+                    update={
+                        "domain": self.domain or masked.domain,
+                        "frames": [frame.model_copy(update={"objects": objects})],
+                    }
+                )
+                posed = self.estimator.recognize(root, detections=masked) if objects else None
             except FoonkitError as exc:
                 raise InputError(
                     f"the pose estimator cannot run on the setup camera's image ({exc.message}); "
                     "use --pose-source simulation"
                 ) from None
-        out = {}
-        for frame in detections.frames or []:
-            for obj in frame.objects:
-                name = obj.label if obj.instance is None else f"{obj.label}#{obj.instance}"
-                if name in parts and obj.pose is not None:
-                    if obj.pose.frame not in ("camera", "setup_camera", "demo_camera"):
-                        raise InputError(
-                            f"the pose estimator gave {name} in frame {obj.pose.frame!r}; "
-                            "expected the camera's frame"
-                        )
-                    out[name] = pose_to_matrix(obj.pose)
+        out: dict[str, list[np.ndarray]] = {}
+        for f in posed.frames if posed is not None else []:
+            for obj in f.objects:
+                if obj.pose is None:
+                    continue
+                if obj.pose.frame not in ("camera", "setup_camera", "demo_camera"):
+                    raise InputError(
+                        f"the pose estimator gave {obj.label} in frame {obj.pose.frame!r}; "
+                        "expected the camera's frame"
+                    )
+                out.setdefault(obj.label, []).append(pose_to_matrix(obj.pose))
         return out
+
+    def _current(self) -> dict[str, list[np.ndarray]]:
+        """The chain's instances in the setup camera's current image (an image identical to
+        the last one is not run through the chain again)."""
+        rgb, depth, robot = self.render()
+        key = hashlib.sha1(rgb.tobytes() + depth.astype(np.float32).tobytes()).hexdigest()
+        if key != self._frame_key:
+            self._estimates = self.estimate_frame(rgb, depth, robot)
+            self._frame_key = key
+            self.looks += 1
+        return self._estimates
+
+    # .................................................................. observing
+
+    def observe(self, parts, expected=None) -> dict[str, np.ndarray]:
+        expected = {k: self.T_camera_world @ T for k, T in (expected or {}).items()}
+        estimates = self._current()
+        priors = {k: expected.get(k, self.last.get(k, self.nominal.get(k))) for k in self.shapes}
+        priors = {k: T for k, T in priors.items() if T is not None}
+        matched = match_parts(estimates, priors, self.shapes)
+        out = {}
+        for part in parts:
+            label = self.shapes[part].label
+            if part not in matched:
+                found = len(estimates.get(label, []))
+                total = sum(s.label == label for s in self.shapes.values())
+                raise ObservationFailed(
+                    f"the pose estimate of the setup camera's image has no {part} (it found "
+                    f"{found} of {total} {label} instance{'s' if total != 1 else ''})"
+                )
+            problem = self._implausible(part, matched[part][1], expected)
+            if problem:
+                raise ObservationFailed(
+                    f"the pose estimate of the setup camera's image puts {problem}"
+                )
+            out[part] = matched[part][0]
+        for part, (T, offset) in matched.items():
+            if part in out or not self._implausible(part, offset, expected):
+                self.last[part] = T
+        return out
+
+    def _implausible(self, part: str, offset: float, expected) -> str | None:
+        """Why an estimate ``offset`` metres from its prior cannot be right, or None."""
+        if part in expected:
+            gate, where = EXPECTED_GATE, "where the robot put or holds it"
+        elif part not in self.last:
+            gate = NOMINAL_MARGIN + self.spread[part]
+            where = "the centre of its placement range in the scene"
+        else:
+            return None
+        if offset <= gate:
+            return None
+        return (
+            f"{part} {offset * 100:.1f} cm from {where} (at most {gate * 100:.0f} cm is plausible)"
+        )

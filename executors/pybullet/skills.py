@@ -110,10 +110,10 @@ def _pose(R, p) -> np.ndarray:
 
 
 class Skills:
-    def __init__(self, motion: Motion, furniture: Furniture, observe, T_world_camera, anchor):
+    def __init__(self, motion: Motion, furniture: Furniture, source, T_world_camera, anchor):
         self.m, self.cell, self.kin = motion, motion.cell, motion.kin
         self.furniture = furniture
-        self.observe_camera = observe  # parts -> {part: T_camera_part}
+        self.source = source  # the pose source: parts -> {part: T_camera_part}
         self.T_world_camera = T_world_camera
         self.anchor = anchor
         self.base_belief: dict[str, np.ndarray] = {}  # part -> observed T_world_base at align
@@ -127,11 +127,22 @@ class Skills:
     # ------------------------------------------------------------------ helpers
 
     def observe(self, part: str) -> np.ndarray:
-        """``T_world_part`` as the setup camera sees it: the mean of :data:`FRAMES`
-        observations (positions averaged, orientations by the rotation mean)."""
+        """``T_world_part`` as the setup camera sees it: the mean of the pose source's
+        ``frames`` observations (positions averaged, orientations by the rotation mean). The
+        source is told where the robot believes the part is, when it does (it holds it, or
+        put it down), to tell identical parts and symmetric poses apart."""
         from scipy.spatial.transform import Rotation
 
-        seen = [self.observe_camera([part]) for _ in range(FRAMES)]
+        from .observe import ObservationFailed
+
+        expected = self.expected(part)
+        try:
+            seen = [
+                self.source.observe([part], expected)
+                for _ in range(getattr(self.source, "frames", FRAMES))
+            ]
+        except ObservationFailed as exc:
+            raise PrimitiveFailed(str(exc)) from None
         poses = [self.T_world_camera @ frame[part] for frame in seen if part in frame]
         if not poses:
             raise PrimitiveFailed(f"the setup camera does not see {part}")
@@ -139,6 +150,25 @@ class Skills:
         T[:3, 3] = np.mean([P[:3, 3] for P in poses], axis=0)
         T[:3, :3] = Rotation.from_matrix(np.array([P[:3, :3] for P in poses])).mean().as_matrix()
         return T
+
+    def expected(self, part: str) -> dict[str, np.ndarray]:
+        """``{part: T_world_part}`` where the robot believes ``part`` is: in its gripper, or
+        where it last let go of it; empty when it has not moved the part."""
+        if self.cell.grasped == part and self.T_tcp_held_belief is not None:
+            return {part: self.kin.fk(self.cell.q_target) @ self.T_tcp_held_belief}
+        if part in self.part_belief:
+            return {part: self.part_belief[part]}
+        return {}
+
+    def believe(self, part: str, T_world_part) -> None:
+        """The robot moved ``part`` to ``T_world_part``; the parts fixed to it moved along."""
+        before = self.part_belief.get(part)
+        if before is not None:
+            moved = np.asarray(T_world_part) @ invert(before)
+            for other in self.cell.group(part)[1:]:
+                if other in self.part_belief:
+                    self.part_belief[other] = moved @ self.part_belief[other]
+        self.part_belief[part] = np.asarray(T_world_part, dtype=float)
 
     def observe_held(self) -> None:
         """Look at the held part again and update where it sits in the gripper."""
@@ -252,6 +282,8 @@ class Skills:
         """Open the fingers a little (not all the way: neighbours may be close), let the part
         settle, and back off: along the tool axis, else straight up, else by a planned move
         to either."""
+        if self.T_tcp_held_belief is not None:
+            self.believe(part, self.kin.fk(self.cell.q_target) @ self.T_tcp_held_belief)
         self.cell.open_gripper(max(0.0, self.cell.finger_angle() - RELEASE_OPENING))
         self.settle(part)
         self.grasp_kind, self.T_tcp_held_belief = None, None
@@ -689,6 +721,7 @@ class Skills:
             except MotionFailed as exc:
                 raise PrimitiveFailed(f"push: {exc}") from None
         self.record("push", part, executed, distance=round(distance, 4))
+        self.believe(part, make_transform(np.append(d[:2] * distance, 0.0)) @ T_obs)
         T_up = self.kin.fk(self.cell.q_target)
         T_up[2, 3] += 0.12
         with self.m.allowing(gripper=self.cell.group(part)):
