@@ -46,10 +46,10 @@ def program():
 
 def measure(seed: int, prog) -> dict:
     """Part -> {source: (position m, rotation rad)} and the chain's CPU seconds."""
-    from scipy.spatial.transform import Rotation
-
     from foonkit.executors.pybullet.observe import PartShape, SimulatedPoses
     from foonkit.executors.pybullet.skills import FRAMES
+    from scipy.spatial.transform import Rotation
+
     from foonkit.plugins import executor
 
     backend = executor("pybullet", seed=seed, pose_source="estimator")
@@ -98,14 +98,21 @@ def summary(values: list[float]) -> str:
 
 
 def main() -> None:
+    from foonkit.executors.pybullet.observe import ObservationFailed
+
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", default="1-5", help="placement seeds, e.g. 1-5 or 1,3,7")
     args = parser.parse_args()
     prog = program()
     rows = {}
-    cpu, swapped = [], 0
+    cpu, swapped, failed = [], 0, []
     for seed in seeds_of(args.seeds):
-        result = measure(seed, prog)
+        try:
+            result = measure(seed, prog)
+        except ObservationFailed as exc:
+            failed.append(seed)
+            print(f"seed {seed}: the estimator's first look failed: {exc}")
+            continue
         cpu.append(result["cpu"])
         swapped += result["swapped"]
         worst = max(e["estimator"][0] for e in result["errors"].values())
@@ -119,7 +126,8 @@ def main() -> None:
                 rows.setdefault((label, source), []).append((position, rotation))
     print()
     print(
-        f"{'part':10} {'source':11} {'n':>3}  position mm: median p90 max  rotation deg: median p90 max"
+        f"{'part':10} {'source':11} {'n':>3}  position mm: median p90 max"
+        "  rotation deg: median p90 max"
     )
     for (label, source), values in sorted(rows.items()):
         pos = summary([1000 * p for p, _ in values])
@@ -131,6 +139,7 @@ def main() -> None:
         sim = statistics.median(p for p, _ in rows[(label, "simulation")])
         print(f"{label}: median position error estimator / simulation-with-noise {est / sim:.2f}x")
     print(f"ids swapped among identical parts: {swapped}")
+    print(f"seeds whose first look failed (a part missing or implausible): {failed or 'none'}")
     print(f"CPU seconds per look (render, hfswin, pose): median {statistics.median(cpu):.2f}")
 
 

@@ -20,6 +20,7 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
+import math
 import tempfile
 from abc import ABC, abstractmethod
 from collections.abc import Callable
@@ -39,15 +40,18 @@ DEFAULT_NOISE = (0.002, float(np.radians(0.5)))
 BENCH_CLEARANCE = 0.004
 #: ... and pixels beyond the bench's footprint by more than this are not in the cell (m).
 FOOTPRINT_MARGIN = 0.25
-#: ... and neighbouring pixels further apart in depth than this are cut apart (m): two legs
-#: lying side by side meet in the image only along such an occlusion edge.
-DEPTH_EDGE = 0.01
+#: ... and pixels beside a jump in depth of more than this are cut away (m): two legs lying
+#: side by side meet in the image only along such an occlusion edge.
+DEPTH_EDGE = 0.005
 #: ... and connected pieces smaller than this fraction of the image are dropped.
 MIN_PIECE_FRACTION = 0.0008
 #: A piece is one class when that class has this fraction of its labelled pixels ...
 PIECE_MAJORITY = 0.7
 #: ... and a piece with fewer than this fraction of its pixels labelled at all is dropped.
 PIECE_SUPPORT = 0.15
+#: A mask piece belongs to a class when its centre lies within half a part's box diagonal
+#: plus this of where the robot believes a part of that class is (m).
+PIECE_REACH = 0.05
 #: An estimate is implausible when its centre is further than this from where the robot
 #: believes the part is (it put it there, or holds it) (m) ...
 EXPECTED_GATE = 0.06
@@ -112,12 +116,18 @@ class PartShape:
 
     label: str
     centre: np.ndarray
+    corner: np.ndarray
     symmetries: list[np.ndarray]
 
     @classmethod
     def of(cls, part) -> PartShape:
         lo, hi = part.model.mesh.bounds()
-        return cls(part.model.label, (lo + hi) / 2.0, box_rotations(hi - lo))
+        return cls(part.model.label, (lo + hi) / 2.0, hi, box_rotations(hi - lo))
+
+    @property
+    def half_diagonal(self) -> float:
+        """Half the diagonal of the part's box (m)."""
+        return float(np.linalg.norm(self.centre - self.corner))
 
     def centre_of(self, T: np.ndarray) -> np.ndarray:
         return T[:3, :3] @ self.centre + T[:3, 3]
@@ -185,13 +195,17 @@ def clean_masks(
     K: np.ndarray,
     T_world_camera: np.ndarray,
     bench_size,
+    priors: dict[str, list[tuple[np.ndarray, float]]] | None = None,
 ) -> dict[str, np.ndarray]:
     """Part class masks with what cannot be a part taken out, from what the robot knows of
     its own cell, never from the parts: its own silhouette (``robot``: drawn from its joint
     state and model), the bench (points within :data:`BENCH_CLEARANCE` of its top or below
     it) and what lies outside the bench's footprint, pixels without depth, occlusion edges
     (:data:`DEPTH_EDGE`, which separate neighbouring parts) and pieces too small to be a
-    part."""
+    part; then pieces are given classes (:func:`label_pieces`) and, with ``priors`` (label
+    -> [(centre in the camera frame, reach)] of where the robot believes each part of that
+    class is), a piece of one class far from every part of its class goes to the class of
+    a part it is near, or is dropped (:func:`place_pieces`)."""
 
     H, W = depth.shape
     v, u = np.mgrid[0:H, 0:W]
@@ -207,16 +221,66 @@ def clean_masks(
         & (np.abs(world[..., 0]) < sx / 2 + FOOTPRINT_MARGIN)
         & (np.abs(world[..., 1]) < sy / 2 + FOOTPRINT_MARGIN)
     )
-    edge = np.zeros((H, W), dtype=bool)
-    step_x = np.abs(np.diff(depth, axis=1)) > DEPTH_EDGE
-    step_y = np.abs(np.diff(depth, axis=0)) > DEPTH_EDGE
-    edge[:, 1:] |= step_x
-    edge[:, :-1] |= step_x
-    edge[1:] |= step_y
-    edge[:-1] |= step_y
-    keep &= ~edge
+    keep &= ~depth_jumps(depth)
     min_pixels = max(1, int(MIN_PIECE_FRACTION * H * W))
-    return label_pieces(masks, keep, min_pixels)
+    labelled = label_pieces(masks, keep, min_pixels)
+    if priors is None:
+        return labelled
+    return place_pieces(labelled, points, priors)
+
+
+def place_pieces(
+    masks: dict[str, np.ndarray],
+    points: np.ndarray,
+    priors: dict[str, list[tuple[np.ndarray, float]]],
+) -> dict[str, np.ndarray]:
+    """Each connected piece of a class mask whose centre (mean of its ``points``, H x W x 3
+    in the camera frame) is not within reach of any believed part centre of its class
+    (``priors``: label -> [(centre, reach)]) moves to the class with a part it is nearest
+    within reach, or is dropped: a held leg the segmenter calls table top is a leg where
+    the robot holds one."""
+    from scipy import ndimage
+
+    def reach_gap(label: str, centre: np.ndarray) -> float:
+        gaps = [float(np.linalg.norm(centre - c)) - r for c, r in priors.get(label, [])]
+        return min(gaps) if gaps else math.inf
+
+    out = {label: np.zeros(m.shape, dtype=bool) for label, m in masks.items()}
+    for label in priors:
+        out.setdefault(label, np.zeros(points.shape[:2], dtype=bool))
+    for label, mask in masks.items():
+        pieces, count = ndimage.label(mask)
+        for k in range(1, count + 1):
+            inside = pieces == k
+            centre = points[inside].mean(axis=0)
+            if reach_gap(label, centre) <= 0:
+                out[label] |= inside
+                continue
+            gaps = {other: reach_gap(other, centre) for other in priors if other != label}
+            if gaps and min(gaps.values()) <= 0:
+                out[min(gaps, key=gaps.get)] |= inside
+    return {label: m for label, m in out.items() if m.any()}
+
+
+def depth_jumps(depth: np.ndarray) -> np.ndarray:
+    """Pixels beside a jump in depth: where the step to the next pixel differs by more than
+    :data:`DEPTH_EDGE` from the mean of the steps before and after it. A plane seen aslant
+    changes depth by the same step from pixel to pixel and has none; one part in front of
+    another has one along its outline."""
+    edge = np.zeros(depth.shape, dtype=bool)
+    for axis in (0, 1):
+        step = np.diff(depth, axis=axis)
+        padded = np.pad(step, [(1, 1) if a == axis else (0, 0) for a in (0, 1)], mode="edge")
+        before = np.take(padded, range(0, step.shape[axis]), axis=axis)
+        after = np.take(padded, range(2, step.shape[axis] + 2), axis=axis)
+        jump = np.abs(step - (before + after) / 2.0) > DEPTH_EDGE
+        if axis == 0:
+            edge[1:] |= jump
+            edge[:-1] |= jump
+        else:
+            edge[:, 1:] |= jump
+            edge[:, :-1] |= jump
+    return edge
 
 
 def label_pieces(
@@ -335,6 +399,7 @@ class EstimatedPoses(PoseSource):
         placements = placements or {}
         self.spread = {k: placement_spread(self.shapes[k], placements.get(k)) for k in self.shapes}
         self.last: dict[str, np.ndarray] = {}  # part id -> T_camera_part last accepted
+        self._priors: dict[str, np.ndarray] = dict(self.nominal)
         self._frame_key: str | None = None
         self._estimates: dict[str, list[np.ndarray]] = {}
         self.looks = 0  # frames run through the chain
@@ -370,7 +435,13 @@ class EstimatedPoses(PoseSource):
                         m = decode(obj.mask, f"/frames/0/objects/{k}/mask")
                         raw[obj.label] = raw[obj.label] | m if obj.label in raw else m
                 cleaned = clean_masks(
-                    raw, depth_read, robot, self.K, self.T_world_camera, self.bench_size
+                    raw,
+                    depth_read,
+                    robot,
+                    self.K,
+                    self.T_world_camera,
+                    self.bench_size,
+                    self._piece_priors(),
                 )
                 objects, done = [], set()
                 for obj in frame.objects:
@@ -402,6 +473,17 @@ class EstimatedPoses(PoseSource):
                 out.setdefault(obj.label, []).append(pose_to_matrix(obj.pose))
         return out
 
+    def _piece_priors(self) -> dict[str, list[tuple[np.ndarray, float]]]:
+        """Label -> [(centre, reach)] of where each part is believed (see ``observe``):
+        reach is half the part's box diagonal plus :data:`PIECE_REACH`."""
+        out: dict[str, list] = {}
+        for part, T in self._priors.items():
+            shape = self.shapes[part]
+            out.setdefault(shape.label, []).append(
+                (shape.centre_of(T), shape.half_diagonal + PIECE_REACH)
+            )
+        return out
+
     def _current(self) -> dict[str, list[np.ndarray]]:
         """The chain's instances in the setup camera's current image (an image identical to
         the last one is not run through the chain again)."""
@@ -417,9 +499,10 @@ class EstimatedPoses(PoseSource):
 
     def observe(self, parts, expected=None) -> dict[str, np.ndarray]:
         expected = {k: self.T_camera_world @ T for k, T in (expected or {}).items()}
-        estimates = self._current()
         priors = {k: expected.get(k, self.last.get(k, self.nominal.get(k))) for k in self.shapes}
         priors = {k: T for k, T in priors.items() if T is not None}
+        self._priors = priors
+        estimates = self._current()
         matched = match_parts(estimates, priors, self.shapes)
         out = {}
         for part in parts:

@@ -285,8 +285,8 @@ def test_pybullet_options_are_checked(cli, tmp_path):
     assert res.code == 2 and "--pose-noise" in res.err
     res = cli("execute", PLAN, "--planner", "prm", "-o", tmp_path / "t.json")
     assert res.code == 2 and "planner" in res.err and "rrtconnect" in res.err
-    res = cli("execute", PLAN, "--pose-source", "estimator", "-o", tmp_path / "t.json")
-    assert res.code == 2 and "pose estimator" in res.err and "--pose-source simulation" in res.err
+    res = cli("execute", PLAN, "--pose-source", "camera", "-o", tmp_path / "t.json")
+    assert res.code == 2 and "pose source" in res.err and "estimator" in res.err
     assert len(res.err.strip().splitlines()) == 1
     (tmp_path / "file").write_text("")
     res = cli("execute", PLAN, "--record", tmp_path / "file", "-o", tmp_path / "t.json")
