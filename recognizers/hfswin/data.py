@@ -196,3 +196,12 @@ def augment(images, masks, generator):
     images = images * bright * gain
     images = images + 0.02 * torch.randn(images.shape, generator=generator).to(dev)
     return images.clamp(0.0, 1.0), masks
+
+
+def class_weights(counts: np.ndarray, power: float = 0.5) -> np.ndarray:
+    """Inverse ``power`` of the class frequency, mean 1 over the classes present, 0 for absent."""
+    w = np.zeros(len(counts))
+    present = counts > 0
+    w[present] = (counts[present] / counts[present].sum()) ** -power
+    w[present] /= w[present].mean()
+    return w

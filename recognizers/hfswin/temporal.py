@@ -78,7 +78,7 @@ def train_temporal(model, store, val_store, cfg: HFSwinConfig, seed: int, device
 
     from foonkit.io.ikea_asm import ACTION_CLASSES
 
-    from .train import class_weights
+    from .data import class_weights
 
     def features_of(s):
         """Per recording: features, single-frame logits, labels and the rate they are at

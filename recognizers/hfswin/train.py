@@ -29,7 +29,7 @@ from foonkit.errors import InputError
 from foonkit.io.ikea_asm import ACTION_CLASSES
 
 from .config import HFSwinConfig, get_config
-from .data import FrameStore, augment, dataset_recordings
+from .data import FrameStore, augment, class_weights, dataset_recordings
 from .weights import read_weights, save_weights
 
 
@@ -84,15 +84,6 @@ class Distributed:
             import torch.distributed as dist
 
             dist.destroy_process_group()
-
-
-def class_weights(counts: np.ndarray, power: float = 0.5) -> np.ndarray:
-    """Inverse ``power`` of the class frequency, mean 1 over the classes present, 0 for absent."""
-    w = np.zeros(len(counts))
-    present = counts > 0
-    w[present] = (counts[present] / counts[present].sum()) ** -power
-    w[present] /= w[present].mean()
-    return w
 
 
 def lr_at(step: int, total: int, base: float, warmup_fraction: float) -> float:
