@@ -39,6 +39,7 @@ CODES: dict[str, tuple[Severity, str]] = {
     "FK017": (Severity.ERROR, "FOON JSON: malformed value (that part is skipped or read as empty)"),
     "FK018": (Severity.WARNING, "FOON JSON: unknown key (ignored) or missing key (read as empty)"),
     "FK019": (Severity.WARNING, "FOON text or JSON: no functional units found (empty or not FOON)"),
+    "FK020": (Severity.WARNING, "JSON: a key given twice in one object (the last one counts)"),
     # graph structure
     "FK101": (Severity.ERROR, "duplicate id"),
     "FK102": (Severity.ERROR, "dangling reference: the id names no node"),
@@ -79,6 +80,14 @@ CODES: dict[str, tuple[Severity, str]] = {
     "FK414": (Severity.ERROR, "detections: segments out of order or overlapping"),
     "FK415": (Severity.ERROR, "detections: a label not in the class list"),
     "FK416": (Severity.ERROR, "detections: no frames or segments"),
+    "FK418": (
+        Severity.ERROR,
+        "detections: a video name that is repeated or holds a control character",
+    ),
+    "FK417": (
+        Severity.ERROR,
+        "domain file: more instances or decoder states than foonkit decodes (see Limits)",
+    ),
     # scenes
     "FK501": (
         Severity.ERROR,
@@ -92,6 +101,11 @@ CODES: dict[str, tuple[Severity, str]] = {
     "FK507": (Severity.WARNING, "scene: camera principal point outside the image"),
     "FK508": (Severity.ERROR, "scene: pose not in the world frame"),
     "FK509": (Severity.WARNING, "scene: furniture part missing from the scene (it stays out)"),
+    "FK510": (Severity.ERROR, "scene: a number is not finite"),
+    "FK511": (
+        Severity.ERROR,
+        "scene: a file it names is outside the scene's folder (absolute, '..' or a link out)",
+    ),
 }
 
 

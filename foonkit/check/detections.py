@@ -1,7 +1,8 @@
-"""Semantic checks of detections files (``kind: detections``): frame order (FK411), finite
-non-negative scores (FK412: JSON has no NaN, but Python's reader accepts ``NaN``), probability
-vectors that match the class list (FK413), segment order (FK414), known labels (FK415) and
-something to read at all (FK416)."""
+"""Semantic checks of detections files (``kind: detections``): frame order and range (FK411),
+finite non-negative scores and finite numbers elsewhere (FK412: JSON has no NaN, but Python's
+reader accepts ``NaN``), probability vectors that match the class list, on every segment or on
+none (FK413), segment order and range (FK414), known labels (FK415), something to read at all
+(FK416) and video names that are distinct and free of control characters (FK418)."""
 
 from __future__ import annotations
 
@@ -9,6 +10,8 @@ import math
 from pathlib import Path
 
 from ..diagnostics import Diagnostic, diag
+from ..io.limits import MAX_FRAME
+from ..io.quote import found_text
 from ..schema.detections import Detections, Recording
 
 
@@ -17,9 +20,6 @@ def check_detections(
 ) -> list[Diagnostic]:
     """Every semantic problem of a detections document (the detections checker of the kinds
     table)."""
-    nan = _nan_diagnostics(doc.model_dump(mode="python"), path)
-    if nan:
-        return nan
     if doc.recordings is not None:
         if not doc.recordings:
             return [
@@ -30,39 +30,78 @@ def check_detections(
                     path=path,
                 )
             ]
-        out = []
+        out = _video_names(doc.recordings, path)
         for i, rec in enumerate(doc.recordings):
             out += _recording_diagnostics(rec, f"/recordings/{i}", path)
         return out
-    return _recording_diagnostics(doc, "", path)
+    return _video_names([doc], path, single=True) + _recording_diagnostics(doc, "", path)
 
 
-def _bad_number(x) -> bool:
-    return isinstance(x, float) and (math.isnan(x) or math.isinf(x))
+def _video_names(recordings: list[Recording], path: str, single: bool = False):
+    """FK418: a video name repeated across recordings (one would hide the other) or holding a
+    control character (names become file names)."""
+    out = []
+    seen: dict[str, int] = {}
+    for i, rec in enumerate(recordings):
+        pointer = "/video" if single else f"/recordings/{i}/video"
+        if rec.video is None:
+            continue
+        bad = next((c for c in rec.video if ord(c) < 32 or ord(c) == 127), None)
+        if bad is not None:
+            out.append(
+                diag(
+                    "FK418",
+                    f"video name {found_text(rec.video)} holds the control character {bad!r}",
+                    pointer=pointer,
+                    path=path,
+                )
+            )
+        if rec.video in seen:
+            out.append(
+                diag(
+                    "FK418",
+                    f"video {found_text(rec.video)} is also recording {seen[rec.video]}; "
+                    "each recording needs its own name",
+                    pointer=pointer,
+                    path=path,
+                )
+            )
+        seen.setdefault(rec.video, i)
+    return out
 
 
-def _nan_diagnostics(data, path: str) -> list[Diagnostic]:
-    """NaN/inf anywhere under a score, probs or pose: JSON Schema cannot see them as errors."""
+def _finite(x) -> bool:
+    return x is None or math.isfinite(x)
+
+
+def _value_diagnostics(rec: Recording, at: str, path: str) -> list[Diagnostic]:
+    """FK412 for a non-finite number outside the scores (times, object scores, boxes,
+    poses): JSON Schema cannot see NaN as an error, and Python's reader accepts it."""
     out = []
 
-    def walk(node, where):
-        if isinstance(node, dict):
-            for k, v in node.items():
-                walk(v, f"{where}/{k}")
-        elif isinstance(node, list):
-            for i, v in enumerate(node):
-                walk(v, f"{where}/{i}")
-        elif _bad_number(node):
-            out.append(
-                diag("FK412", f"value {node!r} is not a finite number", pointer=where, path=path)
-            )
+    def bad(pointer: str, value) -> None:
+        if len(out) < 20:
+            message = f"value {value!r} is not a finite number"
+            out.append(diag("FK412", message, pointer=pointer, path=path))
 
-    walk(data, "")
+    if not _finite(rec.fps):
+        bad(f"{at}/fps", rec.fps)
+    for i, frame in enumerate(rec.frames or ()):
+        if not _finite(frame.t):
+            bad(f"{at}/frames/{i}/t", frame.t)
+        for k, obj in enumerate(frame.objects):
+            oat = f"{at}/frames/{i}/objects/{k}"
+            if not math.isfinite(obj.score):
+                bad(f"{oat}/score", obj.score)
+            if obj.bbox is not None and not all(map(math.isfinite, obj.bbox)):
+                bad(f"{oat}/bbox", list(obj.bbox))
+            if obj.pose is not None and not obj.pose.is_finite():
+                bad(f"{oat}/pose", list(obj.pose.position) + list(obj.pose.quaternion))
     return out
 
 
 def _recording_diagnostics(rec: Recording, at: str, path: str) -> list[Diagnostic]:
-    out = []
+    out = _value_diagnostics(rec, at, path)
     classes = rec.classes.actions
     known = set(classes)
     if rec.frames is None and rec.segments is None:
@@ -97,6 +136,16 @@ def _recording_diagnostics(rec: Recording, at: str, path: str) -> list[Diagnosti
                     )
                 )
             last = frame.index
+            if frame.index > MAX_FRAME:
+                out.append(
+                    diag(
+                        "FK411",
+                        f"frame index {frame.index} is beyond the largest frame number foonkit "
+                        f"reads ({MAX_FRAME})",
+                        pointer=f"{fat}/index",
+                        path=path,
+                    )
+                )
             for k, score in enumerate(frame.actions):
                 if not math.isfinite(score.score) or score.score < 0:
                     out.append(
@@ -128,8 +177,30 @@ def _recording_diagnostics(rec: Recording, at: str, path: str) -> list[Diagnosti
                 )
             )
         last_end = None
+        with_probs = sum(seg.probs is not None for seg in rec.segments)
+        if 0 < with_probs < len(rec.segments):
+            first = next(i for i, seg in enumerate(rec.segments) if seg.probs is None)
+            out.append(
+                diag(
+                    "FK413",
+                    f"{with_probs} of {len(rec.segments)} segments have 'probs': either every "
+                    "segment has them or none does",
+                    pointer=f"{at}/segments/{first}",
+                    path=path,
+                )
+            )
         for i, seg in enumerate(rec.segments):
             sat = f"{at}/segments/{i}"
+            if seg.end > MAX_FRAME:
+                out.append(
+                    diag(
+                        "FK414",
+                        f"segment end {seg.end} is beyond the largest frame number foonkit "
+                        f"reads ({MAX_FRAME})",
+                        pointer=f"{sat}/end",
+                        path=path,
+                    )
+                )
             if seg.end < seg.start or (last_end is not None and seg.start <= last_end):
                 out.append(
                     diag(

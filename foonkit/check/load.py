@@ -10,7 +10,6 @@ broken to compute with; ``load_tracks`` reads action evidence (detections or IKE
 
 from __future__ import annotations
 
-import json
 import re
 from collections.abc import Iterable
 from dataclasses import dataclass, field, replace
@@ -24,7 +23,8 @@ from ..errors import InputError, ValidationFailed
 from ..io.foon_json import is_foon_json, read_foon_json
 from ..io.foon_text import read_foon_text
 from ..io.formats import WRITE_ONLY
-from ..io.jsonfile import parse_json, read_text, read_yaml
+from ..io.jsonfile import parse_json, read_text, read_yaml, scan_json
+from ..io.quote import found_text
 from ..schema.plan import ActionNode, Plan
 from .kinds import KINDS
 from .plan import check_plan, normalised
@@ -105,16 +105,55 @@ def read_document(path: Path) -> Document:
         return Document(where, "foon-text", plan, diagnostics=problems + foon_checks(plan, where))
     if suffix in (".yaml", ".yml"):
         data, problems = read_yaml(path)
+        if problems and data is None:
+            return Document(where, "unknown", diagnostics=problems)
         if isinstance(data, dict) and data.get("kind") is None:
             data = {**data, "kind": "domain"}  # YAML files are domains unless they say otherwise
-        text = None
-    else:
-        text, problems = read_text(path)
-        if text is not None:
-            data, problems = parse_json(text, path)
-    if problems:
+        doc = document_from_data(data, where, path.parent)
+        doc.diagnostics[:0] = problems
+        return doc
+    text, problems = read_text(path)
+    if text is None:
         return Document(where, "unknown", diagnostics=problems)
-    return document_from_data(data, where, path.parent, text)
+    return document_from_json_text(text, where, path.parent)
+
+
+def document_from_json_text(text: str, where: str = "", folder: Path | None = None) -> Document:
+    """Check a JSON document from its text. Documents of a foonkit kind are validated from the
+    text in one pass (their data is never built as Python dicts first, which for a large plan
+    would cost more than the plan); FOON JSON and unknown documents are parsed in full."""
+    top, problems = scan_json(text, where)
+    if top is None:
+        return Document(where, "unknown", diagnostics=problems)
+    kind = _declared_kind(top)
+    if kind is None:
+        data, problems = parse_json(text, where)
+        if data is None:
+            return Document(where, "unknown", diagnostics=problems)
+        doc = document_from_data(data, where, folder)
+        doc.diagnostics[:0] = problems
+        return doc
+    else:
+        spec = KINDS[kind]
+        model, found = structured(
+            top, spec.schema, spec.model, where, text, lambda: parse_json(text, where)[0]
+        )
+        if model is not None:
+            found = spec.check(model, path=where, folder=folder)
+        doc = Document(where, kind, model, None, found)
+    doc.diagnostics[:0] = problems
+    return doc
+
+
+def _declared_kind(data: object) -> str | None:
+    """The foonkit kind a parsed document is checked as: the kind it declares, ``plan`` for
+    one with units and no known kind (a wrong kind is then reported), else None."""
+    kind = data.get("kind") if isinstance(data, dict) else None
+    if isinstance(kind, str) and kind in KINDS:
+        return kind
+    if isinstance(data, dict) and "units" in data:
+        return "plan"
+    return None
 
 
 def foon_checks(plan: Plan, where: str) -> list[Diagnostic]:
@@ -149,14 +188,9 @@ def document_from_data(
 ) -> Document:
     """Check parsed ``data`` (read from ``text``, when given) as the kind it declares (or FOON
     JSON)."""
-    kind = data.get("kind") if isinstance(data, dict) else None
-    if isinstance(data, dict) and "units" in data and kind not in KINDS:
-        kind = "plan"  # plan files may leave the default kind out; a wrong one is reported
-    if isinstance(kind, str) and kind in KINDS:
+    kind = _declared_kind(data)
+    if kind is not None:
         spec = KINDS[kind]
-        if "kind" not in data or data.get("kind") != kind:
-            text = None  # the default kind was filled in: validate the data as completed
-            data = {**data, "kind": kind} if "kind" not in data else data
         model, problems = structured(data, spec.schema, spec.model, where, text)
         if model is not None:
             problems = spec.check(model, path=where, folder=folder)
@@ -164,6 +198,7 @@ def document_from_data(
     if is_foon_json(data):
         plan, problems = read_foon_json(data, where)
         return Document(where, "foon-json", plan, data, problems + foon_checks(plan, where))
+    kind = data.get("kind") if isinstance(data, dict) else None
     found = f"kind {kind!r}" if kind else f"a JSON {type(data).__name__} without 'kind'"
     return Document(
         where,
@@ -339,31 +374,34 @@ def tracks_from_detections(doc: Detections, path: str) -> dict[str, Track]:
     return {name: track_from_recording(doc, name, path)}
 
 
-def load_tracks(path: str | Path) -> dict[str, Track]:
-    """Action evidence from a detections file or any IKEA ASM file, told apart by content."""
-    from ..io.ikea_asm import is_ikea_json, read_activitynet, read_ikea, read_text_maybe_gz
+def load_tracks(path: str | Path, warn=None) -> dict[str, Track]:
+    """Action evidence from a detections file or any IKEA ASM file, told apart by content. The
+    file is read once; ``warn(message)`` gets what is wrong but readable (a key given twice)."""
+    from ..io.ikea_asm import is_ikea_json, read_activitynet, read_ikea
 
     path = Path(path)
-    if not path.exists():
-        raise InputError("no such file", where=str(path))
     if path.is_dir():
         raise InputError("is a directory, expected a detections or IKEA ASM file", where=str(path))
     if path.name.lower().endswith((".csv", ".csv.gz")):
         return read_ikea(path)
-    text = read_text_maybe_gz(path)
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise InputError(
-            f"expected JSON: {exc.msg} (line {exc.lineno}, column {exc.colno})", where=str(path)
-        ) from None
+    text, problems = read_text(path)
+    raise_first(problems)
+    top, problems = scan_json(text, str(path))
+    raise_first(problems)
+    for problem in problems:
+        if warn is not None:
+            warn(problem.render())
+    if isinstance(top, dict) and top.get("kind") == "detections":
+        doc = document_from_json_text(text, str(path), path.parent)
+        del text
+        raise_first(doc.diagnostics)
+        return tracks_from_detections(doc.model, str(path))
+    data, _ = parse_json(text, str(path))
     if is_ikea_json(data):
         return read_activitynet(path, data)
-    if isinstance(data, dict) and data.get("kind") == "detections":
-        return tracks_from_detections(load_data(data, "detections", str(path)), str(path))
     kind = data.get("kind") if isinstance(data, dict) else type(data).__name__
     raise InputError(
         "expected a detections file (kind: detections) or IKEA ASM segments JSON; "
-        f"found kind {kind!r}",
+        f"found kind {found_text(kind)}",
         where=str(path),
     )

@@ -111,7 +111,7 @@ def build(
             on_built=(lambda done, total: progress.update(task, completed=done)) if many else None,
         )
     if many:
-        from ..io.recording import staged_directory
+        from ..io.atomic import staged_directory
 
         targets: dict[Path, str] = {}
         for video, _ in results:

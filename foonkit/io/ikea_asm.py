@@ -15,15 +15,18 @@ Every reader returns ``{video: Track}`` in file order. The class list is IKEA AS
 from __future__ import annotations
 
 import csv
-import gzip
 import io
 import json
+import math
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import InputError
 from ..schema.track import Track, check_probs
+from .jsonfile import load_json_file, load_text
+from .limits import MAX_CSV_FIELD, MAX_FRAME, size_text
+from .quote import found_text
 
 FPS = 25.0
 
@@ -75,10 +78,13 @@ PRED_COLUMNS = (
 FRAME_COLUMNS = ("case_name", "frame", "label")
 
 
-def _label_index(label: str, where: str) -> int:
+def _label_index(label: object, where: str) -> int:
+    if not isinstance(label, str):
+        raise InputError(f"expected a label (text), found {found_text(label)}", where=where)
     if label not in CLASS_INDEX:
         raise InputError(
-            f"unknown IKEA ASM label {label!r}; expected one of the 33 classes, e.g. 'pick up leg'",
+            f"unknown IKEA ASM label {found_text(label)}; expected one of the 33 classes, "
+            "e.g. 'pick up leg'",
             where=where,
         )
     return CLASS_INDEX[label]
@@ -91,21 +97,44 @@ def is_ikea_json(data: object) -> bool:
 
 
 def read_text_maybe_gz(path: Path) -> str:
+    """The text of a file, gzip or not, read once and bounded (``foonkit.io.limits``)."""
+    return load_text(path)
+
+
+def frame_number(value: object, what: str, where: str) -> int:
+    """A frame number from a file: a whole number in [0, ``MAX_FRAME``] (JSON may write it as
+    ``12.0``); ``InputError`` naming ``what`` otherwise."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise InputError(f"{what}: expected a frame number, found {found_text(value)}", where=where)
+    if not (math.isfinite(value) and value == int(value) and 0 <= value <= MAX_FRAME):
+        raise InputError(
+            f"{what}: expected a whole frame number in [0, {MAX_FRAME}], found {value!r}",
+            where=where,
+        )
+    return int(value)
+
+
+def _probability_vector(text: str, column: str, where: str) -> np.ndarray:
+    """The class probabilities of one CSV row (a JSON object label -> probability)."""
     try:
-        raw = path.read_bytes()
-    except FileNotFoundError:
-        raise InputError("no such file", where=str(path)) from None
-    except OSError as exc:
-        raise InputError(f"cannot read: {exc.strerror}", where=str(path)) from None
-    if raw[:2] == b"\x1f\x8b":
-        try:
-            raw = gzip.decompress(raw)
-        except (OSError, EOFError) as exc:
-            raise InputError(f"broken gzip file: {exc}", where=str(path)) from None
-    try:
-        return raw.decode("utf-8-sig")
-    except UnicodeDecodeError:
-        raise InputError("expected UTF-8 text", where=str(path)) from None
+        probs = json.loads(text)
+    except (ValueError, RecursionError):
+        raise InputError(
+            f"{column}: expected a JSON object label -> probability, found {found_text(text)}",
+            where=where,
+        ) from None
+    if not isinstance(probs, dict):
+        raise InputError(f"{column}: expected an object label -> probability", where=where)
+    vec = np.zeros(len(ACTION_CLASSES))
+    for name, p in probs.items():
+        if isinstance(p, bool) or not isinstance(p, (int, float)):
+            raise InputError(
+                f"{column}: the probability of {found_text(name)} is {found_text(p)}, "
+                "expected a number",
+                where=where,
+            )
+        vec[_label_index(name, where)] = float(p)
+    return vec
 
 
 def segments_from_json(
@@ -124,26 +153,36 @@ def segments_from_json(
         raise InputError("expected an object of videos", where=path)
     out = {}
     for video, entry in body.items():
+        check_video_name(video, path)
         segs = get(entry)
         if not isinstance(segs, list):
             raise InputError(f"video {video!r}: expected a list of segments", where=path)
         rows = []
         for i, seg in enumerate(segs):
+            what = f"video {video!r} segment {i}"
             try:
-                label = seg["label"]
-                start, end = int(seg["segment"][0]), int(seg["segment"][1])
+                label, span = seg["label"], seg["segment"]
                 score = seg.get("score")
-            except (KeyError, TypeError, IndexError, ValueError):
-                found = repr(seg)[:200]
+                start, end = span[0], span[1]
+            except (KeyError, TypeError, IndexError, AttributeError):
                 raise InputError(
-                    f"video {video!r} segment {i}: expected {{'label', 'segment': [start, end]}}, "
-                    f"found {found}",
+                    f"{what}: expected {{'label', 'segment': [start, end]}}, found "
+                    f"{found_text(seg)}",
                     where=path,
                 ) from None
-            if end < start or start < 0:
+            if not isinstance(label, str):
+                raise InputError(f"{what}: expected a label, found {found_text(label)}", where=path)
+            start = frame_number(start, f"{what} start", path)
+            end = frame_number(end, f"{what} end", path)
+            if end < start:
+                raise InputError(f"{what}: segment [{start}, {end}] out of order", where=path)
+            if score is not None and (
+                isinstance(score, bool)
+                or not isinstance(score, (int, float))
+                or not math.isfinite(score)
+            ):
                 raise InputError(
-                    f"video {video!r} segment {i}: segment [{start}, {end}] out of order",
-                    where=path,
+                    f"{what}: expected a finite score, found {found_text(score)}", where=path
                 )
             rows.append((label, start, end, None if score is None else float(score)))
         rows.sort(key=lambda r: r[1])
@@ -157,16 +196,23 @@ def segments_from_json(
     return out
 
 
+def check_video_name(video: object, where: str) -> None:
+    """Video names become file names (``foonkit build`` writes one plan per video): text
+    without control characters (a NUL cannot be in a file name)."""
+    if not isinstance(video, str) or not video.strip():
+        raise InputError(f"expected a video name, found {found_text(video)}", where=where)
+    bad = next((c for c in video if ord(c) < 32 or ord(c) == 127), None)
+    if bad is not None:
+        raise InputError(
+            f"video name {found_text(video)} holds the control character {bad!r}", where=where
+        )
+
+
 def read_activitynet(path: str | Path, data: dict | None = None) -> dict[str, Track]:
     """Label-only tracks from ground truth (``database``) or results (``results``)."""
     path = Path(path)
     if data is None:
-        try:
-            data = json.loads(read_text_maybe_gz(path))
-        except json.JSONDecodeError as exc:
-            raise InputError(
-                f"expected JSON: {exc.msg} (line {exc.lineno})", where=str(path)
-            ) from None
+        data = load_json_file(path)
     tracks = {}
     for video, rows in segments_from_json(data, str(path)).items():
         starts = np.array([r[1] for r in rows], dtype=np.int64)
@@ -184,45 +230,75 @@ def read_activitynet(path: str | Path, data: dict | None = None) -> dict[str, Tr
     return tracks
 
 
-def _rows(path: Path, required: tuple[str, ...]):
-    text = read_text_maybe_gz(path)
+def _rows(path: Path, required: tuple[str, ...], text: str | None = None):
+    """(header, row iterator of (line number, row)) of a CSV file, each field at most
+    ``MAX_CSV_FIELD`` bytes."""
+    text = read_text_maybe_gz(path) if text is None else text
+    if csv.field_size_limit() < MAX_CSV_FIELD:
+        csv.field_size_limit(MAX_CSV_FIELD)
     reader = csv.reader(io.StringIO(text))
+
+    def rows():
+        while True:
+            try:
+                row = next(reader)
+            except StopIteration:
+                return
+            except csv.Error as exc:
+                raise InputError(
+                    f"malformed CSV: {exc} (fields hold at most {size_text(MAX_CSV_FIELD)})",
+                    where=f"{path}:{reader.line_num}",
+                ) from None
+            yield reader.line_num, row
+
+    lines = rows()
     try:
-        header = next(reader)
+        _, header = next(lines)
     except StopIteration:
         raise InputError("empty CSV file: expected a header row", where=str(path)) from None
     missing = [c for c in required if c not in header]
     if missing:
         raise InputError(
             f"CSV lacks column(s) {', '.join(missing)}; expected {', '.join(required)}; "
-            f"found {', '.join(header)}",
+            f"found {found_text(', '.join(header))}",
             where=str(path),
         )
-    return header, reader
+    return header, lines
 
 
-def read_predictions_csv(path: str | Path) -> dict[str, Track]:
+def _csv_int(row: list[str], col: int, what: str, where: str) -> int:
+    try:
+        value = row[col].strip()
+    except IndexError:
+        raise InputError(f"malformed row: no {what} column", where=where) from None
+    if not (value.isascii() and value.isdigit()) or len(value) > 12:
+        raise InputError(
+            f"{what}: expected a frame number (a whole number >= 0), found {found_text(value)}",
+            where=where,
+        )
+    return frame_number(int(value), what, where)
+
+
+def read_predictions_csv(path: str | Path, text: str | None = None) -> dict[str, Track]:
     """The released run-level predictions: one Track per video with mean probabilities."""
     path = Path(path)
-    header, reader = _rows(path, PRED_COLUMNS)
+    header, reader = _rows(path, PRED_COLUMNS, text)
     col = {name: header.index(name) for name in PRED_COLUMNS}
     per_video: dict[str, list] = {}
-    for lineno, row in enumerate(reader, start=2):
+    for lineno, row in reader:
         if not row:
             continue
         where = f"{path}:{lineno}"
-        try:
-            video = row[col["case_name"]]
-            start, end = int(row[col["start_timestamp"]]), int(row[col["end_timestamp"]])
-            probs = json.loads(row[col["avg_probs_json"]])
-            label = row[col["pred_label_name"]]
-        except (IndexError, ValueError) as exc:
-            raise InputError(f"malformed row: {exc}", where=where) from None
-        if not isinstance(probs, dict):
-            raise InputError("avg_probs_json: expected an object label -> probability", where=where)
-        vec = np.zeros(len(ACTION_CLASSES))
-        for name, p in probs.items():
-            vec[_label_index(name, where)] = float(p)
+        if len(row) < len(header):
+            raise InputError(
+                f"malformed row: {len(row)} fields, the header has {len(header)}", where=where
+            )
+        video = row[col["case_name"]]
+        check_video_name(video, where)
+        start = _csv_int(row, col["start_timestamp"], "start_timestamp", where)
+        end = _csv_int(row, col["end_timestamp"], "end_timestamp", where)
+        vec = _probability_vector(row[col["avg_probs_json"]], "avg_probs_json", where)
+        label = row[col["pred_label_name"]]
         if end < start:
             raise InputError(f"run [{start}, {end}] out of order", where=where)
         per_video.setdefault(video, []).append(
@@ -252,27 +328,27 @@ def read_predictions_csv(path: str | Path) -> dict[str, Track]:
     return tracks
 
 
-def read_frames_csv(path: str | Path) -> dict[str, Track]:
+def read_frames_csv(path: str | Path, text: str | None = None) -> dict[str, Track]:
     """Per-frame CSV (``case_name, frame, label[, probs_json]``): one Track per video."""
     path = Path(path)
-    header, reader = _rows(path, FRAME_COLUMNS)
+    header, reader = _rows(path, FRAME_COLUMNS, text)
     col = {name: header.index(name) for name in header}
     per_video: dict[str, list] = {}
     with_probs = "probs_json" in col
-    for lineno, row in enumerate(reader, start=2):
+    for lineno, row in reader:
         if not row:
             continue
         where = f"{path}:{lineno}"
-        try:
-            video, frame, label = row[col["case_name"]], int(row[col["frame"]]), row[col["label"]]
-        except (IndexError, ValueError) as exc:
-            raise InputError(f"malformed row: {exc}", where=where) from None
-        vec = None
-        if with_probs:
-            probs = json.loads(row[col["probs_json"]])
-            vec = np.zeros(len(ACTION_CLASSES))
-            for name, p in probs.items():
-                vec[_label_index(name, where)] = float(p)
+        if len(row) < len(header):
+            raise InputError(
+                f"malformed row: {len(row)} fields, the header has {len(header)}", where=where
+            )
+        video, label = row[col["case_name"]], row[col["label"]]
+        check_video_name(video, where)
+        frame = _csv_int(row, col["frame"], "frame", where)
+        vec = (
+            _probability_vector(row[col["probs_json"]], "probs_json", where) if with_probs else None
+        )
         rows = per_video.setdefault(video, [])
         if rows and frame <= rows[-1][0]:
             raise InputError(
@@ -312,14 +388,16 @@ def read_frames_csv(path: str | Path) -> dict[str, Track]:
 
 
 def read_ikea(path: str | Path) -> dict[str, Track]:
-    """Any IKEA ASM file by its form: ActivityNet JSON, predictions CSV, per-frame CSV."""
+    """Any IKEA ASM file by its form: ActivityNet JSON, predictions CSV, per-frame CSV. The
+    file is read (and decompressed) once."""
     path = Path(path)
     name = path.name.lower()
     if name.endswith((".csv", ".csv.gz")):
-        header_line = read_text_maybe_gz(path).split("\n", 1)[0]
+        text = read_text_maybe_gz(path)
+        header_line = text.split("\n", 1)[0]
         if "avg_probs_json" in header_line or "pred_label_name" in header_line:
-            return read_predictions_csv(path)
+            return read_predictions_csv(path, text)
         if "frame" in header_line.split(","):
-            return read_frames_csv(path)
-        return read_predictions_csv(path)  # names the missing columns
+            return read_frames_csv(path, text)
+        return read_predictions_csv(path, text)  # names the missing columns
     return read_activitynet(path)

@@ -10,17 +10,19 @@ demo/
 ```
 
 :class:`Recording` opens such a folder and gives frames as numpy arrays on demand (nothing is
-decoded before it is asked for). :class:`RecordingWriter` writes one, and
-:func:`staged_directory` makes a whole output folder appear at once or not at all.
+decoded before it is asked for). Opening checks that the frames are numbered from 0 without
+gaps and that depth and masks have one image per RGB frame; reading a frame checks its size
+(camera.json's) and kind (8-bit RGB, 16-bit depth, 8-bit masks) from the PNG header before
+decoding it. :class:`RecordingWriter` writes one (inside
+``foonkit.io.atomic.staged_directory``, so a whole output folder appears at once or not at
+all).
 """
 
 from __future__ import annotations
 
-import contextlib
 import json
+import math
 import os
-import shutil
-import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -31,6 +33,9 @@ from ..errors import InputError
 from ..geometry import matrix_to_pose, pose_to_matrix
 from ..schema.common import Pose
 from .atomic import write_text_atomic
+from .jsonfile import load_json_file
+from .limits import MAX_IMAGE_PIXELS, MAX_IMAGE_SIDE
+from .quote import found_text
 
 FRAME_NAME = "{:06d}.png"
 DEFAULT_DEPTH_SCALE = 0.001  # millimetres
@@ -62,41 +67,131 @@ CAMERA_KEYS = {"width", "height", "K", "fps", "depth_scale", "T_world_camera", "
 
 def camera_from_json(data: dict, where: str = "camera.json") -> tuple[PinholeCamera, dict]:
     """The camera of a ``camera.json`` and the rest of it (``fps``, ``depth_scale`` and any
-    extra keys such as ``name``)."""
+    extra keys such as ``name``). Image sizes are bounded (``MAX_IMAGE_SIDE`` per side,
+    ``MAX_IMAGE_PIXELS`` in all) and every number must be finite."""
+    if not isinstance(data, dict):
+        raise InputError("camera.json must hold an object", where=where)
     try:
         K = np.asarray(data["K"], dtype=float)
-        if K.shape != (3, 3):
-            raise ValueError(f"K must be 3x3, found shape {K.shape}")
+        if K.shape != (3, 3) or not np.isfinite(K).all():
+            raise ValueError(f"K must be a finite 3x3 matrix, found {found_text(data['K'])}")
+        width, height = _image_side(data["width"], "width"), _image_side(data["height"], "height")
+        if width * height > MAX_IMAGE_PIXELS:
+            raise ValueError(
+                f"{width}x{height} is more than the {MAX_IMAGE_PIXELS:,} pixels foonkit reads"
+            )
         pose = data.get("T_world_camera")
-        T_world_camera = pose_to_matrix(Pose.model_validate(pose)) if pose is not None else None
+        T_world_camera = None
+        if pose is not None:
+            pose = Pose.model_validate(pose)
+            if not pose.is_finite():
+                raise ValueError("T_world_camera is not finite")
+            T_world_camera = pose_to_matrix(pose)
+        near, far = _positive(data.get("near", 0.1), "near"), _positive(data.get("far", 4.0), "far")
         camera = PinholeCamera.from_K(
-            K,
-            int(data["width"]),
-            int(data["height"]),
-            T_world_camera=T_world_camera,
-            near=float(data.get("near", 0.1)),
-            far=float(data.get("far", 4.0)),
+            K, width, height, T_world_camera=T_world_camera, near=near, far=far
         )
         rest = {k: v for k, v in data.items() if k not in CAMERA_KEYS}
-        rest["fps"] = float(data["fps"])
-        rest["depth_scale"] = float(data.get("depth_scale", DEFAULT_DEPTH_SCALE))
+        rest["fps"] = _positive(data["fps"], "fps")
+        rest["depth_scale"] = _positive(data.get("depth_scale", DEFAULT_DEPTH_SCALE), "depth_scale")
         return camera, rest
     except KeyError as exc:
         raise InputError(f"expected key {exc.args[0]!r} in camera.json", where=where) from None
-    except (TypeError, ValueError) as exc:
-        raise InputError(f"malformed camera.json: {exc}", where=where) from None
+    except (TypeError, ValueError) as exc:  # pydantic's ValidationError is a ValueError
+        raise InputError(f"malformed camera.json: {_one_line(exc)}", where=where) from None
 
 
-def _read_png(path: Path) -> np.ndarray:
+def _one_line(exc: Exception) -> str:
+    return " ".join(str(exc).split())[:200]
+
+
+def _image_side(value: object, name: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= MAX_IMAGE_SIDE:
+        raise ValueError(
+            f"{name} must be a whole number in [1, {MAX_IMAGE_SIDE}], found {found_text(value)}"
+        )
+    return value
+
+
+def _positive(value: object, name: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ValueError(f"{name} must be a number, found {found_text(value)}")
+    if not (math.isfinite(value) and value > 0):
+        raise ValueError(f"{name} must be a finite number above 0, found {value!r}")
+    return float(value)
+
+
+#: What each image of a recording must be: the PIL modes accepted, and in words.
+IMAGE_KINDS = {
+    "rgb": (("RGB", "RGBA"), "8-bit RGB"),
+    "depth": (("I;16", "I;16B", "I;16L", "I"), "16-bit single-channel depth"),
+    "masks": (("L", "P"), "8-bit single-channel part ids"),
+}
+
+
+def _read_png(path: Path, kind: str | None = None, size: tuple[int, int] | None = None):
+    """The image at ``path`` as an array; with ``kind`` and ``size``, an image of another mode
+    or size is an error (checked from the header, before anything is decoded)."""
+    import warnings
+
     from PIL import Image
 
     try:
-        with Image.open(path) as image:
-            return np.asarray(image)
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", Image.DecompressionBombWarning)
+            with Image.open(path) as image:
+                if size is not None and image.size != size:
+                    raise InputError(
+                        f"expected a {size[0]}x{size[1]} image (camera.json), found "
+                        f"{image.size[0]}x{image.size[1]}",
+                        where=str(path),
+                    )
+                if kind is not None and image.mode not in IMAGE_KINDS[kind][0]:
+                    raise InputError(
+                        f"expected a {IMAGE_KINDS[kind][1]} PNG, found PIL mode {image.mode!r}",
+                        where=str(path),
+                    )
+                array = np.asarray(image)
     except FileNotFoundError:
         raise InputError("frame file missing", where=str(path)) from None
-    except OSError as exc:
-        raise InputError(f"cannot read the image: {exc}", where=str(path)) from None
+    except (Image.DecompressionBombError, Image.DecompressionBombWarning):
+        raise InputError("the image is larger than foonkit decodes", where=str(path)) from None
+    except (OSError, ValueError, SyntaxError) as exc:
+        raise InputError(f"cannot read the image: {_one_line(exc)}", where=str(path)) from None
+    if kind == "depth" and array.dtype != np.uint16:
+        if array.size and (array.min() < 0 or array.max() > 65535):
+            raise InputError(
+                "expected 16-bit depth values, found values out of range", where=str(path)
+            )
+        array = array.astype(np.uint16)
+    return array
+
+
+def _frame_files(folder: Path, kind: str) -> list[Path]:
+    """The frames of ``folder/kind`` in order: PNGs named by consecutive numbers from 0
+    (``000000.png``); a gap is an error naming the missing frame (else RGB and depth would
+    shift against each other)."""
+    files = sorted((folder / kind).glob("*.png")) if (folder / kind).is_dir() else []
+    numbered = []
+    for path in files:
+        stem = path.stem
+        if not (stem.isascii() and stem.isdigit()):
+            raise InputError(
+                f"expected frames named by their number ({FRAME_NAME.format(0)}), found "
+                f"{found_text(path.name)}",
+                where=str(path),
+            )
+        numbered.append((int(stem), path))
+    numbered.sort()
+    for expected, (number, path) in enumerate(numbered):
+        if number != expected:
+            missing = folder / kind / FRAME_NAME.format(expected)
+            raise InputError(
+                f"frame {expected} is missing (frames are numbered from 0 without gaps; "
+                f"found {path.name} next)",
+                where=str(missing),
+            )
+    return [path for _, path in numbered]
 
 
 def _write_png(path: Path, array: np.ndarray) -> None:
@@ -146,20 +241,16 @@ class Recording:
                 "expected a recording folder (camera.json, rgb/, depth/)", where=str(folder)
             )
         cam_path = self.folder / "camera.json"
-        try:
-            data = json.loads(cam_path.read_text(encoding="utf-8"))
-        except FileNotFoundError:
-            raise InputError("no camera.json in the recording", where=str(self.folder)) from None
-        except (OSError, ValueError) as exc:
-            raise InputError(f"cannot read camera.json: {exc}", where=str(cam_path)) from None
-        if not isinstance(data, dict):
-            raise InputError("camera.json must hold an object", where=str(cam_path))
+        if not cam_path.is_file():
+            raise InputError("no camera.json in the recording", where=str(self.folder))
+        data = load_json_file(cam_path, "camera.json")
         #: the camera (intrinsics, pose when known, clips)
         self.camera, info = camera_from_json(data, str(cam_path))
         self.fps: float = info.pop("fps")
         self.depth_scale: float = info.pop("depth_scale")  #: metres per depth unit
         self.camera_extra: dict = info  #: other camera.json keys (``name``)
-        self._rgb_files = sorted((self.folder / "rgb").glob("*.png"))
+        self.size = (self.camera.width, self.camera.height)  #: (width, height) of every frame
+        self._rgb_files = _frame_files(self.folder, "rgb")
         self._mp4: _Mp4Frames | None = None
         if not self._rgb_files:
             videos = sorted(self.folder.glob("*.mp4"))
@@ -168,8 +259,15 @@ class Recording:
                     "no RGB frames: expected rgb/*.png or rgb.mp4", where=str(self.folder)
                 )
             self._mp4 = _Mp4Frames(videos[0])
-        self._depth_files = sorted((self.folder / "depth").glob("*.png"))
-        self._mask_files = sorted((self.folder / "masks").glob("*.png"))
+        self._depth_files = _frame_files(self.folder, "depth")
+        self._mask_files = _frame_files(self.folder, "masks")
+        for kind, files in (("depth", self._depth_files), ("masks", self._mask_files)):
+            if files and len(files) != len(self):
+                raise InputError(
+                    f"{len(files)} {kind} frames for {len(self)} RGB frames: every frame needs "
+                    f"its {kind} image",
+                    where=str(self.folder / kind),
+                )
 
     def __len__(self) -> int:
         return len(self._mp4) if self._mp4 is not None else len(self._rgb_files)
@@ -192,14 +290,14 @@ class Recording:
         index = self._check(index)
         if self._mp4 is not None:
             return self._mp4[index]
-        return _read_png(self._rgb_files[index])[:, :, :3]
+        return _read_png(self._rgb_files[index], "rgb", self.size)[:, :, :3]
 
     def depth_raw(self, index: int) -> np.ndarray:
         """(H, W) uint16 as stored."""
         index = self._check(index)
         if not self._depth_files:
             raise InputError("the recording has no depth/ frames", where=str(self.folder))
-        return _read_png(self._depth_files[index]).astype(np.uint16)
+        return _read_png(self._depth_files[index], "depth", self.size)
 
     def depth(self, index: int) -> np.ndarray:
         """(H, W) float32 metres (``depth_scale`` applied); 0 where there is no reading."""
@@ -210,7 +308,7 @@ class Recording:
         index = self._check(index)
         if not self._mask_files:
             raise InputError("the recording has no masks/ frames", where=str(self.folder))
-        return _read_png(self._mask_files[index])
+        return _read_png(self._mask_files[index], "masks", self.size)
 
     def frames(self) -> Iterator[tuple[int, np.ndarray, np.ndarray | None]]:
         """``(index, rgb, depth or None)`` for every frame, decoded one at a time."""
@@ -222,14 +320,11 @@ class Recording:
         path = self.folder / "annotations.json"
         if not path.is_file():
             return None
-        try:
-            return json.loads(path.read_text(encoding="utf-8"))
-        except (OSError, ValueError) as exc:
-            raise InputError(f"cannot read annotations.json: {exc}", where=str(path)) from None
+        return load_json_file(path, "annotations.json")
 
 
 class RecordingWriter:
-    """Writes frames into a recording folder (use inside :func:`staged_directory`)."""
+    """Writes frames into a recording folder (use inside ``foonkit.io.atomic.staged_directory``)."""
 
     def __init__(
         self,
@@ -288,36 +383,3 @@ def write_mp4(frames, path: str | os.PathLike, fps: float) -> None:
     ) as w:
         for frame in frames:
             w.append_data(np.asarray(frame, dtype=np.uint8))
-
-
-@contextlib.contextmanager
-def staged_directory(target: str | os.PathLike, overwrite: bool = False) -> Iterator[Path]:
-    """Yield an empty folder beside ``target``; on success it becomes ``target``.
-
-    A failure leaves no partial output: the staging folder is removed. ``target`` may exist
-    only as an empty folder, or with ``overwrite``.
-    """
-    target = Path(target)
-    parent = target.parent if str(target.parent) else Path(".")
-    if target.exists() and not target.is_dir():
-        raise InputError("output exists and is not a folder", where=str(target))
-    if target.is_dir() and any(target.iterdir()) and not overwrite:
-        raise InputError(
-            "output folder exists and is not empty (use --overwrite)", where=str(target)
-        )
-    try:
-        parent.mkdir(parents=True, exist_ok=True)
-        stage = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".partial", dir=parent))
-    except OSError as exc:
-        raise InputError(
-            f"cannot write the output folder: {exc.strerror or exc}", where=str(target)
-        ) from None
-    try:
-        yield stage
-        if target.exists():
-            shutil.rmtree(target)
-        os.replace(stage, target)
-        os.chmod(target, 0o755)
-    finally:
-        if stage.exists():
-            shutil.rmtree(stage, ignore_errors=True)

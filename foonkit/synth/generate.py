@@ -31,9 +31,10 @@ from ..geometry import (
     quat_to_matrix,
     rotation_transform,
 )
+from ..io.atomic import staged_directory
 from ..io.ikea_asm import ACTION_CLASSES as IKEA_ASM_ACTIONS
 from ..io.plan_json import write_plan_json
-from ..io.recording import RecordingWriter, staged_directory, write_json
+from ..io.recording import RecordingWriter, write_json
 from ..resources import bundled_furniture, default_scene
 from ..schema.scene import Scene
 from .parts import Furniture, load_furniture

@@ -5,12 +5,12 @@ import pytest
 
 from foonkit.camera import PinholeCamera
 from foonkit.errors import InputError
+from foonkit.io.atomic import staged_directory
 from foonkit.io.recording import (
     Recording,
     RecordingWriter,
     camera_to_json,
     encode_depth,
-    staged_directory,
     write_mp4,
 )
 
