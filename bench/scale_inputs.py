@@ -66,6 +66,10 @@ def _unit(i: int, ins: list[str], outs: list[str]) -> tuple[dict, dict]:
     return action, unit
 
 
+def _plan(kind: str, objects: list, actions: list, units: list) -> dict:
+    return dict(schema_version="1.0", kind=kind, objects=objects, actions=actions, units=units)
+
+
 def hub_network(n: int) -> dict:
     """Plan JSON data: units ``make i`` (``part i`` -> ``board (clean)``) then ``use i``
     (``board (clean)`` -> ``dish i``); a valid plan in this order."""
@@ -81,8 +85,7 @@ def hub_network(n: int) -> dict:
         action, unit = _unit(n + i, ["hub"], [f"d{i}"])
         actions.append(action)
         units.append(unit)
-    return {"schema_version": "1.0", "kind": "plan", "objects": objects, "actions": actions,
-            "units": units}  # fmt: skip
+    return _plan("plan", objects, actions, units)
 
 
 def reversed_chain(n: int) -> dict:
@@ -94,8 +97,7 @@ def reversed_chain(n: int) -> dict:
         action, unit = _unit(i, [f"o{i}"], [f"o{i + 1}"])
         actions.append(action)
         units.append(unit)
-    return {"schema_version": "1.0", "kind": "network", "objects": objects, "actions": actions,
-            "units": units}  # fmt: skip
+    return _plan("network", objects, actions, units)
 
 
 def long_detections(frames: int, fps: float = 25.0) -> str:

@@ -34,7 +34,7 @@ def main() -> None:
 
     from foonkit.commands.synth import parse_size
     from foonkit.synth.generate import (
-        _scene_and_furniture,
+        load_scene,
         default_scene_path,
         sample_variant,
         synthesize,
@@ -44,7 +44,7 @@ def main() -> None:
 
     size = parse_size(args.size)
     scene_path = default_scene_path(args.furniture)
-    scene, furniture = _scene_and_furniture(scene_path)
+    scene, furniture = load_scene(scene_path)
     rng = np.random.default_rng(0)
     variant = sample_variant(scene, furniture, size, rng)
     demo = run_script(furniture, variant.T_world_init, variant.T_world_hand_rest, args.fps, rng)

@@ -1,14 +1,84 @@
-"""Scene checks: the rules a schema cannot express (files that must exist, part ids the
-furniture declares, non-empty ranges, unique names)."""
+"""Scene checks: the rules a schema cannot express (files that must exist inside the scene's
+and the furniture's folders, part ids the furniture declares, finite numbers, non-empty
+ranges, unique names)."""
 
 from __future__ import annotations
 
-import json
+import math
 from pathlib import Path
 
 from ..diagnostics import Diagnostic, diag
 from ..diagnostics import json_pointer as pointer
+from ..errors import InputError
+from ..io.jsonfile import read_json
+from ..io.paths import inside
+from ..io.quote import found_text
+from ..io.urdf import urdf_meshes
 from ..schema.scene import Scene
+
+
+def _furniture_parts(folder: Path, name: str) -> tuple[set[str] | None, list[tuple[str, str]]]:
+    """The part ids the furniture file ``name`` (in ``folder``) declares, and (code, message)
+    for what is wrong with it or the files it names. Messages name files, never their text."""
+    path, outside = inside(folder, name)
+    if outside is not None:
+        return None, [("FK511", f"furniture file {outside}")]
+    if not path.is_file():
+        return None, [
+            ("FK501", f"furniture file {found_text(name)} not found (looked in {folder})")
+        ]
+    data, problems = read_json(path)
+    errors = [p for p in problems if p.is_error]
+    if errors:
+        return None, [("FK501", f"furniture file {found_text(name)}: {errors[0].message}")]
+    try:
+        declared = {p["id"] for p in data["parts"]}
+        models = {str(k): v for k, v in data["models"].items()}
+        files = [(m, key, model[key]) for m, model in models.items() for key in ("mesh", "urdf")]
+    except (KeyError, TypeError, AttributeError):
+        message = (
+            f"furniture file {found_text(name)} is not a furniture file "
+            "(expected 'parts' with ids and 'models' with mesh and urdf)"
+        )
+        return None, [("FK501", message)]
+    out = []
+    for model, key, file_name in files:
+        file_path, outside = inside(path.parent, file_name)
+        if outside is not None:
+            out.append(("FK511", f"part model {found_text(model)}: {key} {outside}"))
+        elif not file_path.is_file():
+            message = (
+                f"part model {found_text(model)}: {key} file {found_text(file_name)} not "
+                f"found next to {path}"
+            )
+            out.append(("FK501", message))
+        elif key == "urdf":
+            try:
+                meshes = urdf_meshes(file_path)
+            except InputError as exc:
+                out.append(("FK501", f"part model {found_text(model)}: {exc.message}"))
+                continue
+            for mesh in meshes:
+                _, outside = inside(file_path.parent, mesh)
+                if outside is not None:
+                    out.append(("FK511", f"part model {found_text(model)}: URDF mesh {outside}"))
+    return declared, out
+
+
+def _non_finite(scene: Scene, where) -> list[Diagnostic]:
+    """FK510 for every number of the scene that is not finite (NaN jitter, infinite sizes)."""
+    out = []
+    stack = [(scene.model_dump(mode="python"), [])]
+    while stack:
+        node, at = stack.pop()
+        if isinstance(node, dict):
+            stack.extend((v, [*at, k]) for k, v in node.items())
+        elif isinstance(node, (list, tuple)):
+            stack.extend((v, [*at, i]) for i, v in enumerate(node))
+        elif isinstance(node, float) and not math.isfinite(node):
+            message = f"expected a finite number, found {node!r}"
+            out.append(diag("FK510", message, pointer=pointer(at), **where))
+    return sorted(out, key=lambda d: d.pointer)
 
 
 def check_scene(scene: Scene, *, path: str = "", folder: Path | None = None) -> list[Diagnostic]:
@@ -18,34 +88,13 @@ def check_scene(scene: Scene, *, path: str = "", folder: Path | None = None) -> 
     out: list[Diagnostic] = []
     where = {"path": path}
 
-    # the furniture file and the part ids it declares
-    furniture_path = folder / scene.furniture.parts_file
-    declared: set[str] | None = None
-    try:
-        furniture = json.loads(furniture_path.read_text(encoding="utf-8"))
-        declared = {p["id"] for p in furniture["parts"]}
-        for name, model in furniture["models"].items():
-            for key in ("mesh", "urdf"):
-                if not (furniture_path.parent / model[key]).is_file():
-                    out.append(
-                        diag(
-                            "FK501",
-                            f"part model {name!r}: {key} file {model[key]!r} not found next to "
-                            f"{furniture_path}",
-                            pointer="/furniture/parts_file",
-                            **where,
-                        )
-                    )
-    except (OSError, ValueError, KeyError, TypeError) as exc:
-        reason = "not found" if isinstance(exc, FileNotFoundError) else f"unreadable ({exc!r})"
-        out.append(
-            diag(
-                "FK501",
-                f"furniture file {scene.furniture.parts_file!r} {reason} (looked in {folder})",
-                pointer="/furniture/parts_file",
-                **where,
-            )
-        )
+    # the furniture file and the part ids it declares (only files inside their folders)
+    declared, problems = _furniture_parts(folder, scene.furniture.parts_file)
+    hint = "; 'foonkit synth --allow-outside-files' reads such files"
+    for code, message in problems:
+        message += hint if code == "FK511" else ""
+        out.append(diag(code, message, pointer="/furniture/parts_file", **where))
+    out += _non_finite(scene, where)
 
     seen: set[str] = set()
     for i, part in enumerate(scene.parts):

@@ -81,7 +81,7 @@ def build(
                 where=str(input),
             )
         typer.echo(f"note: building from {source} (the recording's ground truth)", err=True)
-    tracks = load_tracks(source)
+    tracks = load_tracks(source, warn=lambda text: typer.echo(text, err=True))
     if not tracks:
         raise InputError("empty detections: the input holds no recordings", where=str(source))
     many = len(tracks) > 1
@@ -130,7 +130,7 @@ def build(
         typer.echo(f"wrote {len(results)} plans to {out}/")
     else:
         video, res = results[0]
-        write_plan_json(res.plan, out)
+        write_plan_json(res.plan, out, replace=overwrite)
         typer.echo(f"wrote {out}: {len(res.plan.units)} units ({res.decode})")
     warned = sum(1 for _, r in results if r.warnings)
     if warned:

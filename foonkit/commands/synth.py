@@ -8,15 +8,18 @@ from pathlib import Path
 import typer
 
 from ..errors import InputError
-from ._common import examples, overwrite_option
+from ._common import check_out, examples, overwrite_option
 
 
 def parse_size(text: str) -> tuple[int, int]:
-    """``"320x240"`` -> (320, 240)."""
-    m = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", text or "")
-    if not m or int(m.group(1)) < 8 or int(m.group(2)) < 8:
+    """``"320x240"`` -> (320, 240); sides in [8, ``MAX_SYNTH_SIDE``]."""
+    from ..io.limits import MAX_SYNTH_SIDE
+
+    m = re.fullmatch(r"\s*(\d{1,6})\s*[xX]\s*(\d{1,6})\s*", text or "")
+    if not m or not all(8 <= int(v) <= MAX_SYNTH_SIDE for v in m.groups()):
         raise InputError(
-            f"expected --size WIDTHxHEIGHT with both at least 8 (e.g. 320x240), found {text!r}"
+            f"expected --size WIDTHxHEIGHT with both in [8, {MAX_SYNTH_SIDE}] (e.g. 320x240), "
+            f"found {text[:40]!r}"
         )
     return int(m.group(1)), int(m.group(2))
 
@@ -41,6 +44,12 @@ def synth(
     min_action_frames: int = typer.Option(
         10, "--min-action-frames", help="Fewest frames of a labelled action (at low fps)."
     ),
+    allow_outside_files: bool = typer.Option(
+        False,
+        "--allow-outside-files",
+        help="Let the scene and furniture files name files outside their folders (absolute "
+        "paths, '..', links out); by default only files inside them are read.",
+    ),
     overwrite: bool = overwrite_option(),
 ) -> None:
     """Render a scripted IKEA assembly (RGB, depth, masks, annotations, true plan)."""
@@ -53,18 +62,22 @@ def synth(
         TimeRemainingColumn,
     )
 
-    from ..synth.generate import default_scene_path, synthesize, synthesize_dataset
+    from ..io.limits import MAX_SYNTH_COUNT
+    from ..synth.generate import (
+        check_synth_options,
+        default_scene_path,
+        load_scene,
+        synthesize,
+        synthesize_dataset,
+    )
 
     width_height = parse_size(size)
-    if not fps > 0 or fps > 120:
-        raise InputError(f"expected --fps in (0, 120], found {fps}")
-    if not duration_scale > 0:
-        raise InputError(f"expected a positive --duration-scale, found {duration_scale}")
-    if min_action_frames < 2:
-        raise InputError(f"expected --min-action-frames of at least 2, found {min_action_frames}")
-    if count is not None and count < 1:
-        raise InputError(f"expected --count of at least 1, found {count}")
+    check_synth_options(width_height, fps, duration_scale, min_action_frames)
+    if count is not None and not 1 <= count <= MAX_SYNTH_COUNT:
+        raise InputError(f"expected --count in [1, {MAX_SYNTH_COUNT}], found {count}")
+    check_out(out, overwrite, folder=True)
     scene_path = scene if scene is not None else default_scene_path(furniture)
+    load_scene(scene_path, allow_outside_files)  # a bad scene fails before any work
     console = Console(stderr=True)
     columns = (
         TextColumn("{task.description}"),
@@ -86,6 +99,7 @@ def synth(
                 overwrite,
                 on_frame=lambda i, n: progress.update(task, completed=i, total=n),
                 min_action_frames=min_action_frames,
+                allow_outside=allow_outside_files,
             )
             message = (
                 f"wrote {out}: {summary['frames']} frames at {width_height[0]}x{width_height[1]}, "
@@ -107,6 +121,7 @@ def synth(
                 overwrite,
                 on_recording=lambda i, n, s: progress.update(task, completed=i),
                 min_action_frames=min_action_frames,
+                allow_outside=allow_outside_files,
             )
             splits = summary["splits"]
             message = (

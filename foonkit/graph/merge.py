@@ -2,11 +2,13 @@
 
 Every object node and unit is reduced to its identity key (``identity.py``); one dict lookup
 per node and per unit finds its twin, so merging n units costs O(n) hashing (plus one sort for
-canonical ids), not the pairwise scans of the reference FOON tools. The first occurrence of a
-node or unit keeps its attributes (pose, times, confidence); later duplicates only add
-provenance. Motion flags and goal marks are combined with "or" (moved, or a goal, in any of
-the duplicates). Merged ids are given in the sorted order of the keys, so the units and objects
-of the result do not depend on the order of the inputs at level 3.
+canonical ids), not the pairwise scans of the reference FOON tools. Of nodes or units that are
+the same at the level, one keeps its attributes (pose, times, confidence, the order its states
+are listed in): the one whose attributes read first in canonical JSON, so the choice does not
+depend on the order of the inputs; the others only add provenance. Motion flags and goal marks
+are combined with "or" (moved, or a goal, in any of the duplicates). Merged ids are given in
+the sorted order of the keys and provenance is sorted, so merging the same plans in any order
+gives the same bytes, at every level.
 
 A merge keeps what each source started with: every object a source plan used before making it
 (its starting items, ``retrieve.starting_items``) lists that source in
@@ -36,7 +38,9 @@ def merge_plans(plans: Sequence[Plan], level: int = 3, name: str | None = None) 
     """
     check_level(level)
     objects: dict[tuple, ObjectNode] = {}
+    object_text: dict[tuple, str] = {}  # canonical attributes of the kept node, when compared
     units: dict[tuple, tuple[ActionNode, dict[str, tuple], list, list]] = {}
+    unit_text: dict[tuple, str] = {}
     provenance: list[str] = []
     starts: dict[tuple, set[str]] = {}
     for plan in plans:
@@ -58,8 +62,17 @@ def merge_plans(plans: Sequence[Plan], level: int = 3, name: str | None = None) 
                 starts.setdefault(key, set()).add(source)
             if key not in objects:
                 objects[key] = node
-            elif node.goal and not objects[key].goal:
-                objects[key] = objects[key].model_copy(update={"goal": True})
+                continue
+            kept = objects[key]
+            if key not in object_text:
+                object_text[key] = _attributes(kept)
+            text = _attributes(node)
+            if text < object_text[key]:
+                objects[key], object_text[key] = node, text
+                if kept.goal and not node.goal:
+                    objects[key] = node.model_copy(update={"goal": True})
+            elif node.goal and not kept.goal:
+                objects[key] = kept.model_copy(update={"goal": True})
         action_of = {a.id: a for a in plan.actions}
         for unit in plan.units:
             action = action_of.get(unit.action)
@@ -70,14 +83,19 @@ def merge_plans(plans: Sequence[Plan], level: int = 3, name: str | None = None) 
             if ins is None or outs is None:
                 continue
             key = (tuple(sorted(ins)), action.label, tuple(sorted(outs)))
+            role_keys = {r: key_of[o] for r, o in action.roles.items() if o in key_of}
             if key not in units:
-                role_keys = {r: key_of[o] for r, o in action.roles.items() if o in key_of}
                 units[key] = (action, role_keys, ins, outs)
-            else:
-                _, _, known_ins, known_outs = units[key]
-                for side, known in ((ins, known_ins), (outs, known_outs)):
-                    for k, moving in side.items():
-                        known[k] = known[k] or moving
+                continue
+            kept, kept_roles, known_ins, known_outs = units[key]
+            for side, known in ((ins, known_ins), (outs, known_outs)):
+                for k, moving in side.items():
+                    known[k] = known[k] or moving
+            if key not in unit_text:
+                unit_text[key] = _action_attributes(kept, kept_roles)
+            text = _action_attributes(action, role_keys)
+            if text < unit_text[key]:
+                units[key], unit_text[key] = (action, role_keys, known_ins, known_outs), text
     object_keys = sorted(objects)
     new_object_id = {key: f"o{i}" for i, key in enumerate(object_keys, 1)}
     merged_objects = [
@@ -105,12 +123,24 @@ def merge_plans(plans: Sequence[Plan], level: int = 3, name: str | None = None) 
         source=first.source if len(plans) == 1 else None,
         domain=_common(p.metadata.domain for p in plans),
         recognizer=_common(p.metadata.recognizer for p in plans),
-        provenance=[p for p in provenance if p],
+        provenance=sorted({p for p in provenance if p}),
         extra={"merge_level": level},
     )
     return Plan(kind="network", metadata=metadata).model_copy(
         update={"objects": merged_objects, "actions": merged_actions, "units": merged_units}
     )
+
+
+def _attributes(node: ObjectNode) -> str:
+    """What a node holds besides its id and goal mark, as canonical JSON (compared to choose
+    one of several nodes that are the same at the merge level)."""
+    return node.model_dump_json(exclude={"id", "goal"})
+
+
+def _action_attributes(action: ActionNode, role_keys: dict[str, tuple]) -> str:
+    """An action's attributes besides its id, with roles by the identity of what they bind."""
+    roles = repr(sorted(role_keys.items()))
+    return action.model_dump_json(exclude={"id", "roles"}) + roles
 
 
 def _with_starts(node: ObjectNode, sources: set[str] | None) -> ObjectNode:

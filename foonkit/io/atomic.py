@@ -297,7 +297,12 @@ def check_output(target: str | os.PathLike, overwrite: bool = False, folder: boo
     kind_ok = stat.S_ISDIR(mode) if folder else stat.S_ISREG(mode)
     if not kind_ok:
         want = "a folder" if folder else "a file"
-        found = "a folder" if stat.S_ISDIR(mode) else "not a regular file or folder"
+        if stat.S_ISDIR(mode):
+            found = "a folder"
+        elif stat.S_ISREG(mode):
+            found = "a file, not a folder"
+        else:
+            found = "not a regular file or folder (a device, FIFO or socket is never replaced)"
         raise InputError(f"expected the output to be {want}, found {found}", where=str(target))
     if folder and not any(target.iterdir()):
         return  # an empty folder is there to be filled

@@ -5,11 +5,11 @@ Reading and checking them is ``foonkit.check`` (``load_document``, ``load_tracks
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 from ..schema.detections import Detections
 from .atomic import write_text_atomic
+from .strict import strict_json
 
 
 def detections_to_json(doc: Detections) -> str:
@@ -17,9 +17,9 @@ def detections_to_json(doc: Detections) -> str:
     NaN and infinities are refused: JSON has none)."""
     data = doc.model_dump(mode="json", exclude_none=True)
     data = {"schema_version": doc.schema_version, "kind": doc.kind, **data}
-    return json.dumps(data, indent=1, sort_keys=True, ensure_ascii=False, allow_nan=False) + "\n"
+    return strict_json(data, indent=1)
 
 
-def write_detections(doc: Detections, path: str | Path) -> None:
+def write_detections(doc: Detections, path: str | Path, replace: bool = True) -> None:
     """Write ``doc`` atomically (check it first with ``foonkit.check.check_detections``)."""
-    write_text_atomic(path, detections_to_json(doc))
+    write_text_atomic(path, detections_to_json(doc), replace)

@@ -534,6 +534,7 @@ class _Reader(FoonBuilder):
                     if rate is not None and not math.isfinite(rate):
                         raise ValueError
                 except ValueError:
+                    rate = None
                     self.report(
                         "FK010",
                         line,
@@ -767,6 +768,11 @@ def write_foon_text(plan: Plan, *, newline: str = "\n") -> str:
         if weighted:
             fields.append("" if action.entity is None else _check(action.entity, where + "/entity"))
             if action.success_rate is not None:
+                if not math.isfinite(action.success_rate):
+                    raise InputError(
+                        "a success rate that is not a finite number cannot be written",
+                        where=where + "/success_rate",
+                    )
                 fields.append(repr(float(action.success_rate)))
         out.append("\t".join(fields))
         refs(u, "outputs", unit.outputs)

@@ -86,11 +86,12 @@ def render_plan(plan: Plan, out: Path) -> str:
     return WRITERS[suffix][0](plan)
 
 
-def write_plan(plan: Plan, out: Path) -> None:
-    """Write ``plan`` to ``out`` atomically, in the format its extension names."""
+def write_plan(plan: Plan, out: Path, replace: bool = True) -> None:
+    """Write ``plan`` to ``out`` atomically, in the format its extension names; without
+    ``replace`` an ``out`` that exists by then is an error and stays as it is."""
     suffix = out.suffix.lower()
     if suffix in FILE_WRITERS:
-        with atomic_path(out) as tmp:
+        with atomic_path(out, replace) as tmp:
             FILE_WRITERS[suffix][0](plan, tmp)
         return
     try:
@@ -99,7 +100,7 @@ def write_plan(plan: Plan, out: Path) -> None:
         if exc.where and exc.where.startswith("/"):  # a pointer into the plan being written
             raise InputError(f"{exc.message} (writing {out})", where=f"plan:{exc.where}") from None
         raise
-    write_text_atomic(out, text)
+    write_text_atomic(out, text, replace)
 
 
 def dropped_by(plan: Plan, out: Path) -> list[str]:

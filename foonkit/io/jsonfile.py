@@ -161,8 +161,8 @@ def _bounded_int(token: str) -> int:
             raise _Refused(f"an integer of {len(token)} digits (at most 2^53)", token[:20])
         value = int(token)
         if abs(value) > MAX_INT:
-            raise _Refused(f"integer {token[:24]}{'...' if len(token) > 24 else ''} is beyond "
-                           "2^53 (JSON numbers are doubles)", token)  # fmt: skip
+            shown = token[:24] + ("..." if len(token) > 24 else "")
+            raise _Refused(f"integer {shown} is beyond 2^53 (JSON numbers are doubles)", token)
         return value
     return int(token)
 
@@ -255,8 +255,8 @@ def _parse(text: str, path, hook) -> tuple[object | None, list[Diagnostic]]:
         return None, [diag("FK003", message, **where)]
     except _Refused as exc:
         line = _line_of(text, exc.token)
-        return None, [diag("FK003", f"expected JSON within foonkit's bounds: {exc}", line=line,
-                           **where)]  # fmt: skip
+        message = f"expected JSON within foonkit's bounds: {exc}"
+        return None, [diag("FK003", message, line=line, **where)]
     problems = [
         diag(
             "FK020",

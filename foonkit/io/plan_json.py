@@ -7,12 +7,12 @@ left out, two-space indent, ``\\n`` line ends. The same plan always gives the sa
 
 from __future__ import annotations
 
-import json
 import re
 from pathlib import Path
 
 from ..schema import Plan
 from .atomic import write_text_atomic
+from .strict import strict_json
 
 
 def natural_key(text: str) -> tuple:
@@ -36,12 +36,13 @@ def plan_to_data(plan: Plan) -> dict:
 
 
 def plan_to_json(plan: Plan) -> str:
-    """Canonical JSON text of a plan."""
-    return json.dumps(plan_to_data(plan), indent=2, sort_keys=True, ensure_ascii=False) + "\n"
+    """Canonical JSON text of a plan. JSON has no NaN or infinity: a plan holding one is an
+    ``InputError`` naming where (``validate`` reports such values as FK201 / FK205)."""
+    return strict_json(plan_to_data(plan), indent=2)
 
 
-def write_plan_json(plan: Plan, path: str | Path) -> None:
-    write_text_atomic(path, plan_to_json(plan))
+def write_plan_json(plan: Plan, path: str | Path, replace: bool = True) -> None:
+    write_text_atomic(path, plan_to_json(plan), replace)
 
 
 def plan_file_name(video: str) -> Path:

@@ -20,7 +20,6 @@ all).
 
 from __future__ import annotations
 
-import json
 import math
 import os
 from collections.abc import Iterator
@@ -36,6 +35,7 @@ from .atomic import write_text_atomic
 from .jsonfile import load_json_file
 from .limits import MAX_IMAGE_PIXELS, MAX_IMAGE_SIDE
 from .quote import found_text
+from .strict import strict_json
 
 FRAME_NAME = "{:06d}.png"
 DEFAULT_DEPTH_SCALE = 0.001  # millimetres
@@ -367,7 +367,7 @@ def encode_depth(depth_m: np.ndarray, depth_scale: float = DEFAULT_DEPTH_SCALE) 
 
 
 def write_json(path: Path, data: object) -> None:
-    write_text_atomic(path, json.dumps(data, indent=2, sort_keys=True, ensure_ascii=False) + "\n")
+    write_text_atomic(path, strict_json(data, indent=2))
 
 
 def write_mp4(frames, path: str | os.PathLike, fps: float) -> None:

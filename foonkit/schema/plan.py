@@ -110,7 +110,7 @@ class Metadata(StrictModel):
     domain: str | None = Field(default=None, description="domain name it was built or checked with")
     recognizer: str | None = None
     provenance: list[str] = Field(
-        default_factory=list, description="sources it was merged from, in order"
+        default_factory=list, description="sources it was merged from (sorted)"
     )
     extra: dict[str, Any] = Field(default_factory=dict)
 

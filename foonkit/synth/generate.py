@@ -13,6 +13,7 @@ segments, the mask class names).
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -21,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from ..camera import PinholeCamera, scene_camera
-from ..check.load import load_document
+from ..check.load import raise_first, read_document
 from ..errors import InputError
 from ..geometry import (
     look_at,
@@ -33,6 +34,13 @@ from ..geometry import (
 )
 from ..io.atomic import staged_directory
 from ..io.ikea_asm import ACTION_CLASSES as IKEA_ASM_ACTIONS
+from ..io.limits import (
+    MAX_MIN_ACTION_FRAMES,
+    MAX_SYNTH_COUNT,
+    MAX_SYNTH_PIXELS,
+    MAX_SYNTH_SIDE,
+)
+from ..io.paths import inside
 from ..io.plan_json import write_plan_json
 from ..io.recording import RecordingWriter, write_json
 from ..resources import bundled_furniture, default_scene
@@ -54,6 +62,33 @@ PALETTE = [
     (0.62, 0.47, 0.32),  # oak effect
     (0.74, 0.18, 0.15),  # red
 ]
+
+
+def check_synth_options(
+    size: tuple[int, int], fps: float, duration_scale: float, min_action_frames: int
+) -> None:
+    """The bounds of ``foonkit.io.limits`` on what synth makes (image size, frame rate,
+    durations); frames per recording are bounded while the assembly is scripted. Messages
+    name the command's options."""
+    width, height = size
+    if not (8 <= width <= MAX_SYNTH_SIDE and 8 <= height <= MAX_SYNTH_SIDE):
+        raise InputError(
+            f"expected --size with sides in [8, {MAX_SYNTH_SIDE}], found {width}x{height}"
+        )
+    if width * height > MAX_SYNTH_PIXELS:
+        raise InputError(
+            f"expected --size of at most {MAX_SYNTH_PIXELS:,} pixels (2560x1600), found "
+            f"{width}x{height}"
+        )
+    if not (math.isfinite(fps) and 0 < fps <= 120):
+        raise InputError(f"expected --fps in (0, 120], found {fps}")
+    if not (math.isfinite(duration_scale) and 0 < duration_scale <= 100):
+        raise InputError(f"expected --duration-scale in (0, 100], found {duration_scale}")
+    if not 2 <= min_action_frames <= MAX_MIN_ACTION_FRAMES:
+        raise InputError(
+            f"expected --min-action-frames in [2, {MAX_MIN_ACTION_FRAMES}], found "
+            f"{min_action_frames}"
+        )
 
 
 def default_scene_path(furniture: str) -> Path:
@@ -126,9 +161,20 @@ def sample_variant(
     return Variant(T_world_init, camera, light, colors, hand_rest)
 
 
-def _scene_and_furniture(scene_path: Path) -> tuple[Scene, Furniture]:
-    scene = load_document(scene_path, "scene")
-    furniture = load_furniture(scene_path.parent / scene.furniture.parts_file)
+def load_scene(scene_path: Path, allow_outside: bool = False) -> tuple[Scene, Furniture]:
+    """The scene and its furniture, checked; with ``allow_outside`` they may name files
+    outside their folders (FK511 is then not an error)."""
+    doc = read_document(Path(scene_path))
+    if allow_outside:
+        doc.diagnostics = [d for d in doc.diagnostics if d.code != "FK511"]
+    raise_first(doc.diagnostics, "; 'foonkit validate' lists them")
+    if doc.kind != "scene" or doc.model is None:
+        raise InputError(f"expected a scene document, found a {doc.kind}", where=str(scene_path))
+    scene = doc.model
+    furniture_file, outside = inside(scene_path.parent, scene.furniture.parts_file, allow_outside)
+    if outside is not None:
+        raise InputError(f"furniture file {outside}", where=str(scene_path))
+    furniture = load_furniture(furniture_file, allow_outside)
     in_scene = {p.id for p in scene.parts}
     furniture.parts = [p for p in furniture.parts if p.id in in_scene]
     if "table_top" not in in_scene:
@@ -149,9 +195,10 @@ def render_recording(
     on_frame: Callable[[int, int], None] | None = None,
     name: str | None = None,
     min_action_frames: int = MIN_ACTION_FRAMES,
+    allow_outside: bool = False,
 ) -> dict:
     """Write one recording into the existing empty folder ``out``; returns a summary."""
-    scene, furniture = _scene_and_furniture(scene_path)
+    scene, furniture = load_scene(scene_path, allow_outside)
     seeds = (seed,) if isinstance(seed, int) else tuple(seed)
     rng = np.random.default_rng(np.random.SeedSequence(list(seeds)))
     variant = sample_variant(scene, furniture, size, rng)
@@ -262,9 +309,12 @@ def synthesize(
     overwrite: bool = False,
     on_frame: Callable[[int, int], None] | None = None,
     min_action_frames: int = MIN_ACTION_FRAMES,
+    allow_outside: bool = False,
 ) -> dict:
     """One recording in ``out`` (created atomically)."""
     scene_path = Path(scene_path) if scene_path else default_scene_path(furniture)
+    check_synth_options(size, fps, duration_scale, min_action_frames)
+    load_scene(scene_path, allow_outside)  # a bad scene fails before ``out`` is made
     with staged_directory(out, overwrite) as stage:
         return render_recording(
             scene_path,
@@ -276,6 +326,7 @@ def synthesize(
             on_frame,
             name=Path(out).name,
             min_action_frames=min_action_frames,
+            allow_outside=allow_outside,
         )
 
 
@@ -306,12 +357,15 @@ def synthesize_dataset(
     overwrite: bool = False,
     on_recording: Callable[[int, int, dict], None] | None = None,
     min_action_frames: int = MIN_ACTION_FRAMES,
+    allow_outside: bool = False,
 ) -> dict:
     """``count`` recordings ``rec_0000`` ... in ``out`` plus ``splits.json``; recording i uses
     the seed sequence ``(seed, i)``."""
-    if count < 1:
-        raise InputError(f"expected a count of at least 1, found {count}")
+    if not 1 <= count <= MAX_SYNTH_COUNT:
+        raise InputError(f"expected a count in [1, {MAX_SYNTH_COUNT}], found {count}")
     scene_path = Path(scene_path) if scene_path else default_scene_path(furniture)
+    check_synth_options(size, fps, duration_scale, min_action_frames)
+    load_scene(scene_path, allow_outside)  # a bad scene fails before ``out`` is made
     names = [f"rec_{i:04d}" for i in range(count)]
     summaries = []
     with staged_directory(out, overwrite) as stage:
@@ -326,6 +380,7 @@ def synthesize_dataset(
                 duration_scale,
                 name=name,
                 min_action_frames=min_action_frames,
+                allow_outside=allow_outside,
             )
             summaries.append(summary)
             if on_recording:

@@ -7,10 +7,14 @@ vertex (N, 3). Flat-shaded shapes repeat corner vertices so that each face has i
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from ..errors import InputError
+from ..io.jsonfile import load_text
 
 
 @dataclass
@@ -96,34 +100,57 @@ def write_obj(mesh: Mesh, path: str | Path, comment: str = "") -> None:
     write_text_atomic(path, "\n".join(lines) + "\n")
 
 
+#: Bytes of an OBJ mesh foonkit reads (the bundled part meshes are under 20 KB).
+MAX_OBJ_BYTES = 64 << 20
+
+
 def read_obj(path: str | Path) -> Mesh:
     """Read the vertices and faces of an OBJ file (polygons are fanned into triangles).
 
     Vertex normals are taken from the file when each vertex has one consistent normal,
     otherwise they are zero (only the renderer uses them, and it reads the file itself).
+    A file that is not such a mesh (garbage, no faces, an index beyond the vertices, a number
+    that is not finite) is an ``InputError`` naming the line.
     """
+    path = Path(path)
+    text = load_text(path, MAX_OBJ_BYTES)
     vertices, normals_in, triangles = [], [], []
     normal_of: dict[int, int] = {}
-    for raw in Path(path).read_text(encoding="utf-8").splitlines():
+    for lineno, raw in enumerate(text.splitlines(), 1):
         parts = raw.split()
-        if not parts:
+        if not parts or parts[0].startswith("#"):
             continue
-        if parts[0] == "v":
-            vertices.append([float(v) for v in parts[1:4]])
-        elif parts[0] == "vn":
-            normals_in.append([float(v) for v in parts[1:4]])
-        elif parts[0] == "f":
-            corners = []
-            for item in parts[1:]:
-                fields = item.split("/")
-                vi = int(fields[0])
-                vi = vi - 1 if vi > 0 else len(vertices) + vi
-                corners.append(vi)
-                if len(fields) == 3 and fields[2]:
-                    ni = int(fields[2])
-                    normal_of[vi] = ni - 1 if ni > 0 else len(normals_in) + ni
-            for k in range(1, len(corners) - 1):
-                triangles.append((corners[0], corners[k], corners[k + 1]))
+        try:
+            if parts[0] == "v":
+                vertices.append(_finite(parts[1:4]))
+            elif parts[0] == "vn":
+                normals_in.append(_finite(parts[1:4]))
+            elif parts[0] == "f":
+                if len(parts) < 4:
+                    raise ValueError("a face needs at least 3 corners")
+                corners = []
+                for item in parts[1:]:
+                    fields = item.split("/")
+                    vi = _index(fields[0], len(vertices), "vertex")
+                    corners.append(vi)
+                    if len(fields) == 3 and fields[2]:
+                        normal_of[vi] = _index(fields[2], len(normals_in), "normal")
+                for k in range(1, len(corners) - 1):
+                    triangles.append((corners[0], corners[k], corners[k + 1]))
+        except ValueError as exc:
+            raise InputError(
+                f"expected an OBJ mesh line: {exc}", where=f"{path}:{lineno}"
+            ) from None
+    if not triangles:
+        raise InputError(
+            "expected an OBJ mesh with vertices and faces, found no face", where=str(path)
+        )
+    if max(max(t) for t in triangles) >= len(vertices) or max(
+        normal_of.values(), default=-1
+    ) >= len(normals_in):
+        raise InputError(
+            "expected an OBJ mesh: a face names a vertex or normal it lacks", where=str(path)
+        )
     v = np.array(vertices, dtype=float)
     n = np.zeros_like(v)
     if normals_in:
@@ -131,6 +158,24 @@ def read_obj(path: str | Path) -> Mesh:
         for vi, ni in normal_of.items():
             n[vi] = ns[ni]
     return Mesh(v, np.array(triangles, dtype=int).reshape(-1, 3), n)
+
+
+def _finite(fields: list[str]) -> list[float]:
+    if len(fields) < 3:
+        raise ValueError(f"expected 3 numbers, found {len(fields)}")
+    values = [float(v) for v in fields]
+    if not all(math.isfinite(v) for v in values):
+        raise ValueError("a coordinate is not finite")
+    return values
+
+
+def _index(field: str, count: int, what: str) -> int:
+    """A 1-based OBJ index (or a negative one, counted back from the ``count`` given so far)
+    as a 0-based one; positive indices are checked once the whole file is read."""
+    i = int(field)
+    if i == 0 or -i > count:
+        raise ValueError(f"{what} index {field} is not among the {count} {what}s given so far")
+    return i - 1 if i > 0 else count + i
 
 
 def sample_surface(mesh: Mesh, count: int, rng: np.random.Generator) -> np.ndarray:

@@ -22,6 +22,7 @@ unit.
 from __future__ import annotations
 
 import json
+import math
 import sys
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -32,6 +33,10 @@ import numpy as np
 from ..errors import InputError, UnknownName
 from ..geometry import make_transform, matrix_to_pose, pose_to_matrix
 from ..io.atomic import write_text_atomic
+from ..io.jsonfile import load_json_file
+from ..io.paths import inside
+from ..io.quote import found_text
+from ..io.urdf import urdf_meshes
 from ..schema.common import Pose
 from .mesh import Mesh, box, concatenate, cylinder, read_obj, write_obj
 
@@ -123,43 +128,80 @@ class Furniture:
 # --------------------------------------------------------------------------- loading
 
 
-def load_furniture(path: str | Path) -> Furniture:
-    """Read ``parts.json`` (or the folder holding it)."""
+def load_furniture(path: str | Path, allow_outside: bool = False) -> Furniture:
+    """Read ``parts.json`` (or the folder holding it), checked: the meshes and URDFs it names
+    (and the meshes those URDFs name) must be files inside its folder unless
+    ``allow_outside``; every mesh is read here, so a broken one fails before any rendering."""
     path = Path(path)
     if path.is_dir():
         path = path / "parts.json"
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError("no furniture file (parts.json) here", where=str(path)) from None
-    except (OSError, ValueError) as exc:
-        raise InputError(f"cannot read the furniture file: {exc}", where=str(path)) from None
+    if not path.is_file():
+        raise InputError("no furniture file (parts.json) here", where=str(path))
+    data = load_json_file(path, "furniture file")
     folder = path.parent
+
+    def named(name: object, what: str, base: Path = folder) -> Path:
+        file, outside = inside(base, name, allow_outside)
+        if outside is not None:
+            raise InputError(f"{what}: {outside} (or pass --allow-outside-files)", where=str(path))
+        if not file.is_file():
+            raise InputError(f"{what}: file {found_text(name)} not found", where=str(path))
+        return file
+
     try:
-        models = {
-            name: PartModel(
+        models = {}
+        for name, m in data["models"].items():
+            if m["label"] not in PART_CLASSES:
+                raise InputError(
+                    f"model {found_text(name)}: label {found_text(m['label'])} is not a part "
+                    f"class ({', '.join(PART_CLASSES)})",
+                    where=str(path),
+                )
+            urdf_file = named(m["urdf"], f"model {found_text(name)} urdf")
+            for mesh in urdf_meshes(urdf_file):
+                named(mesh, f"the URDF of model {found_text(name)}", urdf_file.parent)
+            size = tuple(float(v) for v in m["size"])
+            if len(size) != 3 or not all(math.isfinite(v) and v > 0 for v in size):
+                raise ValueError(f"model {name!r}: size must be 3 positive numbers")
+            models[name] = PartModel(
                 name=name,
                 label=m["label"],
-                mesh_file=folder / m["mesh"],
-                urdf_file=folder / m["urdf"],
-                size=tuple(m["size"]),
-                sites=[Site(s["name"], tuple(s["position"]), tuple(s["axis"])) for s in m["sites"]],
+                mesh_file=named(m["mesh"], f"model {found_text(name)} mesh"),
+                urdf_file=urdf_file,
+                size=size,
+                sites=[Site(s["name"], _vec3(s["position"]), _vec3(s["axis"])) for s in m["sites"]],
             )
-            for name, m in data["models"].items()
-        }
-        parts = [
-            PartInstance(
-                id=p["id"],
-                model=models[p["model"]],
-                instance=p.get("instance"),
-                T_top_part=pose_to_matrix(Pose.model_validate(p["assembled_pose"])),
-                site=p.get("site"),
+            models[name].mesh  # noqa: B018 - read now: a broken mesh fails before rendering
+        parts = []
+        for p in data["parts"]:
+            pose = Pose.model_validate(p["assembled_pose"])
+            if not pose.is_finite():
+                raise ValueError(f"part {p['id']!r}: assembled_pose is not finite")
+            parts.append(
+                PartInstance(
+                    id=p["id"],
+                    model=models[p["model"]],
+                    instance=p.get("instance"),
+                    T_top_part=pose_to_matrix(pose),
+                    site=p.get("site"),
+                )
             )
-            for p in data["parts"]
-        ]
         return Furniture(data["name"], data["domain"], folder, models, parts)
-    except (KeyError, TypeError, ValueError) as exc:
-        raise InputError(f"malformed furniture file: {exc!r}", where=str(path)) from None
+    except KeyError as exc:
+        raise InputError(
+            f"malformed furniture file: no {found_text(exc.args[0])} where one is expected",
+            where=str(path),
+        ) from None
+    except (TypeError, ValueError, AttributeError) as exc:
+        message = " ".join(str(exc).split())[:160]
+        raise InputError(f"malformed furniture file: {message}", where=str(path)) from None
+
+
+def _vec3(value) -> tuple[float, float, float]:
+    out = tuple(float(v) for v in value)
+    if len(out) != 3 or not all(math.isfinite(v) for v in out):
+        raise ValueError(f"expected 3 finite numbers, found {found_text(value)}")
+    return out
 
 
 # --------------------------------------------------------------------------- generation

@@ -131,7 +131,15 @@ class Renderer:
         self.class_of_body: dict[int, int] = {}
         self.part_of_body: dict[int, str] = {}
         for part in furniture.parts:
-            body = p.loadURDF(str(part.model.urdf_file), useFixedBase=True, **c)
+            try:
+                with quiet_c_stdout():
+                    body = p.loadURDF(str(part.model.urdf_file), useFixedBase=True, **c)
+            except p.error:
+                self.close()
+                raise InputError(
+                    f"pybullet cannot load the URDF of part {part.id!r} (or a mesh it names)",
+                    where=str(part.model.urdf_file),
+                ) from None
             p.changeVisualShape(body, -1, rgbaColor=list(colors[part.id]), **c)
             self.bodies[part.id] = body
             self.class_of_body[body] = part.model.class_id

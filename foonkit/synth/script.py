@@ -19,7 +19,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..errors import InputError
 from ..geometry import compose, interpolate, invert, make_transform, rotation_transform
+from ..io.limits import MAX_SYNTH_FRAMES
 from .parts import Furniture
 
 #: Seconds per segment before the per-seed jitter.
@@ -108,13 +110,21 @@ class Script:
         self.min_action_frames = min_action_frames
         self.children: dict[str, dict[str, np.ndarray]] = {}  # parent -> child -> T_parent_child
         self.demo = Demonstration(furniture, fps)
+        self.planned = 0  # frames scripted so far (bounded by MAX_SYNTH_FRAMES)
 
     # ------------------------------------------------------------------ bookkeeping
 
     def _count(self, key: str, labelled: bool) -> int:
         seconds = DURATIONS[key] * self.scale * self.rng.uniform(1 - self.jitter, 1 + self.jitter)
         least = self.min_action_frames if labelled else 2
-        return max(least, int(round(seconds * self.fps)))
+        count = max(least, int(round(seconds * self.fps)))
+        self.planned += count
+        if self.planned > MAX_SYNTH_FRAMES:  # stop before the frames are made
+            raise InputError(
+                f"the recording would have more than {MAX_SYNTH_FRAMES:,} frames; lower --fps, "
+                "--duration-scale or --min-action-frames"
+            )
+        return count
 
     def _group(self, part: str) -> list[str]:
         out, todo = [], [part]

@@ -61,11 +61,11 @@ def test_true_plan(tiny_recording):
 def test_lay_down_and_pick_up_again():
     """With lay_down_probability 1 every first pick-up is followed by a lay-down (then the
     probability is checked again); the plan stays valid."""
-    from foonkit.synth.generate import _scene_and_furniture, sample_variant
+    from foonkit.synth.generate import load_scene, sample_variant
     from foonkit.synth.script import run_script
     from foonkit.synth.truth import true_plan
 
-    scene, furniture = _scene_and_furniture(default_scene_path("side_table"))
+    scene, furniture = load_scene(default_scene_path("side_table"))
     rng = np.random.default_rng(3)
     v = sample_variant(scene, furniture, (32, 24), rng)
     demo = run_script(
@@ -182,7 +182,7 @@ def test_unwritable_output(cli, tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("not a folder")
     res = cli("synth", "-o", blocker / "rec", "--size", "32x24")
-    assert res.code == 2 and "cannot write" in res.err
+    assert res.code == 2 and "is a file, not a folder" in res.err  # checked before any work
     res = cli("synth", "-o", blocker, "--size", "32x24")
     assert res.code == 2 and "not a folder" in res.err
     (tmp_path / "full").mkdir()
@@ -195,11 +195,11 @@ def test_unwritable_output(cli, tmp_path):
 @pytest.mark.parametrize(
     "args, message",
     [
-        (["--count", "-1"], "expected --count of at least 1, found -1"),
-        (["--count", "0"], "expected --count of at least 1, found 0"),
+        (["--count", "-1"], "expected --count in [1, 10000], found -1"),
+        (["--count", "0"], "expected --count in [1, 10000], found 0"),
         (["--size", "320by240"], "expected --size WIDTHxHEIGHT"),
         (["--fps", "0"], "expected --fps"),
-        (["--min-action-frames", "1"], "expected --min-action-frames of at least 2, found 1"),
+        (["--min-action-frames", "1"], "expected --min-action-frames in [2, 1000], found 1"),
     ],
 )
 def test_bad_options(cli, tmp_path, args, message):
