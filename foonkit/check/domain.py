@@ -1,7 +1,8 @@
 """Checks that involve a domain: a domain file itself, and a plan against a domain.
 
 ``check_domain`` checks a domain's references (every class, state, role and action it names
-must be declared: FK409; a dataset label both mapped and ignored: FK410).
+must be declared: FK409; a dataset label both mapped and ignored: FK410) and its size (the
+decoder's state space within ``foonkit.io.limits``: FK417).
 ``check_plan_against_domain`` checks a plan's units against the domain's action schemas: known
 actions (FK401) and classes (FK402), roles bound to allowed classes (FK403), preconditions
 (FK404), instance counts (FK405), declared states (FK406), effects (FK407) and initial states
@@ -10,16 +11,61 @@ actions (FK401) and classes (FK402), roles bound to allowed classes (FK403), pre
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 from ..diagnostics import Diagnostic, diag
+from ..io.limits import MAX_DECODER_STATES, MAX_INSTANCES
 from ..schema.domain import Domain, effect_map, state_labels
 from ..schema.plan import ObjectNode, Plan, producers
 
 
 def check_domain(domain: Domain, *, path: str = "", folder: Path | None = None) -> list[Diagnostic]:
-    """Reference problems of a domain file (the domain checker of the kinds table)."""
-    return _reference_diagnostics(domain, path)
+    """Reference problems of a domain file and whether foonkit can decode with it (the domain
+    checker of the kinds table)."""
+    return _size_diagnostics(domain, path) + _reference_diagnostics(domain, path)
+
+
+def decoder_states_bound(domain: Domain) -> int:
+    """An upper bound on the domain states the plan decoder enumerates: per object class, the
+    multisets of ``count`` instances over its states (instances of a class are alike until
+    the tracker names them), multiplied over the classes."""
+    total = 1
+    for decl in domain.objects.values():
+        total *= math.comb(len(decl.states) + decl.count - 1, decl.count)
+    return total
+
+
+def _size_diagnostics(domain: Domain, path: str) -> list[Diagnostic]:
+    """FK417: more instances of a class than ``MAX_INSTANCES``, or a state space over
+    ``MAX_DECODER_STATES``: decoding with such a domain would take minutes or all memory, so it
+    is refused when the domain is loaded."""
+    out = []
+    for cls, decl in domain.objects.items():
+        if decl.count > MAX_INSTANCES:
+            out.append(
+                diag(
+                    "FK417",
+                    f"{decl.count} instances of {cls!r}; foonkit decodes at most {MAX_INSTANCES}",
+                    pointer=f"/objects/{cls}/count",
+                    path=path,
+                )
+            )
+    if not out and decoder_states_bound(domain) > MAX_DECODER_STATES:
+        sizes = ", ".join(
+            f"{cls} {decl.count} x {len(decl.states)} states"
+            for cls, decl in domain.objects.items()
+        )
+        out.append(
+            diag(
+                "FK417",
+                f"the decoder's state space would have up to {decoder_states_bound(domain):,} "
+                f"domain states ({sizes}); foonkit decodes at most {MAX_DECODER_STATES:,}",
+                pointer="/objects",
+                path=path,
+            )
+        )
+    return out
 
 
 def _reference_diagnostics(domain: Domain, path: str) -> list[Diagnostic]:

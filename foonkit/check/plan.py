@@ -275,36 +275,55 @@ def _check_values(plan: Plan, where) -> list[Diagnostic]:
 def unit_cycle(plan: Plan, at_hand: frozenset[str] = frozenset()) -> list[int] | None:
     """Positions of units that form a dependency cycle (the first closing unit repeated at
     the end), or None. A unit depends on every other unit that makes one of its inputs, except
-    inputs ``at_hand``. Linear in units and edges (an iterative depth-first search)."""
-    made_by = producers(plan)
-    after: list[list[int]] = [[] for _ in plan.units]  # unit -> units that depend on it
+    inputs ``at_hand``.
+
+    The search runs on the plan's own graph (unit -> the objects it makes -> the units that use
+    them), not on unit-to-unit dependencies: a state made by n units and used by n others has
+    2n edges there but n^2 dependencies, so the search stays linear in units and edges. An
+    iterative depth-first search (no recursion limit)."""
+    consumers: dict[str, list[int]] = {}
     for i, unit in enumerate(plan.units):
         for ref in unit.inputs:
-            if ref.object in at_hand:
-                continue
-            for j in made_by.get(ref.object, ()):
-                if j != i:
-                    after[j].append(i)
-    state = [0] * len(plan.units)  # 0 new, 1 on the stack, 2 done
+            if ref.object not in at_hand:
+                consumers.setdefault(ref.object, []).append(i)
+    made = [unit.produced() for unit in plan.units]
+    unit_state = [0] * len(plan.units)  # 0 new, 1 on the path, 2 done
+    object_done: set[str] = set()  # objects whose consumers were all searched
     for root in range(len(plan.units)):
-        if state[root]:
+        if unit_state[root]:
             continue
-        stack, path = [(root, iter(after[root]))], [root]
-        state[root] = 1
+        unit_state[root] = 1
+        path = [root]  # units on the current path
+        stack = [_unit_children(root, made, consumers, object_done)]
         while stack:
-            node, children = stack[-1]
-            child = next(children, None)
+            child = next(stack[-1], None)
             if child is None:
-                state[node] = 2
                 stack.pop()
-                path.pop()
-            elif state[child] == 1:
-                return path[path.index(child) :] + [child]
-            elif state[child] == 0:
-                state[child] = 1
-                stack.append((child, iter(after[child])))
-                path.append(child)
+                done = path.pop()
+                unit_state[done] = 2
+                continue
+            obj, consumer = child
+            if consumer is None:  # every consumer of ``obj`` has been searched
+                object_done.add(obj)
+            elif unit_state[consumer] == 1:
+                return path[path.index(consumer) :] + [consumer]
+            elif unit_state[consumer] == 0:
+                unit_state[consumer] = 1
+                path.append(consumer)
+                stack.append(_unit_children(consumer, made, consumers, object_done))
     return None
+
+
+def _unit_children(i: int, made, consumers, object_done: set[str]):
+    """(object, consumer) for each unit that uses something unit ``i`` makes, then
+    (object, None) once an object's consumers are done; objects already searched are
+    skipped (linear: each object's consumers are listed once)."""
+    for obj in made[i]:
+        if obj in object_done:
+            continue
+        for consumer in consumers.get(obj, ()):
+            yield obj, consumer
+        yield obj, None
 
 
 def cycle_diagnostics(plan: Plan, path: str = "", revisits: bool = False) -> list[Diagnostic]:
@@ -341,17 +360,19 @@ def cycle_diagnostics(plan: Plan, path: str = "", revisits: bool = False) -> lis
 
 def _check_continuity(plan: Plan, where) -> list[Diagnostic]:
     out = []
-    made_by_units = producers(plan)
-    names = {n.id: object_name(n) for n in plan.objects}
+    made_by_units = producers(plan)  # positions in plan order: the first is the earliest
+    nodes = {n.id: n for n in plan.objects}
     for i, unit in enumerate(plan.units):
         for j, ref in enumerate(unit.inputs):
             made_by = made_by_units.get(ref.object)
-            if made_by and min(made_by) > i:
-                later = plan.units[min(made_by)].id
+            if made_by and made_by[0] > i:
+                later = plan.units[made_by[0]].id
+                node = nodes.get(ref.object)
+                name = object_name(node) if node is not None else ref.object
                 out.append(
                     diag(
                         "FK301",
-                        f"input {names.get(ref.object, ref.object)!r} of unit "
+                        f"input {name!r} of unit "
                         f"{unit.id!r} is not available yet: it is made only by "
                         f"the later unit {later!r}",
                         pointer=f"/units/{i}/inputs/{j}",

@@ -365,18 +365,36 @@ def _best_producers(
 
 
 def _execution_order(plan: Plan, unit_ids: set[str], kitchen: set[str]) -> list:
-    """The chosen units in the order they can run from the kitchen (plan order among ties)."""
-    remaining = [u for u in plan.units if u.id in unit_ids]
+    """The chosen units in the order they can run from the kitchen: each time, the first unit
+    (in plan order) whose inputs are all available. Kahn's algorithm with a heap of plan
+    positions: linear in units and edges up to the heap's log, whatever order the plan lists
+    its units in."""
+    chosen = [u for u in plan.units if u.id in unit_ids]
     available = set(kitchen)
-    order = []
-    while remaining:
-        ready = next((u for u in remaining if {r.object for r in u.inputs} <= available), None)
-        if ready is None:  # cannot happen for a tree from retrieve_task_tree; keep the rest
-            order.extend(remaining)
-            break
-        remaining.remove(ready)
-        order.append(ready)
-        available.update(r.object for r in ready.outputs)
+    missing, waiting, ready = [], {}, []
+    for i, unit in enumerate(chosen):
+        needs = {r.object for r in unit.inputs} - available
+        missing.append(len(needs))
+        for obj in needs:
+            waiting.setdefault(obj, []).append(i)
+        if not needs:
+            ready.append(i)
+    heapq.heapify(ready)
+    order, placed = [], [False] * len(chosen)
+    while ready:
+        i = heapq.heappop(ready)
+        order.append(chosen[i])
+        placed[i] = True
+        for ref in chosen[i].outputs:
+            if ref.object in available:
+                continue
+            available.add(ref.object)
+            for j in waiting.pop(ref.object, ()):
+                missing[j] -= 1
+                if missing[j] == 0:
+                    heapq.heappush(ready, j)
+    if len(order) < len(chosen):  # cannot happen for a tree from retrieve_task_tree
+        order.extend(u for i, u in enumerate(chosen) if not placed[i])
     return order
 
 
