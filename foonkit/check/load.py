@@ -20,6 +20,7 @@ from pydantic import BaseModel
 
 from ..diagnostics import Diagnostic, Severity, diag
 from ..errors import InputError, ValidationFailed
+from ..io.collector import gc_paused
 from ..io.foon_json import is_foon_json, read_foon_json
 from ..io.foon_text import read_foon_text
 from ..io.formats import WRITE_ONLY
@@ -88,7 +89,13 @@ def raise_first(diagnostics: Iterable[Diagnostic], hint: str = "") -> None:
 
 
 def read_document(path: Path) -> Document:
-    """Read and check one file of any supported kind; never raises on bad content."""
+    """Read and check one file of any supported kind; never raises on bad content. The
+    cyclic garbage collector is paused meanwhile (``foonkit.io.collector``)."""
+    with gc_paused():
+        return _read_document(path)
+
+
+def _read_document(path: Path) -> Document:
     where = str(path)
     suffix = path.suffix.lower()
     if suffix in WRITE_ONLY:
@@ -386,19 +393,18 @@ def load_tracks(path: str | Path, warn=None) -> dict[str, Track]:
         return read_ikea(path)
     text, problems = read_text(path)
     raise_first(problems)
-    top, problems = scan_json(text, str(path))
-    raise_first(problems)
-    for problem in problems:
-        if warn is not None:
+    doc = document_from_json_text(text, str(path), path.parent)
+    del text
+    for problem in doc.diagnostics:
+        if not problem.is_error and warn is not None:
             warn(problem.render())
-    if isinstance(top, dict) and top.get("kind") == "detections":
-        doc = document_from_json_text(text, str(path), path.parent)
-        del text
+    if doc.kind == "detections":
         raise_first(doc.diagnostics)
         return tracks_from_detections(doc.model, str(path))
-    data, _ = parse_json(text, str(path))
+    data = doc.data
     if is_ikea_json(data):
         return read_activitynet(path, data)
+    raise_first([d for d in doc.diagnostics if d.code != "FK006"])
     kind = data.get("kind") if isinstance(data, dict) else type(data).__name__
     raise InputError(
         "expected a detections file (kind: detections) or IKEA ASM segments JSON; "

@@ -21,6 +21,7 @@ Checks against a domain are ``foonkit.check.domain.check_plan_against_domain``.
 from __future__ import annotations
 
 import math
+from collections import Counter
 from pathlib import Path
 
 from ..diagnostics import Diagnostic, diag
@@ -50,6 +51,9 @@ def check_plan(plan: Plan, *, path: str = "", folder: Path | None = None) -> lis
 
 
 def _check_ids(plan: Plan, where) -> list[Diagnostic]:
+    ids = [n.id for n in plan.objects] + [a.id for a in plan.actions] + [u.id for u in plan.units]
+    if len(set(ids)) == len(ids):
+        return []  # the usual case, found without building a pointer per node
     out = []
     seen: dict[str, str] = {}
     for section in ("objects", "actions", "units"):
@@ -69,14 +73,32 @@ def _check_ids(plan: Plan, where) -> list[Diagnostic]:
     return out
 
 
+def _suspect_units(plan: Plan, objects, actions) -> list[int]:
+    """Positions of the units that may have a finding of ``_check_units``: a side that is
+    empty, names an id that is not an object node or names one object twice, or an action
+    that is not an action node. Found with set operations over all units; the per-reference
+    checks (which build messages) then run on these units only."""
+    suspects = set()
+    for side in ("inputs", "outputs"):
+        named = {ref.object for unit in plan.units for ref in getattr(unit, side)}
+        unknown = named - objects.keys()
+        for i, unit in enumerate(plan.units):
+            refs = getattr(unit, side)
+            if not refs or (len(refs) > 1 and len({r.object for r in refs}) < len(refs)):
+                suspects.add(i)
+            elif unknown and any(r.object in unknown for r in refs):
+                suspects.add(i)
+    suspects.update(i for i, unit in enumerate(plan.units) if unit.action not in actions)
+    return sorted(suspects)
+
+
 def _check_units(plan: Plan, where) -> list[Diagnostic]:
     out = []
     objects = {n.id: n for n in plan.objects}
     actions = {a.id for a in plan.actions}
     units = {u.id for u in plan.units}
-    action_users: dict[str, list[int]] = {}
-    used_objects = set()
-    for i, unit in enumerate(plan.units):
+    for i in _suspect_units(plan, objects, actions):
+        unit = plan.units[i]
         base = f"/units/{i}"
         for side in ("inputs", "outputs"):
             refs = getattr(unit, side)
@@ -94,7 +116,6 @@ def _check_units(plan: Plan, where) -> list[Diagnostic]:
             seen_here: set[str] = set()
             for j, ref in enumerate(refs):
                 pointer = f"{base}/{side}/{j}"
-                used_objects.add(ref.object)
                 if ref.object not in objects:
                     if ref.object in actions or ref.object in units:
                         out.append(
@@ -136,12 +157,20 @@ def _check_units(plan: Plan, where) -> list[Diagnostic]:
                     **where,
                 )
             )
-        else:
-            action_users.setdefault(unit.action, []).append(i)
+    users = Counter(unit.action for unit in plan.units)
+    misused = {a.id for a in plan.actions if users[a.id] != 1}
+    positions: dict[str, list[int]] = {}
+    for i, unit in enumerate(plan.units):
+        if unit.action in misused:
+            positions.setdefault(unit.action, []).append(i)
     for j, action in enumerate(plan.actions):
-        users = action_users.get(action.id, [])
-        if len(users) != 1:
-            what = "no unit" if not users else f"{len(users)} units ({', '.join(map(str, users))})"
+        if action.id in misused:
+            used_by = positions.get(action.id, [])
+            what = (
+                "no unit"
+                if not used_by
+                else f"{len(used_by)} units ({', '.join(map(str, used_by))})"
+            )
             out.append(
                 diag(
                     "FK106",
@@ -151,7 +180,12 @@ def _check_units(plan: Plan, where) -> list[Diagnostic]:
                     **where,
                 )
             )
-    unit_objects = {u.action: {r.object for r in (*u.inputs, *u.outputs)} for u in plan.units}
+    with_roles = {a.id for a in plan.actions if a.roles}
+    unit_objects = {
+        u.action: {r.object for r in (*u.inputs, *u.outputs)}
+        for u in plan.units
+        if u.action in with_roles
+    }
     for j, action in enumerate(plan.actions):
         members = unit_objects.get(action.id)
         if members is None:
@@ -166,6 +200,8 @@ def _check_units(plan: Plan, where) -> list[Diagnostic]:
                         **where,
                     )
                 )
+    used_objects = {r.object for u in plan.units for r in u.inputs}
+    used_objects.update(r.object for u in plan.units for r in u.outputs)
     for i, node in enumerate(plan.objects):
         if node.id not in used_objects:
             out.append(

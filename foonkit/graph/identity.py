@@ -81,7 +81,12 @@ def object_name(node: ObjectNode) -> str:
 
 
 def plan_counts(plans) -> dict:
-    """Raw counts, and the distinct units and objects at each identity level."""
+    """Raw counts, and the distinct units and objects at each identity level.
+
+    Each object node's key is computed once per level and numbered, so a unit's key is a
+    tuple of small numbers (comparing and hashing it does not walk object keys again)."""
+    from ..io.collector import gc_paused
+
     counts = {
         "files": len(plans),
         "units": sum(len(p.units) for p in plans),
@@ -89,11 +94,20 @@ def plan_counts(plans) -> dict:
         "actions": sum(len(p.actions) for p in plans),
         "levels": {},
     }
-    for level in LEVELS:
-        units = set()
-        objects = set()
-        for plan in plans:
-            units.update(plan_unit_keys(plan, level))
-            objects.update(object_key(n, level) for n in plan.objects)
-        counts["levels"][str(level)] = {"units": len(units), "objects": len(objects)}
+    with gc_paused():
+        for level in LEVELS:
+            number: dict[tuple, int] = {}
+            units: set[tuple] = set()
+            for plan in plans:
+                ids = {
+                    n.id: number.setdefault(object_key(n, level), len(number)) for n in plan.objects
+                }
+                labels = {a.id: a.label for a in plan.actions}
+                for unit in plan.units:
+                    ins = tuple(sorted({ids.get(r.object, r.object) for r in unit.inputs}, key=str))
+                    outs = tuple(
+                        sorted({ids.get(r.object, r.object) for r in unit.outputs}, key=str)
+                    )
+                    units.add((ins, labels.get(unit.action, "?" + unit.action), outs))
+            counts["levels"][str(level)] = {"units": len(units), "objects": len(number)}
     return counts

@@ -37,11 +37,11 @@ import math
 
 from ..diagnostics import Diagnostic, json_pointer
 from ..schema import Plan
+from .collector import gc_paused
 from .foon_text import (
     FoonBuilder,
     _RawObject,
     _Unit,
-    gc_paused,
     is_regular_time,
     split_composite,
     split_instance,

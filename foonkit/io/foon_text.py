@@ -65,8 +65,7 @@ path and 1-based line, what was expected and what was found, and reading goes on
 
 from __future__ import annotations
 
-import contextlib
-import gc
+import functools
 import math
 import re
 from collections.abc import Iterator
@@ -75,6 +74,8 @@ from pathlib import Path
 from ..diagnostics import Diagnostic, diag, with_path
 from ..errors import InputError
 from ..schema import ActionNode, FunctionalUnit, Metadata, ObjectNode, Plan
+from ..schema.plan import UnitObject
+from .collector import gc_paused
 from .jsonfile import read_text
 
 _TIME = re.compile(r"(?i:assumed)|\d+(?::\d\d){1,2}(?:\.\d+)?|\d+(?:\.\d+)?", re.ASCII)
@@ -106,6 +107,17 @@ def split_composite(label: str) -> tuple[str, bool]:
     if label.endswith("*"):
         return label.rstrip("*").rstrip(), True
     return label, False
+
+
+def _lines(text: str, chunk: int = 1 << 20) -> Iterator[str]:
+    """The lines of ``text`` (``\n`` ends), split a chunk at a time: a large file's lines are
+    never all in memory at once."""
+    start, size = 0, len(text)
+    while start <= size:
+        end = text.find("\n", start + chunk)
+        end = size if end < 0 else end
+        yield from text[start:end].split("\n")
+        start = end + 1
 
 
 class _RawObject:
@@ -149,12 +161,34 @@ class _Unit:
         self.first_line = first_line
 
 
+#: Fields every unit the builder makes sets (one set shared by them all; see ``FoonBuilder``).
+_UNIT_FIELDS = {"id", "inputs", "action", "outputs"}
+#: Action nodes validated at a time (their plain data is dropped once they are models).
+_ACTION_BATCH = 20_000
+
+
+@functools.cache
+def _action_list():
+    from pydantic import TypeAdapter
+
+    return TypeAdapter(list[ActionNode])
+
+
 class FoonBuilder:
     """Builds a plan from FOON units one at a time: shares object nodes at level 3, numbers ids.
 
     Used by the text reader and by ``foonkit.io.foon_json``. ``close`` takes a finished unit
     (raw objects and a motion dict) and reports, at the given line or JSON pointer, why it
     cannot be a unit (no motion: skipped) or what is missing (no inputs or outputs: kept).
+
+    Memory is what limits the size of network foonkit can read, so the builder keeps a unit
+    small: a unit's inputs and outputs are shared ``UnitObject`` values (one per object node
+    and motion flag: a unit refers to them, as it refers to object nodes by id), units are made
+    directly from what the reader checked (``model_construct``; the reader is their validator)
+    with one shared set of given fields, repeated texts (labels, times) are one string, and
+    action nodes are validated in batches so their plain data never piles up. Plan models are
+    not changed in place anywhere in foonkit (``model_copy`` makes changed copies), so sharing
+    is safe.
     """
 
     def __init__(self, path: str):
@@ -166,7 +200,10 @@ class FoonBuilder:
         self.node_ids: dict[tuple, str] = {}
         self.nodes: dict[str, dict] = {}  # id -> id, label, instance, states, goal, category
         self.actions: list[ActionNode] = []
+        self.pending_actions: list[dict] = []  # plain data of action nodes not yet validated
         self.units: list[FunctionalUnit] = []
+        self.refs: dict[tuple[str, bool], UnitObject] = {}  # shared unit inputs and outputs
+        self.texts: dict[str, str] = {}  # one string per repeated text (labels, times)
 
     def report(self, code: str, line: int | None, message: str, pointer: str = "") -> None:
         self.diagnostics.append(diag(code, message, line=line, pointer=pointer, path=self.path))
@@ -192,18 +229,33 @@ class FoonBuilder:
             self.report("FK013", line, f"{what} has no output objects", pointer)
         n = len(self.units) + 1
         origin = f"{self.path}:{pointer}" if pointer else f"{self.path}:{unit.first_line}"
-        action = {"id": f"a{n}", **unit.motion, "origin": origin if self.path else None}
-        self.actions.append(action)
+        texts = self.texts
+        motion = {
+            k: texts.setdefault(v, v) if isinstance(v, str) else v for k, v in unit.motion.items()
+        }
+        action_id = f"a{n}"
+        self.pending_actions.append(
+            {"id": action_id, **motion, "origin": origin if self.path else None}
+        )
+        if len(self.pending_actions) >= _ACTION_BATCH:
+            self.flush_actions()
         self.units.append(
-            {
-                "id": f"u{n}",
-                "inputs": [self.ref(o) for o in unit.inputs],
-                "action": action["id"],
-                "outputs": [self.ref(o) for o in unit.outputs],
-            }
+            FunctionalUnit.model_construct(
+                _UNIT_FIELDS,
+                id=f"u{n}",
+                inputs=[self.ref(o) for o in unit.inputs],
+                action=action_id,
+                outputs=[self.ref(o) for o in unit.outputs],
+            )
         )
 
-    def ref(self, obj: _RawObject) -> dict:
+    def flush_actions(self) -> None:
+        """Validate the pending action nodes and keep only their models."""
+        if self.pending_actions:
+            self.actions.extend(_action_list().validate_python(self.pending_actions))
+            self.pending_actions = []
+
+    def ref(self, obj: _RawObject) -> UnitObject:
         key = obj.key()
         node_id = self.node_ids.get(key)
         if node_id is None:
@@ -230,10 +282,16 @@ class FoonBuilder:
                         f"this object was given dish category {node['category']!r} before, "
                         f"{obj.category!r} here; kept the first",
                     )
-        return {"object": node_id, "moving": obj.moving}
+        shared = self.refs.get((node_id, obj.moving))
+        if shared is None:
+            shared = UnitObject.model_construct(object=node_id, moving=obj.moving)
+            self.refs[node_id, obj.moving] = shared
+        return shared
 
     def plan(self) -> Plan:
-        """The plan, validated in one pass over plain data (faster than model by model)."""
+        """The plan: object nodes validated in one pass over plain data, with the units and
+        action nodes made so far."""
+        self.flush_actions()
         objects = [
             {
                 **n,
@@ -291,7 +349,7 @@ class _Reader(FoonBuilder):
 
     # -- the pass ------------------------------------------------------------------------------
     def read(self, text: str) -> None:
-        lines = text.replace("\r\n", "\n").replace("\r", "\n").split("\n")
+        lines = _lines(text.replace("\r\n", "\n").replace("\r", "\n"))
         unit: _Unit | None = None
         obj: _RawObject | None = None
         skipping = False  # the current object line was malformed: drop its state lines
@@ -595,23 +653,6 @@ class _Reader(FoonBuilder):
                 f"found {value[:30]!r}; "
                 "kept as written",
             )
-
-
-@contextlib.contextmanager
-def gc_paused() -> Iterator[None]:
-    """Pause the cyclic garbage collector while a reader allocates many small objects.
-
-    Reading builds hundreds of thousands of tuples, dicts and models and no reference cycles;
-    the collector's repeated scans of them cost more than half the reading time of a large
-    file (MPII: 0.9 s -> 0.4 s). Its previous state is restored afterwards.
-    """
-    was_enabled = gc.isenabled()
-    gc.disable()
-    try:
-        yield
-    finally:
-        if was_enabled:
-            gc.enable()
 
 
 def parse_foon_text(text: str, path: str = "") -> tuple[Plan, list[Diagnostic]]:

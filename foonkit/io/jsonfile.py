@@ -195,7 +195,7 @@ class _Shallow(_Pairs):
         self.last: list | None = None
 
     def __call__(self, pairs):
-        if len(pairs) > 1 and len({k for k, _ in pairs}) != len(pairs):
+        if len(pairs) > 1 and len(dict(pairs)) != len(pairs):
             self._note(pairs)
         self.last = pairs
         return NESTED
