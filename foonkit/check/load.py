@@ -336,6 +336,11 @@ def load_plans(paths: list[Path]) -> LoadedPlans:
     ``ValidationFailed`` for a plan with a ``BLOCKING`` finding. Files in folders that are
     not plans (JSON Schemas, domains, weights) are skipped and listed.
     """
+    with gc_paused():  # see read_document
+        return _load_plans(paths)
+
+
+def _load_plans(paths: list[Path]) -> LoadedPlans:
     plans, where, problems = [], [], []
     docs, skipped = scan(paths)
     for doc, in_folder in docs:

@@ -78,18 +78,27 @@ def _suspect_units(plan: Plan, objects, actions) -> list[int]:
     empty, names an id that is not an object node or names one object twice, or an action
     that is not an action node. Found with set operations over all units; the per-reference
     checks (which build messages) then run on these units only."""
-    suspects = set()
-    for side in ("inputs", "outputs"):
-        named = {ref.object for unit in plan.units for ref in getattr(unit, side)}
-        unknown = named - objects.keys()
-        for i, unit in enumerate(plan.units):
-            refs = getattr(unit, side)
-            if not refs or (len(refs) > 1 and len({r.object for r in refs}) < len(refs)):
-                suspects.add(i)
-            elif unknown and any(r.object in unknown for r in refs):
-                suspects.add(i)
-    suspects.update(i for i, unit in enumerate(plan.units) if unit.action not in actions)
-    return sorted(suspects)
+    suspects = []
+    for i, unit in enumerate(plan.units):
+        ins, outs = unit.inputs, unit.outputs
+        if (
+            not ins
+            or not outs
+            or (len(ins) > 1 and len({r.object for r in ins}) < len(ins))
+            or (len(outs) > 1 and len({r.object for r in outs}) < len(outs))
+            or unit.action not in actions
+        ):
+            suspects.append(i)
+    named = {r.object for unit in plan.units for r in unit.inputs}
+    named.update(r.object for unit in plan.units for r in unit.outputs)
+    unknown = named - objects.keys()
+    if unknown:
+        suspects += [
+            i
+            for i, unit in enumerate(plan.units)
+            if any(r.object in unknown for r in (*unit.inputs, *unit.outputs))
+        ]
+    return sorted(set(suspects))
 
 
 def _check_units(plan: Plan, where) -> list[Diagnostic]:

@@ -83,8 +83,10 @@ def object_name(node: ObjectNode) -> str:
 def plan_counts(plans) -> dict:
     """Raw counts, and the distinct units and objects at each identity level.
 
-    Each object node's key is computed once per level and numbered, so a unit's key is a
-    tuple of small numbers (comparing and hashing it does not walk object keys again)."""
+    Object nodes are numbered by their level-3 key and units deduplicated at level 3 first, in
+    those numbers; units (and nodes) that are the same at level 3 are the same at levels 2 and
+    1, so those levels only map the distinct ones. Keys are tuples of small numbers: hashing
+    them does not walk object keys again."""
     from ..io.collector import gc_paused
 
     counts = {
@@ -95,19 +97,47 @@ def plan_counts(plans) -> dict:
         "levels": {},
     }
     with gc_paused():
-        for level in LEVELS:
-            number: dict[tuple, int] = {}
-            units: set[tuple] = set()
-            for plan in plans:
-                ids = {
-                    n.id: number.setdefault(object_key(n, level), len(number)) for n in plan.objects
-                }
-                labels = {a.id: a.label for a in plan.actions}
-                for unit in plan.units:
-                    ins = tuple(sorted({ids.get(r.object, r.object) for r in unit.inputs}, key=str))
-                    outs = tuple(
-                        sorted({ids.get(r.object, r.object) for r in unit.outputs}, key=str)
-                    )
-                    units.add((ins, labels.get(unit.action, "?" + unit.action), outs))
-            counts["levels"][str(level)] = {"units": len(units), "objects": len(number)}
+        number: dict[tuple, int] = {}  # level-3 key -> node number
+        first: list = []  # node number -> a node with that key
+        dangling: dict[str, int] = {}  # an id no node has -> a negative number
+        units: set[tuple] = set()
+        for plan in plans:
+            ids = {}
+            for node in plan.objects:
+                key = object_key(node, 3)
+                if key not in number:
+                    number[key] = len(first)
+                    first.append(node)
+                ids[node.id] = number[key]
+            labels = {a.id: a.label for a in plan.actions}
+            for unit in plan.units:
+                ins = _numbered(unit.inputs, ids, dangling)
+                outs = _numbered(unit.outputs, ids, dangling)
+                units.add((ins, labels.get(unit.action, "?" + unit.action), outs))
+        counts["levels"]["3"] = {"units": len(units), "objects": len(number)}
+        for level in (2, 1):
+            numbers: dict[tuple, int] = {}
+            at_level = [numbers.setdefault(object_key(n, level), len(numbers)) for n in first]
+
+            distinct = {
+                (_lowered(ins, at_level), label, _lowered(outs, at_level))
+                for ins, label, outs in units
+            }
+            counts["levels"][str(level)] = {"units": len(distinct), "objects": len(numbers)}
+    counts["levels"] = {k: counts["levels"][k] for k in ("1", "2", "3")}
     return counts
+
+
+def _numbered(refs, ids: dict[str, int], dangling: dict[str, int]) -> tuple[int, ...]:
+    """The sorted distinct node numbers of one side of a unit; an id no node has gets a
+    negative number of its own."""
+    out = set()
+    for ref in refs:
+        found = ids.get(ref.object)
+        out.add(found if found is not None else dangling.setdefault(ref.object, -1 - len(dangling)))
+    return tuple(sorted(out))
+
+
+def _lowered(numbers: tuple[int, ...], at_level: list[int]) -> tuple[int, ...]:
+    """Level-3 node numbers mapped to a lower level's numbers (dangling ones kept)."""
+    return tuple(sorted({at_level[i] if i >= 0 else i for i in numbers}))

@@ -212,7 +212,8 @@ class FoonBuilder:
         self, unit: _Unit, line: int | None = None, pointer: str = "", what: str = ""
     ) -> None:
         """Turn a finished unit into model objects (or report why it cannot be one)."""
-        what = what or f"the unit that began at line {unit.first_line}"
+        if unit.motion is None or not unit.inputs or not unit.outputs:
+            what = what or f"the unit that began at line {unit.first_line}"
         if unit.motion is None:
             if unit.inputs or pointer:
                 self.report(
@@ -229,14 +230,14 @@ class FoonBuilder:
             self.report("FK013", line, f"{what} has no output objects", pointer)
         n = len(self.units) + 1
         origin = f"{self.path}:{pointer}" if pointer else f"{self.path}:{unit.first_line}"
-        texts = self.texts
-        motion = {
-            k: texts.setdefault(v, v) if isinstance(v, str) else v for k, v in unit.motion.items()
-        }
+        texts, motion = self.texts, unit.motion
+        for key in ("label", "start_time", "end_time"):
+            value = motion.get(key)
+            if value is not None:
+                motion[key] = texts.setdefault(value, value)
         action_id = f"a{n}"
-        self.pending_actions.append(
-            {"id": action_id, **motion, "origin": origin if self.path else None}
-        )
+        motion["id"], motion["origin"] = action_id, origin if self.path else None
+        self.pending_actions.append(motion)
         if len(self.pending_actions) >= _ACTION_BATCH:
             self.flush_actions()
         self.units.append(
@@ -250,10 +251,18 @@ class FoonBuilder:
         )
 
     def flush_actions(self) -> None:
-        """Validate the pending action nodes and keep only their models."""
-        if self.pending_actions:
-            self.actions.extend(_action_list().validate_python(self.pending_actions))
-            self.pending_actions = []
+        """Validate the pending action nodes and keep only their models (which share one set
+        of given fields per distinct set: see the class docstring)."""
+        if not self.pending_actions:
+            return
+        given: dict[frozenset, set] = {}
+        for action in _action_list().validate_python(self.pending_actions):
+            fields = action.__pydantic_fields_set__
+            shared = given.setdefault(frozenset(fields), fields)
+            if shared is not fields:
+                object.__setattr__(action, "__pydantic_fields_set__", shared)
+            self.actions.append(action)
+        self.pending_actions = []
 
     def ref(self, obj: _RawObject) -> UnitObject:
         key = obj.key()
