@@ -9,6 +9,7 @@ Keys are plain tuples, so dedupe and merge are hash lookups, linear in the input
 
 from __future__ import annotations
 
+import gc
 from typing import TYPE_CHECKING
 
 from ..errors import UnknownName
@@ -87,8 +88,6 @@ def plan_counts(plans) -> dict:
     those numbers; units (and nodes) that are the same at level 3 are the same at levels 2 and
     1, so those levels only map the distinct ones. Keys are tuples of small numbers: hashing
     them does not walk object keys again."""
-    from ..io.collector import gc_paused
-
     counts = {
         "files": len(plans),
         "units": sum(len(p.units) for p in plans),
@@ -96,7 +95,9 @@ def plan_counts(plans) -> dict:
         "actions": sum(len(p.actions) for p in plans),
         "levels": {},
     }
-    with gc_paused():
+    collecting = gc.isenabled()
+    gc.disable()  # millions of tuples and no cycles: see foonkit.io.collector
+    try:
         number: dict[tuple, int] = {}  # level-3 key -> node number
         first: list = []  # node number -> a node with that key
         dangling: dict[str, int] = {}  # an id no node has -> a negative number
@@ -124,6 +125,9 @@ def plan_counts(plans) -> dict:
                 for ins, label, outs in units
             }
             counts["levels"][str(level)] = {"units": len(distinct), "objects": len(numbers)}
+    finally:
+        if collecting:
+            gc.enable()
     counts["levels"] = {k: counts["levels"][k] for k in ("1", "2", "3")}
     return counts
 
