@@ -56,7 +56,10 @@ def _furniture_parts(folder: Path, name: str) -> tuple[set[str] | None, list[tup
             try:
                 meshes = urdf_meshes(file_path)
             except InputError as exc:
-                out.append(("FK501", f"part model {found_text(model)}: {exc.message}"))
+                message = (
+                    f"part model {found_text(model)}: urdf {found_text(file_name)}: {exc.message}"
+                )
+                out.append(("FK501", message))
                 continue
             for mesh in meshes:
                 _, outside = inside(file_path.parent, mesh)

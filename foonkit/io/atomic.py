@@ -244,6 +244,11 @@ def staged_directory(target: str | os.PathLike, overwrite: bool = False) -> Iter
             if exc.errno not in WRITE_ERRORS:
                 raise
             raise _cannot_write(target, exc) from None
+        except InputError as exc:  # name the output, not the hidden staging folder
+            if exc.where and exc.where.startswith(str(stage)):
+                where = str(target) + exc.where[len(str(stage)) :]
+                raise InputError(exc.message, where=where) from None
+            raise
     finally:
         os.close(fd)
         if stage.exists():

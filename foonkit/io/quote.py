@@ -15,6 +15,11 @@ _REPR.maxlist = _REPR.maxdict = _REPR.maxtuple = _REPR.maxset = 4
 _REPR.maxlevel = 2
 
 
+#: Longest quote, in characters.
+MAX_QUOTE = 80
+
+
 def found_text(value: object) -> str:
     """A short one-line text of ``value`` (``'pick up leg'``, ``[1, 2, 3, 4, ...]``)."""
-    return " ".join(_REPR.repr(value).split())
+    text = " ".join(_REPR.repr(value).split())
+    return text if len(text) <= MAX_QUOTE else text[: MAX_QUOTE - 3] + "..."
