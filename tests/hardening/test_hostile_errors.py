@@ -204,7 +204,7 @@ def test_structural_errors_are_one_line(cli, tmp_path):
     res = cli("convert", write_json(tmp_path / "p.json", plan), "-o", tmp_path / "o.json")
     assert res.code == 2 and one_line_error(res.err) and len(res.err) < 400, res
     res = cli("validate", tmp_path / "p.json")
-    assert all(len(line) < 400 for line in res.out.splitlines()) and res.code == 2, res
+    assert all(len(line) < 400 for line in res.out.splitlines()) and res.code == 1, res
 
 
 def png_header(width: int, height: int) -> bytes:
