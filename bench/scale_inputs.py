@@ -8,6 +8,8 @@
   "cutting board, clean" many recipes share): 2n units, n^2 unit-to-unit dependencies.
 * ``reversed_chain(n)``: a chain of ``n`` units, each using what the one before made, listed
   goal first (the order merges and hand-written files often have).
+* ``shared_object_network(units)``: FOON text of ``units`` units over 200 objects, as in
+  MPII (13,574 units over 199 objects): each unit moves two of them, with a time span.
 * ``long_detections(frames)``: a side-table assembly as per-frame detections of ``frames``
   frames (the bundled demo's action sequence stretched), one scored label per frame.
 """
@@ -53,6 +55,17 @@ def scaled_foon_text(text: str, copies: int) -> str:
         if out and out[-1].strip() != "//":
             out.append("//")
     return "\n".join(out) + "\n"
+
+
+def shared_object_network(units: int, objects: int = 200) -> str:
+    """FOON text: unit i takes objects i and i+1 (of ``objects``) and gives them back moved,
+    with its own times; deterministic."""
+    lines = []
+    for i in range(units):
+        a, b = i % objects, (i * 7 + 1) % objects
+        block = [f"O{a}\tthing {a}\t1", "S1\tno state", f"O{b}\tthing {b}\t0", "S1\tno state"]
+        lines += block + [f"M1\tmove\t{i * 0.5:.3f}\t{i * 0.5 + 0.4:.3f}"] + block + ["//"]
+    return "\n".join(lines) + "\n"
 
 
 def _unit(i: int, ins: list[str], outs: list[str]) -> tuple[dict, dict]:

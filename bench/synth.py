@@ -34,8 +34,8 @@ def main() -> None:
 
     from foonkit.commands.synth import parse_size
     from foonkit.synth.generate import (
-        load_scene,
         default_scene_path,
+        load_scene,
         sample_variant,
         synthesize,
     )

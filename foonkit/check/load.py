@@ -25,6 +25,7 @@ from ..io.foon_json import is_foon_json, read_foon_json
 from ..io.foon_text import read_foon_text
 from ..io.formats import WRITE_ONLY
 from ..io.jsonfile import parse_json, read_text, read_yaml, scan_json
+from ..io.plan_json import share_values
 from ..io.quote import found_text
 from ..schema.plan import ActionNode, Plan
 from .kinds import KINDS
@@ -146,6 +147,8 @@ def document_from_json_text(text: str, where: str = "", folder: Path | None = No
             top, spec.schema, spec.model, where, text, lambda: parse_json(text, where)[0]
         )
         if model is not None:
+            if isinstance(model, Plan):
+                share_values(model)
             found = spec.check(model, path=where, folder=folder)
         doc = Document(where, kind, model, None, found)
     doc.diagnostics[:0] = problems

@@ -66,12 +66,25 @@ def _bounded_bytes(path: Path, limit: int) -> bytes:
             head = handle.read(2)
             if head == GZIP_MAGIC:
                 return _gunzip(_Prefixed(head, handle), limit)
-            raw = head + handle.read(limit + 1 - len(head))
+            raw = head + (handle.read() if stat.S_ISREG(mode) else _read_bounded(handle, limit))
     except OSError as exc:
         raise _Unreadable(f"cannot read: {exc.strerror or exc}") from None
     if len(raw) > limit:
         raise _Unreadable(f"file is larger than foonkit reads ({size_text(limit)})")
     return raw
+
+
+def _read_bounded(stream, limit: int, chunk: int = 1 << 20) -> bytes:
+    """At most ``limit + 1`` bytes of a stream, read a chunk at a time (a FIFO has no size;
+    reading ``limit`` at once would reserve that much memory first)."""
+    parts, total = [], 0
+    while total <= limit:
+        part = stream.read(min(chunk, limit + 1 - total))
+        if not part:
+            break
+        parts.append(part)
+        total += len(part)
+    return b"".join(parts)
 
 
 def _is_gzip(path: Path) -> bool:
@@ -102,7 +115,7 @@ def _gunzip(stream, limit: int) -> bytes:
     """Decompress a gzip stream in one streamed pass, refusing more than ``limit`` bytes."""
     try:
         with gzip.GzipFile(fileobj=stream) as unpacked:
-            raw = unpacked.read(limit + 1)
+            raw = _read_bounded(unpacked, limit)
     except (OSError, EOFError, zlib.error) as exc:
         raise _Unreadable(f"broken gzip file: {exc}") from None
     if len(raw) > limit:

@@ -45,6 +45,39 @@ def write_plan_json(plan: Plan, path: str | Path, replace: bool = True) -> None:
     write_text_atomic(path, plan_to_json(plan), replace)
 
 
+def share_values(plan: Plan) -> Plan:
+    """Make ``plan`` (just read from JSON) as small in memory as one the FOON reader makes
+    (``foonkit.io.foon_text.FoonBuilder``): units share one ``UnitObject`` per object and
+    motion flag, and models one set of given fields per distinct set; equal texts (labels,
+    times) become one string. Values are replaced by equal ones, so the plan is unchanged;
+    nothing else holds it yet. About 4.4 KB per unit become under 2 KB."""
+    refs: dict[tuple[str, bool], object] = {}
+    given: dict[frozenset, set] = {}
+    texts: dict[str, str] = {}
+
+    def share_fields(model) -> None:
+        fields = model.__pydantic_fields_set__
+        shared = given.setdefault(frozenset(fields), fields)
+        if shared is not fields:
+            object.__setattr__(model, "__pydantic_fields_set__", shared)
+
+    for unit in plan.units:
+        for side in (unit.inputs, unit.outputs):
+            for k, ref in enumerate(side):
+                shared = refs.setdefault((ref.object, ref.moving), ref)
+                if shared is not ref:
+                    side[k] = shared
+        share_fields(unit)
+    for action in plan.actions:
+        share_fields(action)
+        values = action.__dict__
+        for key in ("label", "start_time", "end_time", "entity"):
+            text = values[key]
+            if text is not None:
+                values[key] = texts.setdefault(text, text)
+    return plan
+
+
 def plan_file_name(video: str) -> Path:
     """The relative file for the plan of ``video`` when a build writes many:
     ``Lack_TV_Bench/0025_black...`` -> ``Lack_TV_Bench/0025_black....json``, keeping only safe
