@@ -125,9 +125,8 @@ def long_detections(frames: int, fps: float = 25.0) -> str:
     for i in range(frames):
         while bounds[k][0] <= i:
             k += 1
-        parts.append(
-            f'{{"index":{i},"actions":[{{"label":{json.dumps(bounds[k][1])},"score":0.9}}]}}'
-        )
+        action = json.dumps({"label": bounds[k][1], "score": 0.9})
+        parts.append(f'{{"index": {i}, "t": {i / fps:.3f}, "actions": [{action}]}}')
     head = {
         "schema_version": "1.0",
         "kind": "detections",

@@ -86,7 +86,11 @@ def _value_diagnostics(rec: Recording, at: str, path: str) -> list[Diagnostic]:
 
     if not _finite(rec.fps):
         bad(f"{at}/fps", rec.fps)
-    for i, frame in enumerate(rec.frames or ()):
+    frames = rec.frames or ()
+    times = [f.t for f in frames if f.t is not None]
+    if all(map(math.isfinite, times)) and not any(f.objects for f in frames):
+        return out  # the usual per-frame form: nothing more to look at
+    for i, frame in enumerate(frames):
         if not _finite(frame.t):
             bad(f"{at}/frames/{i}/t", frame.t)
         for k, obj in enumerate(frame.objects):
@@ -98,6 +102,33 @@ def _value_diagnostics(rec: Recording, at: str, path: str) -> list[Diagnostic]:
             if obj.pose is not None and not obj.pose.is_finite():
                 bad(f"{oat}/pose", list(obj.pose.position) + list(obj.pose.quaternion))
     return out
+
+
+def _suspect_frames(frames, known: set[str]) -> list[int]:
+    """Positions of the frames that may have a finding (out of order, beyond ``MAX_FRAME``, a
+    bad score or an unknown label), found with array operations: a million frames are checked
+    in a fraction of a second, and messages are made for these frames only."""
+    import numpy as np
+
+    if not frames:
+        return []
+    index = np.fromiter((f.index for f in frames), dtype=np.float64, count=len(frames))
+    bad = index > MAX_FRAME
+    bad[1:] |= index[1:] <= index[:-1]
+    counts = np.fromiter((len(f.actions) for f in frames), dtype=np.int64, count=len(frames))
+    scores = np.fromiter((a.score for f in frames for a in f.actions), dtype=np.float64)
+    wrong = ~np.isfinite(scores) | (scores < 0)
+    if known:
+        labels = {a.label for f in frames for a in f.actions}
+        if not labels <= known:
+            unknown = labels - known
+            wrong |= np.fromiter(
+                (a.label in unknown for f in frames for a in f.actions), dtype=bool
+            )
+    if wrong.any():
+        owner = np.repeat(np.arange(len(frames)), counts)
+        bad[owner[wrong]] = True
+    return np.flatnonzero(bad).tolist()
 
 
 def _recording_diagnostics(rec: Recording, at: str, path: str) -> list[Diagnostic]:
@@ -123,7 +154,9 @@ def _recording_diagnostics(rec: Recording, at: str, path: str) -> list[Diagnosti
                 )
             )
         last = None
-        for i, frame in enumerate(rec.frames):
+        for i in _suspect_frames(rec.frames, known):
+            frame = rec.frames[i]
+            last = rec.frames[i - 1].index if i > 0 else None
             fat = f"{at}/frames/{i}"
             if last is not None and frame.index <= last:
                 out.append(
