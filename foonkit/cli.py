@@ -41,8 +41,11 @@ COMMAND_MODULES = [
     "synth",
     "recognize",
     "train",
+    "compile",
+    "execute",
     "backends",
     "domains",
+    "view",
     "schema",
 ]
 
@@ -87,21 +90,22 @@ def _version(value: bool) -> None:
 @app.callback()
 def _root(
     debug: bool = typer.Option(False, "--debug", help="Show tracebacks for errors."),
+    quiet: bool = typer.Option(
+        False, "--quiet", "-q", help="No progress bars (they are off anyway when not a terminal)."
+    ),
     version: bool = typer.Option(
         False, "--version", callback=_version, is_eager=True, help="Print the version and exit."
     ),
 ) -> None:
+    from .commands._progress import set_quiet
+
     _state["debug"] = debug
+    set_quiet(quiet)
 
 
 def _register_all() -> None:
-    registered: set[str] = set()
     for name in COMMAND_MODULES:
-        module = importlib.import_module(f".commands.{name}", __package__)
-        registered |= set(module.register(app) or ())
-    from .commands import later
-
-    later.register(app, skip=registered)
+        importlib.import_module(f".commands.{name}", __package__).register(app)
 
 
 _register_all()

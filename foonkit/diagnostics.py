@@ -80,11 +80,15 @@ CODES: dict[str, tuple[Severity, str]] = {
     "FK414": (Severity.ERROR, "detections: segments out of order or overlapping"),
     "FK415": (Severity.ERROR, "detections: a label not in the class list"),
     "FK416": (Severity.ERROR, "detections: no frames or segments"),
+    "FK417": (
+        Severity.WARNING,
+        "plan does not reach the domain's goal (parts not in their assembled state)",
+    ),
     "FK418": (
         Severity.ERROR,
         "detections: a video name that is repeated or holds a control character",
     ),
-    "FK417": (
+    "FK419": (
         Severity.ERROR,
         "domain file: more instances or decoder states than foonkit decodes (see Limits)",
     ),

@@ -34,6 +34,12 @@ class ValidationFailed(FoonkitError):
     exit_code = 1
 
 
+class ExecutionFailed(FoonkitError):
+    """An executor ran but a unit failed, or a part ended out of tolerance."""
+
+    exit_code = 1
+
+
 class NotFound(FoonkitError):
     """A search found nothing (no task tree for a goal, for example)."""
 
@@ -58,9 +64,3 @@ class UnknownName(FoonkitError):
             hint = f"{len(known)} known, e.g. " + ", ".join(repr(k) for k in known[:8])
         self.kind, self.name, self.known, self.close = kind, name, known, close
         super().__init__(f"unknown {kind} {name!r}; {hint}", where=where)
-
-
-class NotImplementedYet(FoonkitError):
-    """A command that a later issue brings."""
-
-    exit_code = 2

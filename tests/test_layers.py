@@ -23,12 +23,13 @@ LAYERS = [
     "recognizers | executors",
     "synth | compile",
     "viz",
-    "decode | metrics",
+    "metrics",
+    "decode",
     "domains",
     "check",
     "io",
     "graph",
-    "schema : diagnostics : errors : geometry : camera : ids : resources : plugins",
+    "schema : diagnostics : errors : geometry : camera : ids : masks : resources : plugins",
 ]
 
 #: where each top-level part of the foonkit namespace lives in the checkout

@@ -2,11 +2,11 @@
 
 ``check_domain`` checks a domain's references (every class, state, role and action it names
 must be declared: FK409; a dataset label both mapped and ignored: FK410) and its size (the
-decoder's state space within ``foonkit.io.limits``: FK417).
+decoder's state space within ``foonkit.io.limits``: FK419).
 ``check_plan_against_domain`` checks a plan's units against the domain's action schemas: known
 actions (FK401) and classes (FK402), roles bound to allowed classes (FK403), preconditions
 (FK404), instance counts (FK405), declared states (FK406), effects (FK407) and initial states
-(FK408).
+(FK408), and warns when the plan stops short of the domain's goal (FK417, ``goal``).
 """
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ from ..diagnostics import Diagnostic, diag
 from ..io.limits import MAX_DECODER_STATES, MAX_INSTANCES
 from ..schema.domain import Domain, effect_map, state_labels
 from ..schema.plan import ObjectNode, Plan, producers
+from .goal import goal_diagnostics, goal_reference_diagnostics
 
 
 def check_domain(domain: Domain, *, path: str = "", folder: Path | None = None) -> list[Diagnostic]:
@@ -37,7 +38,7 @@ def decoder_states_bound(domain: Domain) -> int:
 
 
 def _size_diagnostics(domain: Domain, path: str) -> list[Diagnostic]:
-    """FK417: more instances of a class than ``MAX_INSTANCES``, or a state space over
+    """FK419: more instances of a class than ``MAX_INSTANCES``, or a state space over
     ``MAX_DECODER_STATES``: decoding with such a domain would take minutes or all memory, so it
     is refused when the domain is loaded."""
     out = []
@@ -45,7 +46,7 @@ def _size_diagnostics(domain: Domain, path: str) -> list[Diagnostic]:
         if decl.count > MAX_INSTANCES:
             out.append(
                 diag(
-                    "FK417",
+                    "FK419",
                     f"{decl.count} instances of {cls!r}; foonkit decodes at most {MAX_INSTANCES}",
                     pointer=f"/objects/{cls}/count",
                     path=path,
@@ -58,7 +59,7 @@ def _size_diagnostics(domain: Domain, path: str) -> list[Diagnostic]:
         )
         out.append(
             diag(
-                "FK417",
+                "FK419",
                 f"the decoder's state space would have up to {decoder_states_bound(domain):,} "
                 f"domain states ({sizes}); foonkit decodes at most {MAX_DECODER_STATES:,}",
                 pointer="/objects",
@@ -164,6 +165,7 @@ def _reference_diagnostics(domain: Domain, path: str) -> list[Diagnostic]:
                 path=path,
             )
         )
+    out += goal_reference_diagnostics(domain, path)
     return out
 
 
@@ -172,7 +174,7 @@ def _state(node: ObjectNode) -> str | None:
 
 
 def check_plan_against_domain(plan: Plan, domain: Domain, path: str = "") -> list[Diagnostic]:
-    """Diagnostics for ``plan`` checked against ``domain`` (FK401-FK408)."""
+    """Diagnostics for ``plan`` checked against ``domain`` (FK401-FK408, FK417)."""
     out: list[Diagnostic] = []
     objects = {o.id: o for o in plan.objects}
     actions = {a.id: a for a in plan.actions}
@@ -331,4 +333,5 @@ def check_plan_against_domain(plan: Plan, domain: Domain, path: str = "") -> lis
                         path=path,
                     )
                 )
+    out += goal_diagnostics(plan, domain, path)
     return out

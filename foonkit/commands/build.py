@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+from dataclasses import replace
 from enum import Enum
 from pathlib import Path
 
@@ -10,11 +12,18 @@ import typer
 from ..decode.params import DecodeParams
 from ..resources import shipped_domains
 from ._common import check_out, examples, overwrite_option
+from ._progress import progress_bar
 
 
 class Decoder(str, Enum):
     viterbi = "viterbi"
     none = "none"
+
+
+class Goal(str, Enum):
+    off = "off"
+    soft = "soft"
+    hard = "hard"
 
 
 def build(
@@ -46,27 +55,79 @@ def build(
         None, "--min-frames", min=1, help="--decode none: drop runs shorter than this"
     ),
     switch_penalty: float = typer.Option(
-        DecodeParams.switch_penalty, "--switch-penalty", help="viterbi: nats per segment boundary"
+        None,
+        "--switch-penalty",
+        help=f"viterbi: nats per segment boundary [default: {DecodeParams.switch_penalty}, "
+        f"{DecodeParams.robust().switch_penalty} with --robust]",
     ),
     irregular_penalty: float = typer.Option(
-        DecodeParams.irregular_penalty,
+        None,
         "--irregular-penalty",
-        help="viterbi: nats per irregular step",
+        help=f"viterbi: nats per irregular step [default: {DecodeParams.irregular_penalty}, "
+        f"{DecodeParams.robust().irregular_penalty} with --robust]",
     ),
     beam: float = typer.Option(
         None, "--beam", help="viterbi: prune states this many nats behind the best (default: exact)"
     ),
+    goal: Goal = typer.Option(
+        None,
+        "--goal",
+        help="viterbi: prior that the demonstration ends in the domain's goal "
+        f"[default: {DecodeParams.goal}; {DecodeParams.robust().goal} with --robust]",
+    ),
+    goal_weight: float = typer.Option(
+        None,
+        "--goal-weight",
+        help=f"viterbi: soft goal, nats per part short [default: {DecodeParams.goal_weight}]",
+    ),
+    background_weight: float = typer.Option(
+        None,
+        "--background-weight",
+        help="viterbi: multiplies the background (NA, other) probability "
+        f"[default: {DecodeParams.background_weight}; "
+        f"{DecodeParams.robust().background_weight} with --robust]",
+    ),
+    hide_rate: float = typer.Option(
+        None,
+        "--hide-rate",
+        help="viterbi: share of the background probability a missed step may take "
+        f"[default: {DecodeParams.hide_rate}; {DecodeParams.robust().hide_rate} with --robust]",
+    ),
+    split_frames: int = typer.Option(
+        None,
+        "--split-frames",
+        min=1,
+        help="viterbi: cut runs longer than this many frames into pieces [default: none]",
+    ),
+    durations: Path = typer.Option(
+        None,
+        "--durations",
+        metavar="FILE",
+        help="viterbi: per-action duration model (see --fit-durations)",
+    ),
+    fit_durations: Path = typer.Option(
+        None,
+        "--fit-durations",
+        metavar="FILE",
+        help="also learn per-action duration models from this input (ground truth), write here",
+    ),
+    robust: bool = typer.Option(
+        False,
+        "--robust",
+        help="viterbi: for weak recognizers: goal prior (soft), calibrated background and "
+        "penalties as chosen on IKEA ASM's C3D predictions; the options above override",
+    ),
     overwrite: bool = overwrite_option(),
 ) -> None:
     """Build FOON plans from per-frame or per-run action scores (see foonkit.decode)."""
-    from rich.console import Console
-    from rich.progress import Progress
-
     from ..check.load import load_tracks
     from ..decode.build import build_plans
+    from ..decode.durations import fit_durations as fit_duration_model
+    from ..decode.durations import read_durations
     from ..decode.viterbi import announce_compilation
     from ..domains import load_domain
     from ..errors import InputError
+    from ..io.atomic import write_text_atomic
     from ..io.plan_json import plan_file_name, write_plan_json
 
     if beam is not None and not beam > 0:
@@ -93,14 +154,24 @@ def build(
     if not many and out.suffix.lower() != ".json":
         raise InputError(f"expected -o to name a .json file, found {out.name!r}", where=str(out))
     check_out(out, overwrite, folder=many)
-    params = DecodeParams(
-        switch_penalty=switch_penalty, irregular_penalty=irregular_penalty, beam=beam
-    )
+    if fit_durations is not None:
+        check_out(fit_durations, overwrite)
+    base = DecodeParams.robust() if robust else DecodeParams()
+    chosen = {
+        "switch_penalty": switch_penalty,
+        "irregular_penalty": irregular_penalty,
+        "beam": beam,
+        "goal": goal.value if goal is not None else None,
+        "goal_weight": goal_weight,
+        "background_weight": background_weight,
+        "hide_rate": hide_rate,
+        "split_frames": split_frames,
+        "durations": None if durations is None else read_durations(durations),
+    }
+    params = replace(base, **{k: v for k, v in chosen.items() if v is not None})
     mode = decode.value if decode is not None else None
     announce_compilation(lambda text: typer.echo(f"note: {text}", err=True))
-    console = Console(stderr=True)
-    with Progress(console=console, transient=True, disable=not many) as progress:
-        task = progress.add_task("building plans", total=len(tracks))
+    with progress_bar("building plans", total=len(tracks), show=many) as bar:
         results = build_plans(
             tracks,
             load_domain(domain) if domain else None,
@@ -108,7 +179,7 @@ def build(
             params=params,
             min_frames=min_frames,
             where=str(source),
-            on_built=(lambda done, total: progress.update(task, completed=done)) if many else None,
+            on_built=bar if many else None,
         )
     if many:
         from ..io.atomic import staged_directory
@@ -132,6 +203,10 @@ def build(
         video, res = results[0]
         write_plan_json(res.plan, out, replace=overwrite)
         typer.echo(f"wrote {out}: {len(res.plan.units)} units ({res.decode})")
+    if fit_durations is not None:
+        fitted = fit_duration_model(tracks.values())
+        write_text_atomic(fit_durations, json.dumps(fitted.to_json(), indent=2) + "\n")
+        typer.echo(f"wrote {fit_durations}: durations of {len(fitted.labels)} labels")
     warned = sum(1 for _, r in results if r.warnings)
     if warned:
         typer.echo(f"{warned} plan(s) break their domain (see metadata.extra.warnings)", err=True)
@@ -142,6 +217,7 @@ EXAMPLES = examples(
     "foonkit build examples/ikea/demo -o plan.json",
     "foonkit build gt_segments_test_derived.json -o plans/",
     "foonkit build p3d_pred.csv.gz --decode none -o naive/",
+    "foonkit build weak_detections.json --robust -o plan.json",
 )
 
 

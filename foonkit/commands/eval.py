@@ -1,4 +1,5 @@
-"""``foonkit eval actions`` and ``foonkit eval plans``."""
+"""``foonkit eval actions``, ``plans``, ``recognizer`` and ``pose``: scores against ground
+truth."""
 
 from __future__ import annotations
 
@@ -7,9 +8,10 @@ from pathlib import Path
 import typer
 
 from ._common import FORMAT_OPTION, OutputFormat, examples, print_json, print_table
+from ._progress import progress_bar
 
 eval_app = typer.Typer(
-    help="Evaluate action recognition or built plans against ground truth.",
+    help="Evaluate action recognition, built plans or part poses against ground truth.",
     no_args_is_help=True,
     rich_markup_mode=None,
 )
@@ -141,10 +143,8 @@ def plans(
     fmt: OutputFormat = FORMAT_OPTION,
 ) -> None:
     """Unit precision/recall/F1, segmental edit score and normalised graph edit distance, per
-    plan and mean (higher is better, except GED: 0 = the same graph)."""
-    from rich.console import Console
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
-
+    plan and mean (higher is better, except GED: 0 = the same graph), and whether each built
+    plan reaches its domain's goal (the shipped domain its metadata names)."""
     from ..check.load import load_document
     from ..errors import InputError
     from ..metrics.plans import compare_plans, mean_scores
@@ -159,15 +159,13 @@ def plans(
             f"no plans matched by name between {ref} ({len(refs)}) and {pred} ({len(preds)})"
         )
     rows = []
-    columns = (TextColumn("comparing plans"), BarColumn(), MofNCompleteColumn())
-    with Progress(*columns, console=Console(stderr=True), transient=True) as bar:
-        task = bar.add_task("", total=len(pairs))
+    with progress_bar("comparing plans", total=len(pairs)) as bar:
         for name, rp, pp in pairs:
             a, b = load_document(rp, "plan"), load_document(pp, "plan")
             _check_plan_inputs(a, b, rp, pp)
-            scores = compare_plans(a, b, ged_max_nodes=ged_max_nodes)
+            scores = compare_plans(a, b, ged_max_nodes=ged_max_nodes, domain=_plan_domain(b))
             rows.append({"name": name, **scores})
-            bar.advance(task)
+            bar.advance()
     result = {
         **mean_scores(rows),
         "plans": rows,
@@ -179,12 +177,22 @@ def plans(
         return
     header = ["plans", "unit precision", "unit recall", "unit F1", "edit score", "GED"]
     keys = ["unit_precision", "unit_recall", "unit_f1", "edit_score", "ged"]
+    goals = [r for r in rows if r.get("reaches_goal") is not None]
     print_table(header, [[len(rows), *(result[k] for k in keys)]])
     if per_plan or len(rows) <= 20:
         typer.echo("")
-        print_table(["plan", *header[1:]], [[r["name"], *(r[k] for k in keys)] for r in rows])
+        print_table(
+            ["plan", *header[1:], "reaches goal"],
+            [[r["name"], *(r[k] for k in keys), _goal_cell(r)] for r in rows],
+        )
     else:
         typer.echo(f"(--per-plan lists the {len(rows)} plans one by one)")
+    if goals:
+        reached = sum(r["reaches_goal"] for r in goals)
+        typer.echo(f"goal: {reached} of {len(goals)} built plan(s) reach their domain's goal")
+        for r in goals:
+            if not r["reaches_goal"]:
+                typer.echo(f"  {r['name']}: {'; '.join(r['goal_missing'])}")
     skipped = len(rows) - result["ged_plans"]
     if skipped:
         typer.echo(
@@ -198,6 +206,165 @@ def plans(
     ):
         if names:
             typer.echo(f"note: {len(names)} {side} plan(s) have no partner: {', '.join(names[:3])}")
+
+
+def _goal_cell(row: dict) -> str:
+    if row.get("reaches_goal") is None:
+        return "-"
+    return "yes" if row["reaches_goal"] else "no"
+
+
+def _plan_domain(plan):
+    """The shipped domain a plan's metadata names, or None (no domain, or not a shipped one)."""
+    from ..domains import named_domain
+    from ..errors import FoonkitError
+
+    if not plan.metadata.domain:
+        return None
+    try:
+        return named_domain(plan.metadata.domain, plan.metadata.source or "plan")
+    except FoonkitError:
+        return None
+
+
+@eval_app.command(
+    "pose",
+    epilog=examples(
+        "foonkit eval pose --data examples/ikea/demo",
+        "foonkit eval pose --data data/ --split test --every 2 --format json",
+    ),
+)
+def pose(
+    data: Path = typer.Option(
+        ...,
+        "--data",
+        metavar="FOLDER",
+        help="recording, dataset (splits.json) or folder of datasets",
+    ),
+    split: str = typer.Option("test", "--split", metavar="NAME", help="train, val, test or all"),
+    weights: Path = typer.Option(
+        None,
+        "--weights",
+        metavar="FILE",
+        help="pose model (.safetensors); default: the bundled model",
+    ),
+    model: str = typer.Option("pose", "--model", metavar="NAME", help="pose estimator backend"),
+    device: str = typer.Option("cpu", "--device", metavar="DEVICE", help="cpu or cuda"),
+    refine: int = typer.Option(
+        None, "--refine", min=0, help="ICP iterations (default: the model's)"
+    ),
+    every: int = typer.Option(1, "--every", min=1, help="score every k-th frame"),
+    fmt: OutputFormat = FORMAT_OPTION,
+) -> None:
+    """ADD-S AUC, ADD-S < 1/2/5 cm and ADD AUC (percent, 0.1 m maximum), per part model."""
+    from ..errors import InputError
+    from ..plugins import load_backend
+
+    if not data.exists():
+        raise InputError("no such recording or dataset", where=str(data))
+    cls = load_backend("recognizer", model)
+    if not hasattr(cls, "evaluate"):
+        raise InputError(f"recognizer {model!r} has no pose evaluation")
+    cls().require()
+    with progress_bar(f"pose: {data.name}") as advance:
+        result = cls.evaluate(
+            data,
+            split=split,
+            weights=weights,
+            device=device,
+            refine=refine,
+            stride=every,
+            progress=advance,
+        )
+    if fmt is OutputFormat.json:
+        print_json(result)
+        return
+    typer.echo(
+        f"{result['count']} poses in {result['frames']} frames of {result['recordings']} "
+        f"recording(s); model {result['config']}, ICP {result['refine']} iterations"
+    )
+    keys = ["count", "adds_auc", "adds_lt_1cm", "adds_lt_2cm", "adds_lt_5cm", "add_auc"]
+    print_table(
+        ["object", "poses", "ADD-S AUC", "< 1 cm %", "< 2 cm %", "< 5 cm %", "ADD AUC"],
+        [[row["object"], *(row[k] for k in keys)]
+         for row in [*result["classes"], {"object": "all", **result}]],
+    )  # fmt: skip
+
+
+@eval_app.command(
+    "recognizer",
+    epilog=examples(
+        "foonkit eval recognizer --data data/",
+        "foonkit eval recognizer --data data/ --split all --head frame --format json",
+    ),
+)
+def recognizer(
+    data: Path = typer.Option(
+        ...,
+        "--data",
+        metavar="FOLDER",
+        help="dataset from 'foonkit synth --count' (or a folder of them)",
+    ),
+    split: str = typer.Option("test", "--split", metavar="NAME", help="train, val, test or all"),
+    name: str = typer.Option(
+        "hfswin", "--recognizer", "-r", metavar="NAME", help="recognizer backend"
+    ),
+    weights: Path = typer.Option(
+        None, "--weights", metavar="FILE", help="model weights; default: the bundled model"
+    ),
+    fps: float = typer.Option(None, "--fps", help="recognize at this frame rate (frames skipped)"),
+    device: str = typer.Option(None, "--device", metavar="DEVICE", help="cpu or cuda"),
+    head: str = typer.Option(
+        None, "--head", metavar="NAME", help="hfswin: temporal (default) or frame"
+    ),
+    official: bool = typer.Option(
+        False, "--official/--plain", help="IKEA ASM's last-frame-NA rasterisation for actions"
+    ),
+    fmt: OutputFormat = FORMAT_OPTION,
+) -> None:
+    """Recognize every recording of a split and score it: actions (top-1, top-3, macro recall,
+    mAP, percent), segmentation (mean accuracy, mIoU) and the plan after build (unit F1, edit
+    score)."""
+    import time
+
+    from ..errors import InputError
+    from ..io.dataset import dataset_recordings
+    from ..metrics.recognizer import score_recording, summarise
+    from ..plugins import recognizer as make_recognizer
+    from ._common import backend_options
+
+    recordings = dataset_recordings(data, split)
+    if not recordings:
+        raise InputError(f"the {split!r} split is empty", where=str(data))
+    given = {"weights": weights, "fps": fps, "device": device, "head": head}
+    backend = make_recognizer(name, **backend_options("recognizer", name, given))
+    backend.require()
+    rows, seconds = [], 0.0
+    with progress_bar(f"{name} on {len(recordings)} recordings", total=len(recordings)) as bar:
+        for rec in recordings:
+            started = time.perf_counter()
+            det = backend.recognize(rec)
+            seconds += time.perf_counter() - started
+            rows.append(score_recording(rec, det, official=official))
+            bar.advance()
+    result = summarise(rows)
+    result["recognize_seconds"] = seconds
+    result["frames_per_s"] = result["frames"] / seconds if seconds > 0 else None
+    result["split"] = split
+    if fmt is OutputFormat.json:
+        print_json(result)
+        return
+    typer.echo(f"{result['recordings']} recording(s) of the {split!r} split, "
+               f"{result['frames']} frames")  # fmt: skip
+    print_table(
+        ["top-1 %", "top-3 %", "macro recall %", "mAP %", "mean acc.", "mIoU", "unit F1",
+         "edit score"],
+        [[result[k] for k in ("top1", "top3", "macro_recall", "mAP", "mean_accuracy", "mIoU",
+                              "unit_f1", "edit_score")]],
+    )  # fmt: skip
+    rate = result["frames_per_s"]
+    typer.echo(f"domain named correctly in {result['domain_accuracy'] * 100:.0f} % of the "
+               f"recordings; {f'{rate:.1f} frames/s' if rate else 'speed n/a'}")  # fmt: skip
 
 
 def register(app: typer.Typer) -> set[str]:

@@ -7,21 +7,8 @@ from pathlib import Path
 
 import typer
 
-from ._common import check_out, examples, overwrite_option
-
-
-def _backend_options(kind: str, name: str, given: dict) -> dict:
-    """The options in ``given`` that were set, checked against what backend ``name`` takes."""
-    from ..errors import InputError
-    from ..plugins import load_backend
-
-    cls = load_backend(kind, name)
-    chosen = {k: v for k, v in given.items() if v is not None}
-    unknown = sorted(set(chosen) - set(cls.options))
-    if unknown:
-        flags = ", ".join("--" + k.replace("_", "-") for k in unknown)
-        raise InputError(f"{kind} {name!r} takes no {flags}")
-    return chosen
+from ._common import backend_options, check_out, examples, overwrite_option
+from ._progress import progress_bar
 
 
 def recognize(
@@ -58,9 +45,6 @@ def recognize(
     overwrite: bool = overwrite_option(),
 ) -> None:
     """Turn a recording into detections: per-frame actions, part masks and, with --pose, poses."""
-    from rich.console import Console
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
-
     from ..check.detections import check_detections
     from ..check.load import raise_first
     from ..errors import InputError
@@ -81,21 +65,14 @@ def recognize(
         raise InputError("--masks and --pose-weights need --pose")
     backends = []
     for name, given in chain:
-        backend = make_recognizer(name, **_backend_options("recognizer", name, given))
+        backend = make_recognizer(name, **backend_options("recognizer", name, given))
         backend.require()
         backends.append(backend)
-    console = Console(stderr=True)
-    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn())
     detections = None
     started = time.perf_counter()
-    with Progress(*columns, console=console, transient=True) as bar:
-        for backend in backends:
-            task = bar.add_task(f"{backend.name}: {recording.name}", total=None)
-            detections = backend.recognize(
-                recording,
-                detections=detections,
-                progress=lambda done, total, t=task: bar.update(t, completed=done, total=total),
-            )
+    for backend in backends:
+        with progress_bar(f"{backend.name}: {recording.name}") as bar:
+            detections = backend.recognize(recording, detections=detections, progress=bar)
     seconds = time.perf_counter() - started
     raise_first(check_detections(detections, path=str(out)))
     write_detections(detections, out)

@@ -9,6 +9,7 @@ import typer
 
 from ..errors import InputError
 from ._common import check_out, examples, overwrite_option
+from ._progress import progress_bar
 
 
 def parse_size(text: str) -> tuple[int, int]:
@@ -53,15 +54,6 @@ def synth(
     overwrite: bool = overwrite_option(),
 ) -> None:
     """Render a scripted IKEA assembly (RGB, depth, masks, annotations, true plan)."""
-    from rich.console import Console
-    from rich.progress import (
-        BarColumn,
-        MofNCompleteColumn,
-        Progress,
-        TextColumn,
-        TimeRemainingColumn,
-    )
-
     from ..io.limits import MAX_SYNTH_COUNT
     from ..synth.generate import (
         check_synth_options,
@@ -78,16 +70,8 @@ def synth(
     check_out(out, overwrite, folder=True)
     scene_path = scene if scene is not None else default_scene_path(furniture)
     load_scene(scene_path, allow_outside_files)  # a bad scene fails before any work
-    console = Console(stderr=True)
-    columns = (
-        TextColumn("{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeRemainingColumn(),
-    )
-    with Progress(*columns, console=console, transient=True) as progress:
+    with progress_bar(f"rendering {out}") as bar:
         if count is None:
-            task = progress.add_task(f"rendering {out}", total=None)
             summary = synthesize(
                 out,
                 furniture,
@@ -97,7 +81,7 @@ def synth(
                 fps,
                 duration_scale,
                 overwrite,
-                on_frame=lambda i, n: progress.update(task, completed=i, total=n),
+                on_frame=bar,
                 min_action_frames=min_action_frames,
                 allow_outside=allow_outside_files,
             )
@@ -108,7 +92,7 @@ def synth(
                 f"leg order {', '.join(summary['leg_order'])}"
             )
         else:
-            task = progress.add_task(f"rendering {count} recordings", total=count)
+            bar.describe(f"rendering {count} recordings")
             summary = synthesize_dataset(
                 out,
                 count,
@@ -119,7 +103,7 @@ def synth(
                 fps,
                 duration_scale,
                 overwrite,
-                on_recording=lambda i, n, s: progress.update(task, completed=i),
+                on_recording=lambda i, n, s: bar(i, n),
                 min_action_frames=min_action_frames,
                 allow_outside=allow_outside_files,
             )

@@ -7,6 +7,7 @@ from pathlib import Path
 import typer
 
 from ._common import check_out, examples, overwrite_option
+from ._progress import progress_bar
 
 
 def train(
@@ -25,15 +26,6 @@ def train(
     overwrite: bool = overwrite_option(),
 ) -> None:
     """Train a recognizer's model and write it as safetensors (config and classes inside)."""
-    from rich.console import Console
-    from rich.progress import (
-        BarColumn,
-        MofNCompleteColumn,
-        Progress,
-        TextColumn,
-        TimeRemainingColumn,
-    )
-
     from ..errors import InputError, UnknownName
     from ..plugins import Trainable, load_backend
 
@@ -51,22 +43,12 @@ def train(
         raise InputError(f"expected --epochs of at least 1, found {epochs}")
     if not resume:
         check_out(out, overwrite)
-    console = Console(stderr=True)
-    columns = (
-        TextColumn("{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TextColumn("{task.fields[figures]}"),
-        TimeRemainingColumn(),
-    )
-    with Progress(*columns, console=console, transient=True) as bar:
-        task = bar.add_task(f"training {name} ({config})", total=None, figures="")
+    title = f"training {name} ({config})"
+    with progress_bar(title) as bar:
 
         def report(step: int, total: int, figures: dict) -> None:
-            shown = "  ".join(
-                f"{k} {v:.4g}" if isinstance(v, float) else f"{k} {v}" for k, v in figures.items()
-            )
-            bar.update(task, completed=step, total=total, figures=shown)
+            bar.describe("  ".join([title, *(_figure(k, v) for k, v in figures.items())]))
+            bar(step, total)
 
         summary = cls.train(
             data,
@@ -78,10 +60,12 @@ def train(
             device=device,
             progress=report,
         )
-    shown = ", ".join(
-        f"{k} {v:.4g}" if isinstance(v, float) else f"{k} {v}" for k, v in summary.items()
-    )
+    shown = ", ".join(_figure(k, v) for k, v in summary.items())
     typer.echo(f"wrote {out}" + (f": {shown}" if shown else ""))
+
+
+def _figure(key: str, value: object) -> str:
+    return f"{key} {value:.4g}" if isinstance(value, float) else f"{key} {value}"
 
 
 EXAMPLES = examples(

@@ -6,8 +6,14 @@ demo/
   rgb/000000.png …   8-bit RGB          (or rgb.mp4: RGB as a video)
   depth/000000.png … uint16 depth, depth_scale metres per unit (0 = no reading)
   masks/000000.png … optional: uint8 part-class ids (ground truth)
+  instances/000000.png …  optional: uint8 part-instance ids (ground truth), 0 = no part
+  instances.json     with instances/: what each instance id is, {"instances": {"1": "table_top",
+                     "2": "leg#1", ...}} (the part ids of the furniture's parts.json)
   annotations.json   optional: ground truth as a detections file
 ```
+
+Instance masks tell apart parts of one class (the four legs); recordings made before
+``foonkit synth`` wrote them have none and still read (``has_instances`` is False).
 
 :class:`Recording` opens such a folder and gives frames as numpy arrays on demand (nothing is
 decoded before it is asked for). Opening checks that the frames are numbered from 0 without
@@ -126,12 +132,16 @@ IMAGE_KINDS = {
     "rgb": (("RGB", "RGBA"), "8-bit RGB"),
     "depth": (("I;16", "I;16B", "I;16L", "I"), "16-bit single-channel depth"),
     "masks": (("L", "P"), "8-bit single-channel part ids"),
+    "instances": (("L", "P"), "8-bit single-channel part-instance ids"),
 }
 
 
-def _read_png(path: Path, kind: str | None = None, size: tuple[int, int] | None = None):
-    """The image at ``path`` as an array; with ``kind`` and ``size``, an image of another mode
-    or size is an error (checked from the header, before anything is decoded)."""
+def _read_png(
+    path: Path, kind: str | None = None, size: tuple[int, int] | None = None, index: int = 0
+):
+    """The image at ``path`` (frame ``index``) as an array; with ``kind`` and ``size``, an
+    image of another mode or size is an error (checked from the header, before anything is
+    decoded)."""
     import warnings
 
     from PIL import Image
@@ -141,9 +151,10 @@ def _read_png(path: Path, kind: str | None = None, size: tuple[int, int] | None 
             warnings.simplefilter("error", Image.DecompressionBombWarning)
             with Image.open(path) as image:
                 if size is not None and image.size != size:
+                    what = f"frame {index}" if kind == "rgb" else f"frame {index}'s {kind} image"
                     raise InputError(
-                        f"expected a {size[0]}x{size[1]} image (camera.json), found "
-                        f"{image.size[0]}x{image.size[1]}",
+                        f"{what} is {image.size[0]}x{image.size[1]}, camera.json says "
+                        f"{size[0]}x{size[1]}",
                         where=str(path),
                     )
                 if kind is not None and image.mode not in IMAGE_KINDS[kind][0]:
@@ -261,7 +272,12 @@ class Recording:
             self._mp4 = _Mp4Frames(videos[0])
         self._depth_files = _frame_files(self.folder, "depth")
         self._mask_files = _frame_files(self.folder, "masks")
-        for kind, files in (("depth", self._depth_files), ("masks", self._mask_files)):
+        self._instance_files = _frame_files(self.folder, "instances")
+        for kind, files in (
+            ("depth", self._depth_files),
+            ("masks", self._mask_files),
+            ("instances", self._instance_files),
+        ):
             if files and len(files) != len(self):
                 raise InputError(
                     f"{len(files)} {kind} frames for {len(self)} RGB frames: every frame needs "
@@ -285,19 +301,23 @@ class Recording:
     def has_masks(self) -> bool:
         return bool(self._mask_files)
 
+    @property
+    def has_instances(self) -> bool:
+        return bool(self._instance_files)
+
     def rgb(self, index: int) -> np.ndarray:
         """(H, W, 3) uint8."""
         index = self._check(index)
         if self._mp4 is not None:
             return self._mp4[index]
-        return _read_png(self._rgb_files[index], "rgb", self.size)[:, :, :3]
+        return _read_png(self._rgb_files[index], "rgb", self.size, index)[:, :, :3]
 
     def depth_raw(self, index: int) -> np.ndarray:
         """(H, W) uint16 as stored."""
         index = self._check(index)
         if not self._depth_files:
             raise InputError("the recording has no depth/ frames", where=str(self.folder))
-        return _read_png(self._depth_files[index], "depth", self.size)
+        return _read_png(self._depth_files[index], "depth", self.size, index)
 
     def depth(self, index: int) -> np.ndarray:
         """(H, W) float32 metres (``depth_scale`` applied); 0 where there is no reading."""
@@ -308,7 +328,31 @@ class Recording:
         index = self._check(index)
         if not self._mask_files:
             raise InputError("the recording has no masks/ frames", where=str(self.folder))
-        return _read_png(self._mask_files[index], "masks", self.size)
+        return _read_png(self._mask_files[index], "masks", self.size, index)
+
+    def instance_mask(self, index: int) -> np.ndarray:
+        """(H, W) uint8 part-instance ids (0 = no part); :meth:`instance_parts` names them."""
+        index = self._check(index)
+        if not self._instance_files:
+            raise InputError(
+                "the recording has no instances/ frames (made before instance masks were written)",
+                where=str(self.folder),
+            )
+        return _read_png(self._instance_files[index], "instances", self.size, index)
+
+    def instance_parts(self) -> dict[int, str]:
+        """Instance id -> part id (``leg#2``) from ``instances.json``."""
+        path = self.folder / "instances.json"
+        if not path.is_file():
+            raise InputError("no instances.json in the recording", where=str(self.folder))
+        data = load_json_file(path, "instances.json")
+        try:
+            return {int(k): str(v) for k, v in data["instances"].items()}
+        except (ValueError, KeyError, TypeError, AttributeError) as exc:
+            raise InputError(
+                f"expected instances.json to map instance ids to part ids: {_one_line(exc)}",
+                where=str(path),
+            ) from None
 
     def frames(self) -> Iterator[tuple[int, np.ndarray, np.ndarray | None]]:
         """``(index, rgb, depth or None)`` for every frame, decoded one at a time."""
@@ -333,30 +377,46 @@ class RecordingWriter:
         fps: float,
         depth_scale: float = DEFAULT_DEPTH_SCALE,
         masks: bool = True,
+        instances: bool = False,
         **camera_extra,
     ) -> None:
         self.folder = Path(folder)
         self.camera, self.fps, self.depth_scale = camera, fps, depth_scale
         self.camera_extra = camera_extra
-        for name in ("rgb", "depth") + (("masks",) if masks else ()):
+        folders = ("rgb", "depth") + (("masks",) if masks else ()) + (("instances",) * instances)
+        for name in folders:
             (self.folder / name).mkdir(parents=True, exist_ok=True)
         self.count = 0
 
     def write_frame(
-        self, rgb: np.ndarray, depth_m: np.ndarray, mask: np.ndarray | None = None
+        self,
+        rgb: np.ndarray,
+        depth_m: np.ndarray,
+        mask: np.ndarray | None = None,
+        instances: np.ndarray | None = None,
     ) -> int:
-        """Write the next frame; depth in metres is stored as uint16 at ``depth_scale``."""
+        """Write the next frame; depth in metres is stored as uint16 at ``depth_scale``;
+        ``mask`` holds part-class ids, ``instances`` part-instance ids (both uint8)."""
         name = FRAME_NAME.format(self.count)
         _write_png(self.folder / "rgb" / name, np.ascontiguousarray(rgb[:, :, :3], dtype=np.uint8))
         _write_png(self.folder / "depth" / name, encode_depth(depth_m, self.depth_scale))
         if mask is not None:
             _write_png(self.folder / "masks" / name, np.ascontiguousarray(mask, dtype=np.uint8))
+        if instances is not None:
+            _write_png(
+                self.folder / "instances" / name, np.ascontiguousarray(instances, dtype=np.uint8)
+            )
         self.count += 1
         return self.count - 1
 
     def write_camera(self) -> None:
         data = camera_to_json(self.camera, self.fps, self.depth_scale, **self.camera_extra)
         write_json(self.folder / "camera.json", data)
+
+    def write_instance_parts(self, parts: dict[int, str]) -> None:
+        """``instances.json``: what each id of ``instances/`` is (a part id of parts.json)."""
+        doc = {"kind": "instance_map", "instances": {str(k): v for k, v in sorted(parts.items())}}
+        write_json(self.folder / "instances.json", doc)
 
 
 def encode_depth(depth_m: np.ndarray, depth_scale: float = DEFAULT_DEPTH_SCALE) -> np.ndarray:

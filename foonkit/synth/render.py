@@ -19,7 +19,7 @@ import numpy as np
 from ..camera import PinholeCamera
 from ..errors import InputError
 from ..geometry import T_GL_CV, invert, matrix_to_quat
-from .parts import Furniture
+from ..io.furniture import Furniture
 from .script import HAND_SIZE
 
 HAND_COLOR = (0.86, 0.66, 0.52, 1.0)
@@ -204,5 +204,14 @@ class Renderer:
         lut = np.zeros(max(self.class_of_body) + 2, dtype=np.uint8)
         for body, cls in self.class_of_body.items():
             lut[body] = cls
+        ids = np.where((seg >= 0) & (seg < len(lut)), seg, len(lut) - 1)
+        return lut[ids]
+
+    def instance_mask(self, seg: np.ndarray, numbers: dict[str, int]) -> np.ndarray:
+        """Part-instance ids (uint8) from body ids: ``numbers`` maps a part id (``leg#2``) to
+        its number in the mask (1, 2, ...); everything else is 0."""
+        lut = np.zeros(max(self.part_of_body) + 2, dtype=np.uint8)
+        for body, part_id in self.part_of_body.items():
+            lut[body] = numbers[part_id]
         ids = np.where((seg >= 0) & (seg < len(lut)), seg, len(lut) - 1)
         return lut[ids]

@@ -21,8 +21,8 @@ import numpy as np
 
 from ..errors import InputError
 from ..geometry import compose, interpolate, invert, make_transform, rotation_transform
+from ..io.furniture import Furniture
 from ..io.limits import MAX_SYNTH_FRAMES
-from .parts import Furniture
 
 #: Seconds per segment before the per-seed jitter.
 DURATIONS = {

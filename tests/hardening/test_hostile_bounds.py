@@ -153,9 +153,9 @@ def test_decoder_state_space_is_checked_when_the_domain_is_loaded(cli, tmp_path)
     huge.write_text(yaml.safe_dump(domain))
     started = time.perf_counter()
     res = cli("validate", huge)
-    assert res.code == 1 and "FK417" in res.out and "1,270,752" in res.out, res
+    assert res.code == 1 and "FK419" in res.out and "1,270,752" in res.out, res
     res = cli("build", DEMO / "annotations.json", "--domain", huge, "-o", tmp_path / "p.json")
-    assert res.code == 1 and one_line_error(res.err) and "FK417" in res.err, res
+    assert res.code == 1 and one_line_error(res.err) and "FK419" in res.err, res
     assert time.perf_counter() - started < 10
     domain["objects"]["leg"]["count"] = 1000
     huge.write_text(yaml.safe_dump(domain))

@@ -241,7 +241,7 @@ def test_recordings_that_do_not_line_up(tmp_path):
     shutil.rmtree(rec / "masks")
     recording = Recording(rec)
     Image.fromarray(np.zeros((10, 10), np.uint16)).save(rec / "depth" / "000002.png")
-    with pytest.raises(InputError, match="expected a 320x240 image"):
+    with pytest.raises(InputError, match="frame 2's depth image is 10x10, camera.json says"):
         recording.depth(2)
     Image.fromarray(np.zeros((240, 320, 3), np.uint8)).save(rec / "depth" / "000003.png")
     with pytest.raises(InputError, match="16-bit single-channel depth"):
@@ -251,6 +251,6 @@ def test_recordings_that_do_not_line_up(tmp_path):
     with pytest.raises(InputError, match="16-bit single-channel depth"):
         recording.depth(4)
     (rec / "rgb" / "000006.png").write_bytes(png_header(30000, 30000))
-    with pytest.raises(InputError, match="larger than foonkit decodes|expected a 320x240"):
+    with pytest.raises(InputError, match="larger than foonkit decodes|frame 6 is 30000x30000"):
         recording.rgb(6)
     assert recording.rgb(0).shape == (240, 320, 3) and recording.depth(0).dtype == np.float32

@@ -448,7 +448,7 @@ def test_determinism_on_real_data():
         (one_unit_plan(state=State(label="in", related="bowl\n")), "/objects/0/states/0/related"),
         (one_unit_plan(label="size#2"), "/objects/0/label"),
         (one_unit_plan(action="pour*"), "/actions/0/label"),
-        (one_unit_plan(start_time="1:00", end_time="<1:05"), "/actions/0"),
+        (one_unit_plan(start_time="<1:00>", end_time="1:05"), "/actions/0"),
     ],
 )
 def test_writer_refuses_what_would_not_read_back(plan, where):
@@ -585,3 +585,11 @@ def test_reader_never_raises_on_content(text):
     assert all(d.line is None or d.line >= 1 for d in diagnostics)
     again, _ = parse_foon_text(write_foon_text(plan), "fuzz.txt")
     assert signature(again) == signature(plan)
+
+
+def test_bracket_in_the_end_field_round_trips():
+    plan, _ = parse_foon_text("O0\tcup\t0\nS0\tempty\nM\t\t\t<1:00-1:05>\n//\n", "f.txt")
+    action = plan.actions[0]
+    assert (action.start_time, action.end_time) == (None, "<1:00-1:05>")
+    again, _ = parse_foon_text(write_foon_text(plan), "f.txt")
+    assert (again.actions[0].start_time, again.actions[0].end_time) == (None, "<1:00-1:05>")

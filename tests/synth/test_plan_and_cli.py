@@ -12,10 +12,10 @@ from foonkit.check.domain import check_plan_against_domain
 from foonkit.check.load import document_from_data, load_document
 from foonkit.check.plan import check_plan
 from foonkit.domains import load_domain
+from foonkit.io.furniture import load_furniture
 from foonkit.io.plan_json import plan_to_json
 from foonkit.resources import examples_dir
 from foonkit.synth.generate import default_scene_path
-from foonkit.synth.parts import load_furniture
 
 EXAMPLES = examples_dir() / "ikea"
 
@@ -133,6 +133,8 @@ def test_cli_single_recording(cli, tmp_path):
         "rgb",
         "depth",
         "masks",
+        "instances",
+        "instances.json",
         "annotations.json",
         "plan.json",
         "synth.json",

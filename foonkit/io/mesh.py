@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
-from ..io.jsonfile import load_text
+from .jsonfile import load_text
 
 
 @dataclass
@@ -91,7 +91,7 @@ def cylinder(radius: float, z0: float, z1: float, segments: int = 12) -> Mesh:
 
 def write_obj(mesh: Mesh, path: str | Path, comment: str = "") -> None:
     """Write a mesh as OBJ text (v, vn, f v//vn), 6 decimals, deterministic."""
-    from ..io.atomic import write_text_atomic
+    from .atomic import write_text_atomic
 
     lines = [f"# {line}" for line in comment.splitlines()]
     lines += [f"v {x:.6f} {y:.6f} {z:.6f}" for x, y, z in mesh.vertices + 0.0]
