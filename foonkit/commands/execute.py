@@ -11,6 +11,29 @@ from ._common import backend_options, check_out, examples, overwrite_option
 from ._progress import is_quiet, progress_bar
 
 
+def program_scene(program, path: Path) -> Path | None:
+    """The scene file the program at ``path`` names, when foonkit may read it without being
+    told: a bundled scene, or a file inside the program's folder (a program from elsewhere
+    must not make foonkit read whatever file it names); None when it names none."""
+    from ..errors import InputError
+    from ..io.paths import inside
+    from ..resources import examples_dir
+
+    if not program.scene:
+        return None
+    given = Path(program.scene)
+    bundled = examples_dir().resolve()
+    if given.is_absolute() and given.resolve().is_relative_to(bundled) and given.is_file():
+        return given
+    file, outside = inside(path.parent, program.scene)
+    if outside is not None:
+        raise InputError(
+            f"the program's scene: {outside}; pass --scene FILE to use that scene",
+            where=str(path),
+        )
+    return file
+
+
 def read_program_or_plan(path: Path, scene: Path | None, domain: str | None):
     """A program file as it is, or a plan file compiled for ``scene`` (default: the bundled
     scene of the plan's furniture)."""
@@ -102,6 +125,8 @@ def execute(
     if record is not None:
         check_out(record, overwrite, folder=True)
     program = read_program_or_plan(plan, scene, domain)
+    if scene is None:
+        scene = program_scene(program, plan)  # the program's own scene, where it may be read
     given = {"gui": gui or None, "planner": planner, "pose_source": pose_source}
     given["pose_noise"] = pose_noise
     given["record"] = str(record) if record is not None else None

@@ -21,6 +21,12 @@ def view(
         None, "--out", "-o", metavar="FILE", help="Write a rerun recording (.rrd) here."
     ),
     every: int = typer.Option(1, "--every", min=1, help="Log every n-th frame of a recording."),
+    allow_outside_files: bool = typer.Option(
+        False,
+        "--allow-outside-files",
+        help="Let a motion record name files outside its folder (its robot URDF, snapshots, "
+        "furniture file); by default only files inside it (and bundled ones) are read.",
+    ),
     overwrite: bool = overwrite_option(),
 ) -> None:
     """Show documents in the rerun viewer, or write them to an .rrd file.
@@ -34,14 +40,14 @@ def view(
     from ..viz.rerun_docs import write_view
 
     if out is None:
-        for line in write_view(paths, None, every):
+        for line in write_view(paths, None, every, allow_outside_files):
             typer.echo(line)
         return
     if out.suffix.lower() != ".rrd":
         raise InputError(f"expected -o to name a .rrd file, found {out.name!r}", where=str(out))
     check_out(out, overwrite)
     with atomic_path(out) as tmp:
-        said = write_view(paths, tmp, every)
+        said = write_view(paths, tmp, every, allow_outside_files)
     for line in said:
         typer.echo(line)
     typer.echo(f"wrote {out} (open it with 'rerun {out}')")

@@ -33,7 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from ..check.load import load_document
-from ..domains import load_domain
+from ..domains import load_domain, named_domain
 from ..errors import InputError
 from ..geometry import (
     frame_object,
@@ -544,7 +544,12 @@ def compile_plan(
     scene_path = Path(scene_path)
     scene = load_document(scene_path, "scene")
     furniture = _furniture_of(scene, scene_path)
-    dom = load_domain(domain or plan.metadata.domain or furniture.domain)
+    if domain is not None:
+        dom = load_domain(domain)
+    elif plan.metadata.domain:  # named by a data file: a shipped domain only
+        dom = named_domain(plan.metadata.domain, plan_path or "the plan")
+    else:
+        dom = named_domain(furniture.domain, str(furniture.folder / "parts.json"))
     compiler = _Compiler(plan, scene, furniture, dom)
     units = compiler.compile()
     return Program(

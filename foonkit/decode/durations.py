@@ -16,13 +16,14 @@ score: ``folds_by_video`` splits videos for cross-validation.
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import InputError
+from ..io.jsonfile import load_json_file
+from ..io.quote import found_text
 
 DURATIONS_VERSION = "1.0"
 
@@ -73,29 +74,33 @@ class DurationModel:
         for name, d in labels.items():
             try:
                 lo, mean = int(d["min_frames"]), float(d["mean_frames"])
-            except (TypeError, KeyError, ValueError):
+            except (TypeError, KeyError, ValueError, OverflowError):
                 raise InputError(
-                    f"durations: label {name!r} needs integer min_frames and number mean_frames",
+                    f"durations: label {found_text(name)} needs integer min_frames and number "
+                    "mean_frames",
                     where=where,
                 ) from None
             if lo < 1 or not np.isfinite(mean) or mean < lo:
                 raise InputError(
-                    f"durations: label {name!r} needs 1 <= min_frames <= mean_frames, found "
-                    f"{lo} and {mean}",
+                    f"durations: label {found_text(name)} needs 1 <= min_frames <= mean_frames, "
+                    f"found {lo} and {mean}",
                     where=where,
                 )
             rows.append((str(name), Duration(lo, mean)))
-        return cls(tuple(rows), float(data.get("quantile", 0.0)), int(data.get("videos", 0)))
+        try:
+            quantile, videos = float(data.get("quantile", 0.0)), int(data.get("videos", 0))
+        except (TypeError, ValueError, OverflowError):
+            raise InputError(
+                "durations: 'quantile' and 'videos' must be numbers", where=where
+            ) from None
+        return cls(tuple(rows), quantile, videos)
 
 
 def read_durations(path: str | Path) -> DurationModel:
     path = Path(path)
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError("no such durations file", where=str(path)) from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise InputError(f"cannot read the durations file: {exc}", where=str(path)) from None
+    if not path.exists():
+        raise InputError("no such durations file", where=str(path))
+    data = load_json_file(path, "cannot read the durations file")  # bounded: size, nesting
     return DurationModel.from_json(data, str(path))
 
 

@@ -2,15 +2,18 @@
 
 A dataset is a folder with ``splits.json`` (``train``, ``val``, ``test``: recording folder
 names) beside its recordings; a folder whose sub-folders are datasets (one per furniture,
-say) is read as their union.
+say) is read as their union. The names in splits.json are folders inside the dataset (no
+absolute paths, no ``..``, no links out), so a dataset from elsewhere reads only itself.
 """
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 from ..errors import InputError, UnknownName
+from .jsonfile import load_json_file
+from .paths import inside
+from .quote import found_text
 
 SPLITS = ("train", "val", "test", "all")
 
@@ -37,20 +40,41 @@ def dataset_recordings(data: Path, split: str) -> list[Path]:
     out = []
     for ds in datasets:
         path = ds / "splits.json"
-        try:
-            splits = json.loads(path.read_text(encoding="utf-8"))
-        except (OSError, ValueError) as exc:
-            raise InputError(f"cannot read splits.json: {exc}", where=str(path)) from None
+        splits = load_json_file(path, "splits.json")
+        if not isinstance(splits, dict):
+            raise InputError(
+                f"expected splits.json to hold an object of split lists, found "
+                f"{type(splits).__name__}",
+                where=str(path),
+            )
         names = (
-            [n for k in ("train", "val", "test") for n in splits.get(k, [])]
+            [n for k in ("train", "val", "test") for n in _split(splits, k, path) or []]
             if split == "all"
-            else splits.get(split)
+            else _split(splits, split, path)
         )
-        if not isinstance(names, list):
+        if names is None:
             raise InputError(f"splits.json has no {split!r} list", where=str(path))
         for name in names:
-            rec = ds / str(name)
+            rec, outside = inside(ds, name)
+            if outside is not None:
+                raise InputError(f"splits.json names {outside}", where=str(path))
             if not rec.is_dir():
-                raise InputError(f"splits.json names {name!r}, which is not there", where=str(path))
+                raise InputError(
+                    f"splits.json names {found_text(name)}, which is not there", where=str(path)
+                )
             out.append(rec)
     return sorted(out)
+
+
+def _split(splits: dict, name: str, path: Path) -> list[str] | None:
+    """The recording names of split ``name`` (None when it is absent); names must be strings."""
+    names = splits.get(name)
+    if names is None:
+        return None
+    if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
+        raise InputError(
+            f"expected splits.json {name!r} to be a list of recording folder names, found "
+            f"{found_text(names)}",
+            where=str(path),
+        )
+    return names

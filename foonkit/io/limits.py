@@ -37,6 +37,9 @@ MAX_SYNTH_PIXELS = 2560 * 1600
 MAX_SYNTH_FRAMES = 20_000
 MAX_SYNTH_COUNT = 10_000
 MAX_MIN_ACTION_FRAMES = 1_000
+#: Bytes of a recognizer weights file (the bundled hfswin model is 8.9 MB; the largest config
+#: in float32 is under 200 MB).
+MAX_WEIGHTS_BYTES = 2 << 30
 
 
 def size_text(n: int) -> str:

@@ -22,7 +22,7 @@ import numpy as np
 
 from ..check.load import load_document, load_tracks
 from ..decode.build import build_plan
-from ..domains import load_domain
+from ..domains import named_domain
 from ..errors import InputError
 from ..io.recording import Recording
 from ..masks import decode as decode_rle
@@ -104,7 +104,7 @@ def score_recording(recording: Path, det: Detections, *, official: bool = False)
     truth_plan = load_document(plan_path, "plan")
     if det.domain is None:
         raise InputError("the detections name no domain: cannot build the plan", where=name)
-    built = build_plan(pred_track, load_domain(det.domain)).plan
+    built = build_plan(pred_track, named_domain(det.domain, name)).plan  # shipped names only
     plan = compare_plans(truth_plan, built)
     return {
         "recording": str(recording),

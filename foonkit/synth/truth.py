@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..domains import load_domain
+from ..domains import named_domain
 from ..errors import InputError
 from ..geometry import invert, matrix_to_pose, object_frame
 from ..ids import IdMinter
@@ -56,7 +56,8 @@ def true_plan(
     action's other roles bind the current node of the part their class names (the table top).
     Objects start in their class's default initial state.
     """
-    domain = load_domain(demo.furniture.domain)
+    # the furniture file is data: it may name only a shipped domain
+    domain = named_domain(demo.furniture.domain, str(demo.furniture.folder / "parts.json"))
     objects: list[ObjectNode] = []
     actions: list[ActionNode] = []
     units: list[FunctionalUnit] = []

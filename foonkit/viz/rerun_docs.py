@@ -176,12 +176,15 @@ def log_trace(rec, trace: Trace, entity: str = "trace") -> None:
                     rec.log(f"{entity}/{name}", rr.Scalars(value))
 
 
-def write_view(paths: list[Path], out: Path | None, every: int = 1) -> list[str]:
+def write_view(
+    paths: list[Path], out: Path | None, every: int = 1, allow_outside: bool = False
+) -> list[str]:
     """Log every document (or recording folder, or motion record folder) in ``paths`` to one
     recording saved to ``out`` (None: a viewer is spawned); returns a line per input saying
     what was logged. Recordings and detections are on the ``frame`` timeline, programs, traces
     and plan units on ``step``, a motion record on ``time`` (simulated seconds); given with one
-    plan, the plan's graph highlights the unit being executed."""
+    plan, the plan's graph highlights the unit being executed. ``allow_outside``: a motion
+    record may name files outside its folder."""
     from ..check.load import load_document
 
     rr = import_rerun()
@@ -216,7 +219,7 @@ def write_view(paths: list[Path], out: Path | None, every: int = 1) -> list[str]
         if doc is None:
             said.append(f"{path}: {log_recording(rec, path, every=every)} frames")
         elif doc == "motion" or isinstance(doc, Motion):
-            motion = log_motion(rec, path, plan=highlight)
+            motion = log_motion(rec, path, plan=highlight, allow_outside=allow_outside)
             said.append(
                 f"{path}: motion of {len(motion.samples)} samples, {motion.duration:.1f} s "
                 f"simulated, {len(motion.units)} units"

@@ -15,6 +15,12 @@ Under ``execution/`` (every time is ``offset`` + the record's simulated seconds)
 
 Before ``offset`` the cell stands as at the record's first sample, so that a recording that
 starts with the demonstration shows the cell waiting.
+
+The files a record names (its robot URDF, the meshes that URDF names, the snapshots, the
+furniture file) are read only inside the record's folder (the URDF's meshes inside its folder
+or an installed package; the furniture may be the bundled one of its name) unless
+``allow_outside`` (``foonkit view --allow-outside-files``): a record from elsewhere cannot
+make foonkit read, and copy into a recording, whatever file it names.
 """
 
 from __future__ import annotations
@@ -28,6 +34,8 @@ import numpy as np
 
 from ..errors import InputError
 from ..geometry import pose_to_matrix
+from ..io.paths import inside
+from ..io.urdf import read_urdf
 from ..schema.motion import Motion
 from ..schema.plan import Plan
 from .rerun_common import CLASS_IDS, PART_COLOURS, STATUS_COLOURS, import_rerun
@@ -37,6 +45,8 @@ from .rerun_plan import log_plan_progress
 TIMELINE = "time"
 MOTION_FILE = "motion.json"
 BENCH_COLOUR = (140, 140, 148)
+#: What a refused file name's message adds.
+ALLOW_HINT = "; 'foonkit view --allow-outside-files' reads such files"
 
 
 def motion_file(path: Path) -> Path:
@@ -73,12 +83,13 @@ def log_motion(
     plan: Plan | None = None,
     plan_entity: str = "plan",
     snapshots: bool = True,
+    allow_outside: bool = False,
 ) -> Motion:
     """Log the motion record at ``motion_path`` (a motion.json or its folder) to ``rec`` on
     the ``time`` timeline, ``offset`` seconds added to every time. With ``plan`` (logged by
     the caller with ``log_plan(rec, plan, plan_entity, timeline="time")``) the unit being
     executed is highlighted in its graph. ``snapshots``: log the setup camera's images.
-    Returns the record."""
+    ``allow_outside``: read files the record names outside its folder. Returns the record."""
     path = motion_file(motion_path)
     motion = load_motion(path)
     folder = path.parent
@@ -97,11 +108,11 @@ def log_motion(
             static=True,
         )
     times = _times(motion, offset)
-    _log_robot(rec, motion, folder, times, entity)
-    _log_parts(rec, motion, folder, times, entity)
+    _log_robot(rec, motion, folder, times, entity, allow_outside)
+    _log_parts(rec, motion, folder, times, entity, allow_outside)
     _log_events(rec, motion, offset, entity, plan, plan_entity)
     if snapshots and motion.camera is not None:
-        _log_snapshots(rec, motion, folder, offset, entity)
+        _log_snapshots(rec, motion, folder, offset, entity, allow_outside)
     return motion
 
 
@@ -120,14 +131,12 @@ def _with_start(times: np.ndarray, values: np.ndarray):
 # --------------------------------------------------------------------------- robot
 
 
-def resolved_urdf(urdf: Path, out: Path) -> Path:
+def resolved_urdf(urdf: Path, out: Path, allow_outside: bool = False) -> Path:
     """A copy of ``urdf`` in the folder ``out`` with every mesh named by its absolute path:
     ``package://<python package>/<path>`` is found where that package is installed, a relative
-    name beside the URDF. A mesh that is not there is an error naming it."""
-    try:
-        root = ET.parse(urdf).getroot()
-    except (OSError, ET.ParseError) as exc:
-        raise InputError(f"cannot read the robot's URDF: {exc}", where=str(urdf)) from None
+    name beside the URDF. A mesh that is not there, or (without ``allow_outside``) not inside
+    its package or the URDF's folder, is an error naming it."""
+    root = read_urdf(urdf)
     for mesh in root.iter("mesh"):
         name = mesh.get("filename", "")
         if name.startswith("package://"):
@@ -139,9 +148,12 @@ def resolved_urdf(urdf: Path, out: Path) -> Path:
                     "(the robot models come with foonkit's sim extra: pip install 'foonkit[sim]')",
                     where=str(urdf),
                 )
-            path = Path(list(spec.submodule_search_locations)[0]) / rest
+            package_dir = Path(list(spec.submodule_search_locations)[0])
+            path, outside = inside(package_dir, rest, allow_outside)
         else:
-            path = urdf.parent / name.removeprefix("file://")
+            path, outside = inside(urdf.parent, name.removeprefix("file://"), allow_outside)
+        if outside is not None:
+            raise InputError(f"robot mesh: {outside}{ALLOW_HINT}", where=str(urdf))
         if not path.is_file():
             raise InputError(f"robot mesh {name!r} not found (looked at {path})", where=str(urdf))
         mesh.set("filename", str(path.resolve()))
@@ -150,12 +162,17 @@ def resolved_urdf(urdf: Path, out: Path) -> Path:
     return target
 
 
-def _log_robot(rec, motion: Motion, folder: Path, times: np.ndarray, entity: str) -> None:
+def _log_robot(
+    rec, motion: Motion, folder: Path, times: np.ndarray, entity: str, allow_outside: bool
+) -> None:
     """The robot's links (static) and its joints' transforms over time."""
     rr = import_rerun()
     prefix = f"{entity}/robot"
+    given, outside = inside(folder, motion.robot.urdf, allow_outside)
+    if outside is not None:
+        raise InputError(f"the record's robot URDF: {outside}{ALLOW_HINT}", where=str(folder))
     with tempfile.TemporaryDirectory(prefix="foonkit-urdf-") as tmp:
-        urdf = resolved_urdf(folder / motion.robot.urdf, Path(tmp))
+        urdf = resolved_urdf(given, Path(tmp), allow_outside)
         tree = rr.urdf.UrdfTree.from_file_path(
             urdf, prefix, static_transform_entity_path=f"{prefix}/fixed_joints"
         )
@@ -197,18 +214,29 @@ def _log_robot(rec, motion: Motion, folder: Path, times: np.ndarray, entity: str
 # --------------------------------------------------------------------------- parts
 
 
-def _furniture(motion: Motion, folder: Path):
-    """The furniture the record names: its file as written (absolute, or relative to the
-    record), else the bundled furniture of that name."""
+def _furniture(motion: Motion, folder: Path, allow_outside: bool = False):
+    """The furniture the record names: its file as written (inside the record's folder, the
+    bundled furniture's own file, or anywhere with ``allow_outside``), else the bundled
+    furniture of that name."""
     from ..io.furniture import load_furniture
     from ..resources import bundled_furniture, furniture_dir
 
     given = motion.furniture.parts_file
+    bundled = motion.furniture.name in bundled_furniture()
     if given is not None:
-        for candidate in (Path(given), folder / given):
-            if candidate.is_file():
-                return load_furniture(candidate)
-    if motion.furniture.name in bundled_furniture():
+        candidate, outside = inside(folder, given, allow_outside)
+        if outside is not None and bundled:
+            own = furniture_dir(motion.furniture.name) / "parts.json"
+            if Path(given).is_absolute() and Path(given).resolve() == own.resolve():
+                outside = None  # the bundled furniture's own file, written as a path
+        if outside is not None:
+            raise InputError(
+                f"the record's furniture file: {outside}{ALLOW_HINT}",
+                where=str(folder / MOTION_FILE),
+            )
+        if candidate.is_file():
+            return load_furniture(candidate, allow_outside)
+    if bundled:
         return load_furniture(furniture_dir(motion.furniture.name))
     raise InputError(
         f"the record's furniture file {given!r} is not there and {motion.furniture.name!r} is "
@@ -217,10 +245,12 @@ def _furniture(motion: Motion, folder: Path):
     )
 
 
-def _log_parts(rec, motion: Motion, folder: Path, times: np.ndarray, entity: str) -> None:
+def _log_parts(
+    rec, motion: Motion, folder: Path, times: np.ndarray, entity: str, allow_outside: bool
+) -> None:
     """Each part's mesh (static) and its world pose at every sample it moved in."""
     rr = import_rerun()
-    furniture = _furniture(motion, folder)
+    furniture = _furniture(motion, folder, allow_outside)
     for part in motion.parts:
         path = f"{entity}/parts/{entity_part(part.id)}"
         mesh = furniture.part(part.id).model.mesh
@@ -287,7 +317,9 @@ def _log_events(rec, motion: Motion, offset: float, entity: str, plan, plan_enti
             held = sample.grasped
 
 
-def _log_snapshots(rec, motion: Motion, folder: Path, offset: float, entity: str) -> None:
+def _log_snapshots(
+    rec, motion: Motion, folder: Path, offset: float, entity: str, allow_outside: bool
+) -> None:
     """The setup camera (static) and its image at the start and at the end of every unit."""
     rr = import_rerun()
     camera = motion.camera
@@ -308,7 +340,12 @@ def _log_snapshots(rec, motion: Motion, folder: Path, offset: float, entity: str
     )
     shots = [(0.0, motion.start_snapshot)] + [(u.end, u.snapshot) for u in motion.units]
     for t, name in shots:
-        if t is None or name is None or not (folder / name).is_file():
+        if t is None or name is None:
+            continue
+        shot, outside = inside(folder, name, allow_outside)
+        if outside is not None:
+            raise InputError(f"the record's snapshot: {outside}{ALLOW_HINT}", where=str(folder))
+        if not shot.is_file():
             continue
         rec.set_time(TIMELINE, duration=offset + t)
-        rec.log(f"{path}/image/snapshot", rr.EncodedImage(path=folder / name))
+        rec.log(f"{path}/image/snapshot", rr.EncodedImage(path=shot))

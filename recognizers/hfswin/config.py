@@ -90,6 +90,8 @@ class HFSwinConfig:
     def from_json(cls, text: str, where: str = "") -> HFSwinConfig:
         try:
             data = json.loads(text)
+            if not isinstance(data, dict):
+                raise ValueError(f"expected a JSON object, found {type(data).__name__}")
             names = {f.name for f in dataclasses.fields(cls)}
             unknown = sorted(set(data) - names)
             if unknown:
@@ -98,9 +100,10 @@ class HFSwinConfig:
                 if isinstance(value, list):
                     data[key] = tuple(value)
             return cls(**data)
-        except (ValueError, TypeError) as exc:
+        except (ValueError, TypeError, RecursionError) as exc:
+            message = " ".join(str(exc).split())[:160]
             raise InputError(
-                f"malformed model config in the weights file: {exc}", where=where
+                f"malformed model config in the weights file: {message}", where=where
             ) from None
 
     def replace(self, **changes) -> HFSwinConfig:

@@ -237,7 +237,14 @@ def to_detections(
 
 
 def domains_of(metadata: dict) -> dict[str, list[str]]:
+    """Domain -> part classes from the weights' metadata ({} when it is not such a map)."""
     try:
-        return json.loads(metadata.get("domains", "{}"))
-    except ValueError:
+        domains = json.loads(metadata.get("domains", "{}"))
+    except (ValueError, RecursionError):
         return {}
+    if not isinstance(domains, dict) or not all(
+        isinstance(parts, list) and all(isinstance(p, str) for p in parts)
+        for parts in domains.values()
+    ):
+        return {}
+    return domains

@@ -56,9 +56,17 @@ COMMANDS = {
         ]
     ),  # fmt: skip
     "scene": ([["validate", "{in}"]]),
+    "program": ([["validate", "{in}"], ["execute", "{in}", "--sim", "dryrun", "-o", "{out}.json"]]),
+    "trace": ([["validate", "{in}"]]),
+    "motion": ([["validate", "{in}"]]),
     "recording_camera": [],  # read by foonkit.io.recording (no command reads it yet)
     "recording_frame": [],
 }
+
+
+#: commands whose exit 1 is a finding with its report written (validate prints it; execute
+#: writes the trace of the unit that failed): every other failure leaves no output
+REPORTING = {"validate", "execute"}
 
 
 def seeds(kind: str) -> list[Path]:
@@ -135,7 +143,7 @@ def check_commands(kind: str, data: bytes, name: str, valid: bool = False) -> No
             )
             assert code in ((0,) if valid else (0, 1, 2)), context
             assert "internal error" not in stderr and "Traceback" not in stderr, context
-            if code != 0 and args[0] != "validate":
+            if code == 2 or (code == 1 and args[0] not in REPORTING):
                 left = sorted(p.name for p in outputs.iterdir())
                 assert left == [], f"output left after a failure: {left}\n{context}"
             errors = [line for line in stderr.splitlines() if line.startswith("error:")]
@@ -308,6 +316,9 @@ BUDGET = {
     "ikea_csv": 30,
     "kitchen": 25,
     "scene": 20,
+    "program": 20,
+    "trace": 15,
+    "motion": 15,
     "recording_camera": 25,
     "recording_frame": 25,
 }
