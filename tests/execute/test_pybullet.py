@@ -230,6 +230,11 @@ def test_view_writes_the_execution_with_robot_parts_and_units(recorded, cli, tmp
     _, out, plan_path = recorded
     rrd = tmp_path / "execution.rrd"
     res = cli("view", plan_path, out / "trace.json", out / "rec", "-o", rrd)
+    # the cell's furniture is outside the record's folder: read only when the user allows it
+    assert res.code == 2 and "--allow-outside-files" in res.err, res
+    res = cli(
+        "view", plan_path, out / "trace.json", out / "rec", "-o", rrd, "--allow-outside-files"
+    )
     assert res.code == 0, res
     assert "motion of" in res.out and "2 units" in res.out
     store = RrdReader(str(rrd)).store()
