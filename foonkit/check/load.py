@@ -175,7 +175,7 @@ def foon_checks(plan: Plan, where: str) -> list[Diagnostic]:
     --all-cycles`` does)."""
     out = []
     actions = {a.id: a for a in plan.actions}
-    for d in check_plan(plan, path=where):
+    for d in check_plan(plan, path=where, cycles=False):
         if d.code in ("FK104", "FK105", "FK109"):
             continue
         m = re.match(r"/units/(\d+)", d.pointer)

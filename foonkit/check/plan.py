@@ -36,15 +36,20 @@ QUATERNION_TOLERANCE = 1e-2
 QUATERNION_EXACT = 1e-6
 
 
-def check_plan(plan: Plan, *, path: str = "", folder: Path | None = None) -> list[Diagnostic]:
-    """Every semantic problem of ``plan`` (the plan checker of the kinds table)."""
+def check_plan(
+    plan: Plan, *, path: str = "", folder: Path | None = None, cycles: bool = True
+) -> list[Diagnostic]:
+    """Every semantic problem of ``plan`` (the plan checker of the kinds table); without
+    ``cycles`` dependency cycles are not looked for (FOON files, whose revisited states are
+    expected: ``foonkit.check.load.foon_checks``)."""
     out: list[Diagnostic] = []
     where = {"path": path}
     out += _check_ids(plan, where)
     out += _check_units(plan, where)
     out += _check_values(plan, where)
     if not any(d.code in ("FK101", "FK102", "FK103") for d in out):
-        out += cycle_diagnostics(plan, path)
+        if cycles or plan.kind == "plan":
+            out += cycle_diagnostics(plan, path)
         if plan.kind == "plan":
             out += _check_continuity(plan, where)
     return out
@@ -73,24 +78,35 @@ def _check_ids(plan: Plan, where) -> list[Diagnostic]:
     return out
 
 
+def distinct_sides(plan: Plan) -> dict[int, list]:
+    """Every distinct side list of the plan's units by its ``id`` (readers let units with the
+    same inputs or outputs share one list, so checks look at each once)."""
+    sides: dict[int, list] = {}
+    for unit in plan.units:
+        sides[id(unit.inputs)] = unit.inputs
+        sides[id(unit.outputs)] = unit.outputs
+    return sides
+
+
 def _suspect_units(plan: Plan, objects, actions) -> list[int]:
     """Positions of the units that may have a finding of ``_check_units``: a side that is
     empty, names an id that is not an object node or names one object twice, or an action
     that is not an action node. Found with set operations over all units; the per-reference
     checks (which build messages) then run on these units only."""
     suspects = []
+    sides = distinct_sides(plan)
+    repeats = {key for key, side in sides.items() if len({r.object for r in side}) < len(side)}
     for i, unit in enumerate(plan.units):
         ins, outs = unit.inputs, unit.outputs
         if (
             not ins
             or not outs
-            or (len(ins) > 1 and len({r.object for r in ins}) < len(ins))
-            or (len(outs) > 1 and len({r.object for r in outs}) < len(outs))
+            or id(ins) in repeats
+            or id(outs) in repeats
             or unit.action not in actions
         ):
             suspects.append(i)
-    named = {r.object for unit in plan.units for r in unit.inputs}
-    named.update(r.object for unit in plan.units for r in unit.outputs)
+    named = {r.object for side in sides.values() for r in side}
     unknown = named - objects.keys()
     if unknown:
         suspects += [
@@ -209,8 +225,7 @@ def _check_units(plan: Plan, where) -> list[Diagnostic]:
                         **where,
                     )
                 )
-    used_objects = {r.object for u in plan.units for r in u.inputs}
-    used_objects.update(r.object for u in plan.units for r in u.outputs)
+    used_objects = {r.object for side in distinct_sides(plan).values() for r in side}
     for i, node in enumerate(plan.objects):
         if node.id not in used_objects:
             out.append(
@@ -277,6 +292,9 @@ def _check_values(plan: Plan, where) -> list[Diagnostic]:
             if problem:
                 out.append(problem)
     for j, action in enumerate(plan.actions):
+        if not action.params and action.span is None:
+            if action.confidence is None and action.success_rate is None:
+                continue  # nothing to check (most FOON actions)
         base = f"/actions/{j}"
         for pose, pointer in _poses_in(action.params, f"{base}/params"):
             if pose is None:

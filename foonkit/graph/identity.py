@@ -111,9 +111,14 @@ def plan_counts(plans) -> dict:
                     first.append(node)
                 ids[node.id] = number[key]
             labels = {a.id: a.label for a in plan.actions}
+            sides: dict[int, tuple] = {}  # a side list's id -> its numbers (readers share sides)
             for unit in plan.units:
-                ins = _numbered(unit.inputs, ids, dangling)
-                outs = _numbered(unit.outputs, ids, dangling)
+                ins = sides.get(id(unit.inputs))
+                if ins is None:
+                    ins = sides[id(unit.inputs)] = _numbered(unit.inputs, ids, dangling)
+                outs = sides.get(id(unit.outputs))
+                if outs is None:
+                    outs = sides[id(unit.outputs)] = _numbered(unit.outputs, ids, dangling)
                 units.add((ins, labels.get(unit.action, "?" + unit.action), outs))
         counts["levels"]["3"] = {"units": len(units), "objects": len(number)}
         for level in (2, 1):

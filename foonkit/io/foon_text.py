@@ -120,6 +120,23 @@ def _lines(text: str, chunk: int = 1 << 20) -> Iterator[str]:
         start = end + 1
 
 
+_SEPARATOR = "\n//\n"
+
+
+def _blocks(text: str, chunk: int = 1 << 20) -> Iterator[str]:
+    """The text between ``//`` lines (``\n//\n``), split a chunk at a time: a large file's
+    units are never all in memory at once. Every block is read as lines, so a block that holds
+    a ``//`` line of another form (or two in a row at a chunk's end) reads the same."""
+    start, size = 0, len(text)
+    while True:
+        end = text.find(_SEPARATOR, start + chunk)
+        if end < 0:
+            yield from text[start:size].split(_SEPARATOR)
+            return
+        yield from text[start:end].split(_SEPARATOR)
+        start = end + len(_SEPARATOR)
+
+
 class _RawObject:
     """One object occurrence as written, before it is matched to a node."""
 
@@ -167,6 +184,21 @@ _UNIT_FIELDS = {"id", "inputs", "action", "outputs"}
 _ACTION_BATCH = 20_000
 
 
+_new, _set = object.__new__, object.__setattr__
+
+
+def made_unit(unit_id: str, inputs: list, action: str, outputs: list) -> FunctionalUnit:
+    """``FunctionalUnit.model_construct(_UNIT_FIELDS, id=..., ...)`` without its generic
+    steps (defaults, aliases, extras: a unit has none), which cost more than the unit; the
+    tests check that both give the same model."""
+    unit = _new(FunctionalUnit)
+    _set(unit, "__dict__", {"id": unit_id, "inputs": inputs, "action": action, "outputs": outputs})
+    _set(unit, "__pydantic_fields_set__", _UNIT_FIELDS)
+    _set(unit, "__pydantic_extra__", None)
+    _set(unit, "__pydantic_private__", None)
+    return unit
+
+
 @functools.cache
 def _action_list():
     from pydantic import TypeAdapter
@@ -204,6 +236,7 @@ class FoonBuilder:
         self.units: list[FunctionalUnit] = []
         self.refs: dict[tuple[str, bool], UnitObject] = {}  # shared unit inputs and outputs
         self.texts: dict[str, str] = {}  # one string per repeated text (labels, times)
+        self.closed: tuple | None = None  # the last unit closed, with its two sides
 
     def report(self, code: str, line: int | None, message: str, pointer: str = "") -> None:
         self.diagnostics.append(diag(code, message, line=line, pointer=pointer, path=self.path))
@@ -228,9 +261,19 @@ class FoonBuilder:
             self.report("FK014", line, f"{what} has no input objects", pointer)
         if not unit.outputs:
             self.report("FK013", line, f"{what} has no output objects", pointer)
+        inputs = [self.ref(o) for o in unit.inputs]
+        outputs = [self.ref(o) for o in unit.outputs]
+        self.add_unit(unit.first_line, unit.motion, inputs, outputs, pointer)
+        self.closed = (unit, inputs, outputs)
+
+    def add_unit(
+        self, first_line: int, motion: dict, inputs: list, outputs: list, pointer: str = ""
+    ) -> None:
+        """Add the unit whose sides are ``inputs`` and ``outputs`` (``UnitObject`` lists, which
+        units with the same side may share) and whose action node is ``motion``."""
         n = len(self.units) + 1
-        origin = f"{self.path}:{pointer}" if pointer else f"{self.path}:{unit.first_line}"
-        texts, motion = self.texts, unit.motion
+        origin = f"{self.path}:{pointer}" if pointer else f"{self.path}:{first_line}"
+        texts = self.texts
         for key in ("label", "start_time", "end_time"):
             value = motion.get(key)
             if value is not None:
@@ -240,15 +283,7 @@ class FoonBuilder:
         self.pending_actions.append(motion)
         if len(self.pending_actions) >= _ACTION_BATCH:
             self.flush_actions()
-        self.units.append(
-            FunctionalUnit.model_construct(
-                _UNIT_FIELDS,
-                id=f"u{n}",
-                inputs=[self.ref(o) for o in unit.inputs],
-                action=action_id,
-                outputs=[self.ref(o) for o in unit.outputs],
-            )
-        )
+        self.units.append(made_unit(f"u{n}", inputs, action_id, outputs))
 
     def flush_actions(self) -> None:
         """Validate the pending action nodes and keep only their models (which share one set
@@ -341,6 +376,8 @@ class _Reader(FoonBuilder):
         self.ids: dict[str, dict[str, str]] = {"O": {}, "S": {}, "M": {}}
         self.id_conflicts: set[tuple[str, str]] = set()
         self.time_ok: dict[str, bool] = {}
+        # (id, label field) of motion lines read without diagnostics -> (label, composite)
+        self.motion_heads: dict[tuple[str, str], tuple[str, bool]] = {}
 
     def check_id(self, kind: str, ident: str, label: str, line: int) -> None:
         known = self.ids[kind]
@@ -358,13 +395,81 @@ class _Reader(FoonBuilder):
 
     # -- the pass ------------------------------------------------------------------------------
     def read(self, text: str) -> None:
-        lines = _lines(text.replace("\r\n", "\n").replace("\r", "\n"))
-        unit: _Unit | None = None
-        obj: _RawObject | None = None
-        skipping = False  # the current object line was malformed: drop its state lines
-        seen: dict[str, tuple] = {}  # O and S lines read without diagnostics -> what they read
+        """One pass over ``text``, a unit (the lines between two ``//`` lines) at a time.
+
+        The objects on one side of a unit ("O220 beer 0 / S215 no state ..." before or after
+        the motion line) repeat across a network's units. A side read once without any
+        diagnostic, of object and state lines only, with no goal or category, reads as the
+        same list of unit objects again: such a unit is made from that list and its motion
+        line, without going over its object lines. Every other unit is read line by line.
+        """
+        text = text.replace("\r\n", "\n").replace("\r", "\n")
+        self.unit: _Unit | None = None
+        self.obj: _RawObject | None = None
+        self.skipping = False  # the current object line was malformed: drop its state lines
+        self.seen: dict[str, tuple] = {}  # O and S lines read without diagnostics -> what they read
+        self.sides: dict[str, list] = {}  # a side's text -> its unit objects (see above)
+        self.candidate: tuple | None = None  # the sides of the block read line by line
         lineno = 0
-        for lineno, raw in enumerate(lines, 1):
+        for index, block in enumerate(_blocks(text)):
+            if index:
+                lineno += 1  # the "//" line between two blocks
+                self.separator(lineno)
+            count = block.count("\n") + 1
+            if not self.known_unit(block, lineno + 1):
+                self.read_block(block, lineno)
+            lineno += count
+        if self.unit is not None:
+            self.close(self.unit, lineno)
+
+    def separator(self, lineno: int) -> None:
+        """A ``//`` line: the unit read so far ends."""
+        if self.unit is not None:
+            self.close(self.unit, lineno)
+            self.remember()
+        self.unit, self.obj, self.skipping = None, None, False
+
+    def known_unit(self, block: str, first_line: int) -> bool:
+        """Make the unit of ``block`` from sides read before, when it is such a unit."""
+        self.candidate = None
+        m = block.find("\nM")
+        end = block.find("\n", m + 1) if m >= 0 else -1
+        if end < 0:
+            return False
+        before, after = block[:m], block[end + 1 :]
+        self.candidate = (before, after, len(self.diagnostics))
+        inputs, outputs = self.sides.get(before), self.sides.get(after)
+        if inputs is None or outputs is None:
+            return False
+        fields = block[m + 1 : end].split("\t")
+        ident = fields[0].strip()[1:]
+        if ident and not (ident.isascii() and ident.isdigit()):
+            return False
+        self.candidate = None
+        motion = self.motion_line(fields, ident, first_line + before.count("\n") + 1)
+        self.add_unit(first_line, motion, inputs, outputs)
+        return True
+
+    def remember(self) -> None:
+        """After a block read line by line: keep its sides when they may be reused (read
+        without diagnostics, object and state lines only, no goal or category)."""
+        candidate, closed = self.candidate, self.closed
+        if candidate is None or closed is None:
+            return
+        before, after, diagnostics = candidate
+        unit, inputs, outputs = closed
+        if len(self.diagnostics) != diagnostics or any(
+            o.goal or o.category is not None for o in (*unit.inputs, *unit.outputs)
+        ):
+            return
+        for side, refs in ((before, inputs), (after, outputs)):
+            if side not in self.sides and all(line[:1] in "OS" for line in side.split("\n")):
+                self.sides[side] = refs
+
+    def read_block(self, block: str, before: int) -> None:
+        """Read the lines of ``block`` (the last line before it is ``before``) one by one."""
+        unit, obj, skipping, seen = self.unit, self.obj, self.skipping, self.seen
+        for lineno, raw in enumerate(block.split("\n"), before + 1):
             if not raw or raw[0] in " \t":
                 raw = raw.strip()
                 if not raw:
@@ -441,8 +546,7 @@ class _Reader(FoonBuilder):
                     unit = _Unit(lineno)
                 unit.motion = self.motion_line(fields, ident, lineno)
                 obj, skipping = None, False
-        if unit is not None:
-            self.close(unit, lineno)
+        self.unit, self.obj, self.skipping = unit, obj, skipping
 
     def comment(self, text: str) -> None:
         if text.startswith("Source:"):
@@ -564,6 +668,27 @@ class _Reader(FoonBuilder):
         return (label, related, contents)
 
     def motion_line(self, fields: list[str], ident: str, line: int) -> dict:
+        if len(fields) == 4:  # "M<id> label start end", most motion lines: the same, faster
+            head = self.motion_heads.get((ident, fields[1]))
+            start, end = fields[2].strip(), fields[3].strip()
+            if head is not None and start and end and start[0] != "<":
+                time_ok = self.time_ok
+                if time_ok.get(start) and time_ok.get(end):
+                    return {
+                        "label": head[0],
+                        "composite": head[1],
+                        "start_time": start,
+                        "end_time": end,
+                        "entity": None,
+                        "success_rate": None,
+                    }
+        before = len(self.diagnostics)
+        motion = self.read_motion_line(fields, ident, line)
+        if len(fields) > 1 and len(self.diagnostics) == before:
+            self.motion_heads[ident, fields[1]] = (motion["label"], motion["composite"])
+        return motion
+
+    def read_motion_line(self, fields: list[str], ident: str, line: int) -> dict:
         label = fields[1].strip() if len(fields) > 1 else ""
         label, composite = split_composite(label)
         if not label:

@@ -48,10 +48,12 @@ def write_plan_json(plan: Plan, path: str | Path, replace: bool = True) -> None:
 def share_values(plan: Plan) -> Plan:
     """Make ``plan`` (just read from JSON) as small in memory as one the FOON reader makes
     (``foonkit.io.foon_text.FoonBuilder``): units share one ``UnitObject`` per object and
-    motion flag, and models one set of given fields per distinct set; equal texts (labels,
+    motion flag and one list per distinct side, and models one set of given fields per
+    distinct set; equal texts (labels,
     times) become one string. Values are replaced by equal ones, so the plan is unchanged;
     nothing else holds it yet. About 4.4 KB per unit become under 2 KB."""
     refs: dict[tuple[str, bool], object] = {}
+    sides: dict[tuple, list] = {}  # equal sides of units: one list (as the FOON reader does)
     given: dict[frozenset, set] = {}
     texts: dict[str, str] = {}
 
@@ -62,11 +64,19 @@ def share_values(plan: Plan) -> Plan:
             object.__setattr__(model, "__pydantic_fields_set__", shared)
 
     for unit in plan.units:
-        for side in (unit.inputs, unit.outputs):
+        values = unit.__dict__
+        for name in ("inputs", "outputs"):
+            side = values[name]
+            key = tuple((ref.object, ref.moving) for ref in side)
+            known = sides.get(key)
+            if known is not None:
+                values[name] = known
+                continue
             for k, ref in enumerate(side):
                 shared = refs.setdefault((ref.object, ref.moving), ref)
                 if shared is not ref:
                     side[k] = shared
+            sides[key] = side
         share_fields(unit)
     for action in plan.actions:
         share_fields(action)

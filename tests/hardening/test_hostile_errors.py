@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import os
 import shutil
+import subprocess
 
 import numpy as np
 import pytest
@@ -138,16 +139,40 @@ def test_outputs_that_cannot_be_written(cli, tmp_path):
     assert res.code == 2 and "found a folder" in res.err, res
 
 
-@pytest.mark.skipif(os.geteuid() == 0, reason="root writes into read-only folders")
+def _read_only(folder):
+    """Make ``folder`` unwritable, for root too (root ignores the mode bits: the immutable
+    attribute stops it); returns how to undo it, or skips where neither works."""
+    if os.geteuid() != 0:
+        folder.chmod(0o555)
+        return lambda: folder.chmod(0o755)
+    done = subprocess.run(["chattr", "+i", str(folder)], capture_output=True, check=False)
+    if done.returncode != 0 or os.access(folder, os.W_OK) and _writable(folder):
+        pytest.skip("root here writes into read-only folders and chattr +i is not available")
+    return lambda: subprocess.run(["chattr", "-i", str(folder)], check=False)
+
+
+def _writable(folder) -> bool:
+    try:
+        (folder / ".probe").touch()
+    except OSError:
+        return False
+    (folder / ".probe").unlink()
+    return True
+
+
 def test_an_output_under_a_read_only_folder(cli, tmp_path):
     folder = tmp_path / "ro"
     folder.mkdir()
-    folder.chmod(0o555)
+    undo = _read_only(folder)
     try:
         res = cli("convert", PLAN, "-o", folder / "out.json")
         assert res.code == 2 and one_line_error(res.err), res
+        assert "cannot write" in res.err or "ermission" in res.err or "not permitted" in res.err
+        res = cli("synth", "-o", folder / "rec", "--size", "32x24", "--fps", "2")
+        assert res.code == 2 and one_line_error(res.err), res
     finally:
-        folder.chmod(0o755)
+        undo()
+    assert sorted(folder.iterdir()) == []
 
 
 @pytest.fixture
