@@ -11,7 +11,12 @@ import time
 import tracemalloc
 from pathlib import Path
 
-from bench.scale_inputs import hub_network, reversed_chain, shared_object_network
+from bench.scale_inputs import (
+    hub_network,
+    long_detections,
+    reversed_chain,
+    shared_object_network,
+)
 from foonkit.check.load import document_from_data, read_document
 from foonkit.check.plan import check_plan
 from foonkit.graph.retrieve import retrieve_task_tree
@@ -106,3 +111,15 @@ def test_the_mpii_network_holds_at_most_2_kb_per_unit(tmp_path, cli):
     for path in _network_files(tmp_path, cli, mpii.read_text()):
         per_unit = _held_per_unit(path)
         assert per_unit < 2048, f"{path.name}: {per_unit:.0f} bytes per unit"
+
+
+def test_a_long_detections_file_builds_in_seconds(cli, tmp_path):
+    """2 x 10^5 per-frame detections (17 MB) build in about 5 s of CPU here (29 s before:
+    the file was parsed as JSON, written back and parsed again before the model checked
+    it); 10^6 frames are bench/scale.py's."""
+    detections = tmp_path / "long.json"
+    detections.write_text(long_detections(200_000))
+    started = time.process_time()
+    res = cli("build", detections, "-o", tmp_path / "plan.json")
+    assert res.code == 0, res
+    assert time.process_time() - started < 15
