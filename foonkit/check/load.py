@@ -174,12 +174,14 @@ def foon_checks(plan: Plan, where: str) -> list[Diagnostic]:
     is expected there, so dependency cycles (FK109) are not reported (``foonkit validate
     --all-cycles`` does)."""
     out = []
-    actions = {a.id: a for a in plan.actions}
+    actions: dict[str, ActionNode] | None = None  # made when a finding names a unit
     for d in check_plan(plan, path=where, cycles=False):
         if d.code in ("FK104", "FK105", "FK109"):
             continue
         m = re.match(r"/units/(\d+)", d.pointer)
         if m and int(m.group(1)) < len(plan.units):
+            if actions is None:
+                actions = {a.id: a for a in plan.actions}
             unit = plan.units[int(m.group(1))]
             origin = (actions.get(unit.action) or ActionNode(id="?", label="?")).origin or ""
             place = origin.rpartition(":")[2]

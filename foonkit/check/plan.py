@@ -88,13 +88,12 @@ def distinct_sides(plan: Plan) -> dict[int, list]:
     return sides
 
 
-def _suspect_units(plan: Plan, objects, actions) -> list[int]:
+def _suspect_units(plan: Plan, objects, actions, sides: dict[int, list]) -> list[int]:
     """Positions of the units that may have a finding of ``_check_units``: a side that is
     empty, names an id that is not an object node or names one object twice, or an action
     that is not an action node. Found with set operations over all units; the per-reference
     checks (which build messages) then run on these units only."""
     suspects = []
-    sides = distinct_sides(plan)
     repeats = {key for key, side in sides.items() if len({r.object for r in side}) < len(side)}
     for i, unit in enumerate(plan.units):
         ins, outs = unit.inputs, unit.outputs
@@ -122,7 +121,8 @@ def _check_units(plan: Plan, where) -> list[Diagnostic]:
     objects = {n.id: n for n in plan.objects}
     actions = {a.id for a in plan.actions}
     units = {u.id for u in plan.units}
-    for i in _suspect_units(plan, objects, actions):
+    sides = distinct_sides(plan)
+    for i in _suspect_units(plan, objects, actions, sides):
         unit = plan.units[i]
         base = f"/units/{i}"
         for side in ("inputs", "outputs"):
@@ -225,7 +225,7 @@ def _check_units(plan: Plan, where) -> list[Diagnostic]:
                         **where,
                     )
                 )
-    used_objects = {r.object for side in distinct_sides(plan).values() for r in side}
+    used_objects = {r.object for side in sides.values() for r in side}
     for i, node in enumerate(plan.objects):
         if node.id not in used_objects:
             out.append(
