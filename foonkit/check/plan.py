@@ -21,6 +21,7 @@ Checks against a domain are ``foonkit.check.domain.check_plan_against_domain``.
 from __future__ import annotations
 
 import math
+from collections import Counter
 from pathlib import Path
 
 from ..diagnostics import Diagnostic, diag
@@ -35,21 +36,29 @@ QUATERNION_TOLERANCE = 1e-2
 QUATERNION_EXACT = 1e-6
 
 
-def check_plan(plan: Plan, *, path: str = "", folder: Path | None = None) -> list[Diagnostic]:
-    """Every semantic problem of ``plan`` (the plan checker of the kinds table)."""
+def check_plan(
+    plan: Plan, *, path: str = "", folder: Path | None = None, cycles: bool = True
+) -> list[Diagnostic]:
+    """Every semantic problem of ``plan`` (the plan checker of the kinds table); without
+    ``cycles`` dependency cycles are not looked for (FOON files, whose revisited states are
+    expected: ``foonkit.check.load.foon_checks``)."""
     out: list[Diagnostic] = []
     where = {"path": path}
     out += _check_ids(plan, where)
     out += _check_units(plan, where)
     out += _check_values(plan, where)
     if not any(d.code in ("FK101", "FK102", "FK103") for d in out):
-        out += cycle_diagnostics(plan, path)
+        if cycles or plan.kind == "plan":
+            out += cycle_diagnostics(plan, path)
         if plan.kind == "plan":
             out += _check_continuity(plan, where)
     return out
 
 
 def _check_ids(plan: Plan, where) -> list[Diagnostic]:
+    ids = [n.id for n in plan.objects] + [a.id for a in plan.actions] + [u.id for u in plan.units]
+    if len(set(ids)) == len(ids):
+        return []  # the usual case, found without building a pointer per node
     out = []
     seen: dict[str, str] = {}
     for section in ("objects", "actions", "units"):
@@ -69,14 +78,52 @@ def _check_ids(plan: Plan, where) -> list[Diagnostic]:
     return out
 
 
+def distinct_sides(plan: Plan) -> dict[int, list]:
+    """Every distinct side list of the plan's units by its ``id`` (readers let units with the
+    same inputs or outputs share one list, so checks look at each once)."""
+    sides: dict[int, list] = {}
+    for unit in plan.units:
+        sides[id(unit.inputs)] = unit.inputs
+        sides[id(unit.outputs)] = unit.outputs
+    return sides
+
+
+def _suspect_units(plan: Plan, objects, actions, sides: dict[int, list]) -> list[int]:
+    """Positions of the units that may have a finding of ``_check_units``: a side that is
+    empty, names an id that is not an object node or names one object twice, or an action
+    that is not an action node. Found with set operations over all units; the per-reference
+    checks (which build messages) then run on these units only."""
+    suspects = []
+    repeats = {key for key, side in sides.items() if len({r.object for r in side}) < len(side)}
+    for i, unit in enumerate(plan.units):
+        ins, outs = unit.inputs, unit.outputs
+        if (
+            not ins
+            or not outs
+            or id(ins) in repeats
+            or id(outs) in repeats
+            or unit.action not in actions
+        ):
+            suspects.append(i)
+    named = {r.object for side in sides.values() for r in side}
+    unknown = named - objects.keys()
+    if unknown:
+        suspects += [
+            i
+            for i, unit in enumerate(plan.units)
+            if any(r.object in unknown for r in (*unit.inputs, *unit.outputs))
+        ]
+    return sorted(set(suspects))
+
+
 def _check_units(plan: Plan, where) -> list[Diagnostic]:
     out = []
     objects = {n.id: n for n in plan.objects}
     actions = {a.id for a in plan.actions}
     units = {u.id for u in plan.units}
-    action_users: dict[str, list[int]] = {}
-    used_objects = set()
-    for i, unit in enumerate(plan.units):
+    sides = distinct_sides(plan)
+    for i in _suspect_units(plan, objects, actions, sides):
+        unit = plan.units[i]
         base = f"/units/{i}"
         for side in ("inputs", "outputs"):
             refs = getattr(unit, side)
@@ -94,7 +141,6 @@ def _check_units(plan: Plan, where) -> list[Diagnostic]:
             seen_here: set[str] = set()
             for j, ref in enumerate(refs):
                 pointer = f"{base}/{side}/{j}"
-                used_objects.add(ref.object)
                 if ref.object not in objects:
                     if ref.object in actions or ref.object in units:
                         out.append(
@@ -136,12 +182,20 @@ def _check_units(plan: Plan, where) -> list[Diagnostic]:
                     **where,
                 )
             )
-        else:
-            action_users.setdefault(unit.action, []).append(i)
+    users = Counter(unit.action for unit in plan.units)
+    misused = {a.id for a in plan.actions if users[a.id] != 1}
+    positions: dict[str, list[int]] = {}
+    for i, unit in enumerate(plan.units):
+        if unit.action in misused:
+            positions.setdefault(unit.action, []).append(i)
     for j, action in enumerate(plan.actions):
-        users = action_users.get(action.id, [])
-        if len(users) != 1:
-            what = "no unit" if not users else f"{len(users)} units ({', '.join(map(str, users))})"
+        if action.id in misused:
+            used_by = positions.get(action.id, [])
+            what = (
+                "no unit"
+                if not used_by
+                else f"{len(used_by)} units ({', '.join(map(str, used_by))})"
+            )
             out.append(
                 diag(
                     "FK106",
@@ -151,7 +205,12 @@ def _check_units(plan: Plan, where) -> list[Diagnostic]:
                     **where,
                 )
             )
-    unit_objects = {u.action: {r.object for r in (*u.inputs, *u.outputs)} for u in plan.units}
+    with_roles = {a.id for a in plan.actions if a.roles}
+    unit_objects = {
+        u.action: {r.object for r in (*u.inputs, *u.outputs)}
+        for u in plan.units
+        if u.action in with_roles
+    }
     for j, action in enumerate(plan.actions):
         members = unit_objects.get(action.id)
         if members is None:
@@ -166,6 +225,7 @@ def _check_units(plan: Plan, where) -> list[Diagnostic]:
                         **where,
                     )
                 )
+    used_objects = {r.object for side in sides.values() for r in side}
     for i, node in enumerate(plan.objects):
         if node.id not in used_objects:
             out.append(
@@ -232,6 +292,9 @@ def _check_values(plan: Plan, where) -> list[Diagnostic]:
             if problem:
                 out.append(problem)
     for j, action in enumerate(plan.actions):
+        if not action.params and action.span is None:
+            if action.confidence is None and action.success_rate is None:
+                continue  # nothing to check (most FOON actions)
         base = f"/actions/{j}"
         for pose, pointer in _poses_in(action.params, f"{base}/params"):
             if pose is None:
@@ -275,36 +338,55 @@ def _check_values(plan: Plan, where) -> list[Diagnostic]:
 def unit_cycle(plan: Plan, at_hand: frozenset[str] = frozenset()) -> list[int] | None:
     """Positions of units that form a dependency cycle (the first closing unit repeated at
     the end), or None. A unit depends on every other unit that makes one of its inputs, except
-    inputs ``at_hand``. Linear in units and edges (an iterative depth-first search)."""
-    made_by = producers(plan)
-    after: list[list[int]] = [[] for _ in plan.units]  # unit -> units that depend on it
+    inputs ``at_hand``.
+
+    The search runs on the plan's own graph (unit -> the objects it makes -> the units that use
+    them), not on unit-to-unit dependencies: a state made by n units and used by n others has
+    2n edges there but n^2 dependencies, so the search stays linear in units and edges. An
+    iterative depth-first search (no recursion limit)."""
+    consumers: dict[str, list[int]] = {}
     for i, unit in enumerate(plan.units):
         for ref in unit.inputs:
-            if ref.object in at_hand:
-                continue
-            for j in made_by.get(ref.object, ()):
-                if j != i:
-                    after[j].append(i)
-    state = [0] * len(plan.units)  # 0 new, 1 on the stack, 2 done
+            if ref.object not in at_hand:
+                consumers.setdefault(ref.object, []).append(i)
+    made = [unit.produced() for unit in plan.units]
+    unit_state = [0] * len(plan.units)  # 0 new, 1 on the path, 2 done
+    object_done: set[str] = set()  # objects whose consumers were all searched
     for root in range(len(plan.units)):
-        if state[root]:
+        if unit_state[root]:
             continue
-        stack, path = [(root, iter(after[root]))], [root]
-        state[root] = 1
+        unit_state[root] = 1
+        path = [root]  # units on the current path
+        stack = [_unit_children(root, made, consumers, object_done)]
         while stack:
-            node, children = stack[-1]
-            child = next(children, None)
+            child = next(stack[-1], None)
             if child is None:
-                state[node] = 2
                 stack.pop()
-                path.pop()
-            elif state[child] == 1:
-                return path[path.index(child) :] + [child]
-            elif state[child] == 0:
-                state[child] = 1
-                stack.append((child, iter(after[child])))
-                path.append(child)
+                done = path.pop()
+                unit_state[done] = 2
+                continue
+            obj, consumer = child
+            if consumer is None:  # every consumer of ``obj`` has been searched
+                object_done.add(obj)
+            elif unit_state[consumer] == 1:
+                return path[path.index(consumer) :] + [consumer]
+            elif unit_state[consumer] == 0:
+                unit_state[consumer] = 1
+                path.append(consumer)
+                stack.append(_unit_children(consumer, made, consumers, object_done))
     return None
+
+
+def _unit_children(i: int, made, consumers, object_done: set[str]):
+    """(object, consumer) for each unit that uses something unit ``i`` makes, then
+    (object, None) once an object's consumers are done; objects already searched are
+    skipped (linear: each object's consumers are listed once)."""
+    for obj in made[i]:
+        if obj in object_done:
+            continue
+        for consumer in consumers.get(obj, ()):
+            yield obj, consumer
+        yield obj, None
 
 
 def cycle_diagnostics(plan: Plan, path: str = "", revisits: bool = False) -> list[Diagnostic]:
@@ -341,17 +423,19 @@ def cycle_diagnostics(plan: Plan, path: str = "", revisits: bool = False) -> lis
 
 def _check_continuity(plan: Plan, where) -> list[Diagnostic]:
     out = []
-    made_by_units = producers(plan)
-    names = {n.id: object_name(n) for n in plan.objects}
+    made_by_units = producers(plan)  # positions in plan order: the first is the earliest
+    nodes = {n.id: n for n in plan.objects}
     for i, unit in enumerate(plan.units):
         for j, ref in enumerate(unit.inputs):
             made_by = made_by_units.get(ref.object)
-            if made_by and min(made_by) > i:
-                later = plan.units[min(made_by)].id
+            if made_by and made_by[0] > i:
+                later = plan.units[made_by[0]].id
+                node = nodes.get(ref.object)
+                name = object_name(node) if node is not None else ref.object
                 out.append(
                     diag(
                         "FK301",
-                        f"input {names.get(ref.object, ref.object)!r} of unit "
+                        f"input {name!r} of unit "
                         f"{unit.id!r} is not available yet: it is made only by "
                         f"the later unit {later!r}",
                         pointer=f"/units/{i}/inputs/{j}",

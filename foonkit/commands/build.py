@@ -142,7 +142,7 @@ def build(
                 where=str(input),
             )
         typer.echo(f"note: building from {source} (the recording's ground truth)", err=True)
-    tracks = load_tracks(source)
+    tracks = load_tracks(source, warn=lambda text: typer.echo(text, err=True))
     if not tracks:
         raise InputError("empty detections: the input holds no recordings", where=str(source))
     many = len(tracks) > 1
@@ -182,7 +182,7 @@ def build(
             on_built=bar if many else None,
         )
     if many:
-        from ..io.recording import staged_directory
+        from ..io.atomic import staged_directory
 
         targets: dict[Path, str] = {}
         for video, _ in results:
@@ -201,7 +201,7 @@ def build(
         typer.echo(f"wrote {len(results)} plans to {out}/")
     else:
         video, res = results[0]
-        write_plan_json(res.plan, out)
+        write_plan_json(res.plan, out, replace=overwrite)
         typer.echo(f"wrote {out}: {len(res.plan.units)} units ({res.decode})")
     if fit_durations is not None:
         fitted = fit_duration_model(tracks.values())
