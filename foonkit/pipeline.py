@@ -145,12 +145,16 @@ def run_ikea_demo(
     recording: Path | None = None,
     progress: ProgressFactory = _no_progress,
     say: Callable[[str], None] = lambda line: None,
+    final: Path | None = None,
 ) -> DemoResult:
     """The whole pipeline on ``recording`` (default: the bundled demonstration), writing every
-    intermediate file into ``out``; the robot's cell is laid out from ``seed``."""
+    intermediate file into ``out``; the robot's cell is laid out from ``seed``. ``final``: the
+    folder ``out`` becomes once complete (a staging folder is renamed to it), the one the
+    files name and the messages show."""
     recording = check_ikea_demo(seed, recording)
     out.mkdir(parents=True, exist_ok=True)
-    result = DemoResult(out=out, recording=recording)
+    named = final or out
+    result = DemoResult(out=named, recording=recording)
     truth_det = _truth(recording, "annotations.json", "detections")
     truth_plan = _truth(recording, "plan.json", "plan")
 
@@ -167,7 +171,7 @@ def run_ikea_demo(
         pose.require()
         with progress("pose: 6-DoF part poses", None) as bar:
             detections = pose.recognize(recording, detections=detections, progress=bar)
-        raise_first(check_detections(detections, path=str(out / "detections.json")))
+        raise_first(check_detections(detections, path=str(named / "detections.json")))
         write_detections(detections, out / "detections.json")
         stage.files.append("detections.json")
     if truth_det is not None and truth_plan is not None:
@@ -180,7 +184,7 @@ def run_ikea_demo(
     result.stages.append(stage)
     with _timed(stage):
         track = track_from_recording(detections, recording.name, "hfswin + pose")
-        domain = domain_of_track(track, where=str(out / "detections.json"))
+        domain = domain_of_track(track, where=str(named / "detections.json"))
         built = build_plan(track, domain, recognizer=detections.source).plan
         write_text_atomic(out / "plan.json", plan_to_json(built))
         for suffix in (".svg", ".html"):
@@ -191,7 +195,7 @@ def run_ikea_demo(
     stage = StageResult("validate")
     result.stages.append(stage)
     with _timed(stage):
-        where = str(out / "plan.json")
+        where = str(named / "plan.json")
         problems = check_plan(built, path=where) + check_plan_against_domain(built, domain, where)
         goal = goal_report(built, domain)
     errors = sum(d.severity is Severity.ERROR for d in problems)
@@ -223,7 +227,7 @@ def run_ikea_demo(
     result.stages.append(stage)
     with _timed(stage):
         scene = bundled_scene_for(built)
-        program = compile_plan(built, scene, domain=domain, plan_path=str(out / "plan.json"))
+        program = compile_plan(built, scene, domain=domain, plan_path=str(named / "plan.json"))
         write_program(program, out / "program.json")
         stage.files.append("program.json")
     stage.figures.update(_seat_figures(program))
@@ -237,7 +241,7 @@ def run_ikea_demo(
             trace = run_program(
                 backend,
                 program,
-                source=str(out / "program.json"),
+                source=str(named / "program.json"),
                 seed=seed,
                 on_unit=lambda done, total, unit, outcome: bar(done, total),
             )
@@ -260,7 +264,7 @@ def run_ikea_demo(
         if trace.extra.get(key) is not None:
             stage.figures[key.replace("_", " ")] = trace.extra[key]
     if not trace.success:
-        stage.problem = f"{trace.message} (see {out / 'trace.json'})"
+        stage.problem = f"{trace.message} (see {named / 'trace.json'})"
 
     stage = StageResult("pictures")
     result.stages.append(stage)
@@ -278,7 +282,8 @@ def run_ikea_demo(
             )
         stage.files.append("demo.rrd")
         stage.figures["timeline s"] = times["execution"] + trace.extra.get("simulated_seconds", 0)
-        write_text_atomic(out / "report.html", _report(result, detections, truth_det, built, trace))
+        page = _report(result, out, detections, truth_det, built, trace)
+        write_text_atomic(out / "report.html", page)
         stage.files.append("report.html")
     return result
 
@@ -299,15 +304,15 @@ FILES = {
 
 
 def _report(
-    result: DemoResult, detections: Detections, truth: Detections | None, plan, trace
+    result: DemoResult, folder: Path, detections: Detections, truth: Detections | None, plan, trace
 ) -> str:
-    """report.html's text."""
+    """report.html's text (``folder``: where the results are being written)."""
     stages = [
         Stage(s.name, s.wall, s.figures, s.ok if s.name in ("validate", "execute") else None)
         for s in result.stages
     ]
     written = [f for s in result.stages for f in s.files if f != "report.html"]
-    diff = result.out / "diff.txt"
+    diff = folder / "diff.txt"
     verdict = "the robot assembled the table" if result.ok else "a stage failed"
     summary = (
         f"{result.recording.name}: recognised, planned, checked and executed in "
@@ -323,7 +328,7 @@ def _report(
         plan=plan,
         diff_text=diff.read_text(encoding="utf-8") if diff.is_file() else None,
         trace=trace,
-        motion=result.out / "motion",
+        motion=folder / "motion",
         files=[(name, FILES.get(name, "")) for name in written],
     )
 

@@ -66,7 +66,10 @@ def test_no_stage_starts_from_ground_truth(demo):
     assert plan.metadata.source != "annotations"
     trace = load_document(out / "trace.json", "trace")
     program = json.loads((out / "program.json").read_text())
-    assert program["plan"].endswith("plan.json") and trace.success
+    assert trace.success
+    # the files name where they are, not the staging folder they were written in
+    assert program["plan"] == str(out / "plan.json") and trace.program == str(out / "program.json")
+    assert not any(p.name.endswith(".partial") for p in out.parent.iterdir())
     # the robot's cell is not the demonstration's: its placement seed differs
     demo_seeds = json.loads((load_recording_folder() / "synth.json").read_text())["seed"]
     assert trace.seed is not None and [trace.seed] != demo_seeds

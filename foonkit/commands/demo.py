@@ -26,14 +26,18 @@ def demo(
     check its plan, interpret the poses for the robot cell and execute the plan in pybullet;
     then merge the bundled FOON subgraphs and retrieve a task tree."""
     from ..errors import ExecutionFailed
+    from ..io.atomic import staged_directory
     from ..pipeline import check_ikea_demo, run_foon_demo, run_ikea_demo
 
     check_out(out, overwrite, folder=True)
     say = (lambda line: None) if is_quiet() else (lambda line: typer.echo(line, err=True))
     check_ikea_demo(seed)
-    # the FOON part is quick and checks --goal: a bad goal fails before the long work
-    foon = run_foon_demo(out / "foon", goal, progress=progress_bar)
-    result = run_ikea_demo(out, seed=seed, progress=progress_bar, say=say)
+    # everything is written into a staging folder renamed to OUT at the end: a run that fails
+    # on bad input or is killed leaves nothing; one whose robot fails keeps its results
+    with staged_directory(out, overwrite=overwrite) as stage:
+        # the FOON part is quick and checks --goal: a bad goal fails before the long work
+        foon = run_foon_demo(stage / "foon", goal, progress=progress_bar)
+        result = run_ikea_demo(stage, seed=seed, progress=progress_bar, say=say, final=out)
     _print_ikea(result)
     _print_foon(foon, out / "foon")
     if not result.ok:
