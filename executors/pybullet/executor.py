@@ -33,6 +33,9 @@ POSE_SOURCES = ("simulation", "estimator")
 ESTIMATOR = "pose"
 #: ... and of the recognizer that segments the parts it is given (``--pose-source estimator``).
 SEGMENTER = "hfswin"
+#: The segmenter's bundled model for the setup camera: the demonstration's model fine-tuned
+#: on labelled renders of this cell (``scripts/finetune_cell_segmenter.py``).
+SEGMENTER_WEIGHTS = "hfswin_cell.safetensors"
 
 
 def parse_noise(text) -> tuple[float, float]:
@@ -203,7 +206,12 @@ class PyBulletExecutor(Executor):
         for name in (SEGMENTER, ESTIMATOR):
             candidate = None
             if name in plugins.backend_names("recognizer"):
-                candidate = plugins.recognizer(name)
+                options = {}
+                if name == SEGMENTER:
+                    from ...resources import model_file
+
+                    options["weights"] = model_file(SEGMENTER_WEIGHTS)
+                candidate = plugins.recognizer(name, **options)
                 if not candidate.availability().ok:
                     candidate = None
             if candidate is None:
@@ -251,6 +259,13 @@ class PyBulletExecutor(Executor):
         """RGB, depth in metres (0 = no reading) and the robot's own silhouette (the arm,
         gripper and pedestal, as the robot knows them from its model and joint state) of
         the setup camera."""
+        rgb, depth, seg = self._render_segmented()
+        robot = np.isin(seg, [self.cell.bodies.robot.body, self.cell.bodies.pedestal])
+        return rgb, depth, robot
+
+    def _render_segmented(self):
+        """RGB, depth in metres (0 = no reading) and pybullet's segmentation buffer (the body
+        id each pixel shows, -1 for none) of the setup camera."""
         from ...camera import scene_camera
         from ...synth.render import gl_projection, gl_view
 
@@ -269,9 +284,7 @@ class PyBulletExecutor(Executor):
         z = np.asarray(zbuf, dtype=np.float64).reshape(shape)
         depth = camera.far * camera.near / (camera.far - (camera.far - camera.near) * z)
         depth[z >= 1.0] = 0.0
-        seg = np.asarray(seg, dtype=np.int64).reshape(shape)
-        robot = np.isin(seg, [self.cell.bodies.robot.body, self.cell.bodies.pedestal])
-        return rgb, depth, robot
+        return rgb, depth, np.asarray(seg, dtype=np.int64).reshape(shape)
 
     def run_unit(self, unit: ProgramUnit) -> UnitOutcome:
         if self.recorder is None:
