@@ -60,6 +60,15 @@ EXPECTED_GATE = 0.06
 NOMINAL_MARGIN = 0.03
 
 
+#: A piece of a bar-shaped class (a leg) is one bar when all but :data:`BAR_OUTLIERS` of its
+#: points lie within the bar's half cross-section diagonal plus this of the line fitted
+#: through them (m); else it is bars lying against each other, and is split.
+BAR_MARGIN = 0.008
+BAR_OUTLIERS = 0.05
+#: A part is a bar when its longest side is this many times its second longest.
+BAR_ASPECT = 4.0
+
+
 class ObservationFailed(Exception):
     """The setup camera's image did not give a usable pose of a part; the message says why."""
 
@@ -196,6 +205,7 @@ def clean_masks(
     T_world_camera: np.ndarray,
     bench_size,
     priors: dict[str, list[tuple[np.ndarray, float]]] | None = None,
+    bars: dict[str, tuple[float, int]] | None = None,
 ) -> dict[str, np.ndarray]:
     """Part class masks with what cannot be a part taken out, from what the robot knows of
     its own cell, never from the parts: its own silhouette (``robot``: drawn from its joint
@@ -205,7 +215,9 @@ def clean_masks(
     part; then pieces are given classes (:func:`label_pieces`) and, with ``priors`` (label
     -> [(centre in the camera frame, reach)] of where the robot believes each part of that
     class is), a piece of one class far from every part of its class goes to the class of
-    a part it is near, or is dropped (:func:`place_pieces`)."""
+    a part it is near, or is dropped (:func:`place_pieces`); last, with ``bars`` (label ->
+    (half the cross-section diagonal, how many parts of the class there are) of bar-shaped
+    classes), bars touching in the image are cut apart (:func:`split_bars`)."""
 
     H, W = depth.shape
     v, u = np.mgrid[0:H, 0:W]
@@ -224,9 +236,81 @@ def clean_masks(
     keep &= ~depth_jumps(depth)
     min_pixels = max(1, int(MIN_PIECE_FRACTION * H * W))
     labelled = label_pieces(masks, keep, min_pixels)
-    if priors is None:
-        return labelled
-    return place_pieces(labelled, points, priors)
+    if priors is not None:
+        labelled = place_pieces(labelled, points, priors)
+    for label, (radius, most) in (bars or {}).items():
+        if label in labelled:
+            labelled[label] = split_bars(labelled[label], points, radius, most)
+    return labelled
+
+
+def line_distances(points: np.ndarray, line_points: np.ndarray | None = None) -> np.ndarray:
+    """Distances of ``points`` (N x 3) from the line fitted (least squares) through
+    ``line_points`` (default: ``points`` themselves)."""
+    fit = points if line_points is None else line_points
+    centre = fit.mean(axis=0)
+    direction = np.linalg.svd(fit - centre, full_matrices=False)[2][0]
+    offset = points - centre
+    return np.linalg.norm(offset - np.outer(offset @ direction, direction), axis=1)
+
+
+def split_bars(mask: np.ndarray, points: np.ndarray, radius: float, most: int) -> np.ndarray:
+    """``mask`` (a bar-shaped class: legs) with bars that touch in the image cut apart.
+
+    Two legs lying side by side on the bench touch along a line where the depth does not
+    jump (their faces are level), so depth edges do not part them and the pose estimator
+    would fit one leg to both. A connected piece is one bar when its points (``points``,
+    H x W x 3) lie within ``radius`` (half the bar's cross-section diagonal) plus
+    :data:`BAR_MARGIN` of the line through them (all but :data:`BAR_OUTLIERS`); otherwise it
+    is split in two by fitting two lines (the points go to the nearer one, the lines are
+    refitted, until nothing changes), the pixels where the halves meet are cut away, and
+    each half is looked at again, into at most ``most`` bars."""
+    from scipy import ndimage
+
+    pieces, count = ndimage.label(mask)
+    out = np.zeros(mask.shape, dtype=bool)
+    budget = most - count
+    for k in range(1, count + 1):
+        parts, budget = _split_bar(pieces == k, points, radius, budget)
+        for part in parts:
+            out |= part
+    return out
+
+
+def _split_bar(piece, points, radius, budget):
+    """([masks of the bars in ``piece``], budget left): see :func:`split_bars`."""
+    from scipy import ndimage
+
+    P = points[piece]
+    limit = radius + BAR_MARGIN
+    if budget <= 0 or len(P) < 20 or np.quantile(line_distances(P), 1 - BAR_OUTLIERS) <= limit:
+        return [piece], budget
+    centre = P.mean(axis=0)
+    across = np.linalg.svd(P - centre, full_matrices=False)[2][1]
+    side = (P - centre) @ across > 0
+    for _ in range(20):
+        if side.all() or not side.any() or min(side.sum(), (~side).sum()) < 3:
+            return [piece], budget
+        near = line_distances(P, P[side]) < line_distances(P, P[~side])
+        if np.array_equal(near, side):
+            break
+        side = near
+    halves = []
+    for s in (True, False):
+        half = np.zeros(piece.shape, dtype=bool)
+        half[piece] = side == s
+        halves.append(half)
+    seam = (
+        ndimage.binary_dilation(halves[0]) & halves[1]
+        | ndimage.binary_dilation(halves[1]) & halves[0]
+    )
+    budget -= 1
+    out = []
+    for half in halves:
+        half &= ~seam
+        parts, budget = _split_bar(half, points, radius, budget)
+        out += parts
+    return out, budget
 
 
 def place_pieces(
@@ -403,8 +487,10 @@ class EstimatedPoses(PoseSource):
         self._frame_key: str | None = None
         self._estimates: dict[str, list[np.ndarray]] = {}
         self.looks = 0  # frames run through the chain
+        weights = getattr(segmenter, "weights_path", None)
+        model = f", {weights().name}" if callable(weights) else ""
         self.description = (
-            f"estimated on the setup camera by {segmenter.name!r} (part masks) and "
+            f"estimated on the setup camera by {segmenter.name!r} (part masks{model}) and "
             f"{estimator.name!r} (poses)"
         )
 
@@ -442,6 +528,7 @@ class EstimatedPoses(PoseSource):
                     self.T_world_camera,
                     self.bench_size,
                     self._piece_priors(),
+                    self._bars(),
                 )
                 objects, done = [], set()
                 for obj in frame.objects:
@@ -471,6 +558,16 @@ class EstimatedPoses(PoseSource):
                         "expected the camera's frame"
                     )
                 out.setdefault(obj.label, []).append(pose_to_matrix(obj.pose))
+        return out
+
+    def _bars(self) -> dict[str, tuple[float, int]]:
+        """Label -> (half the cross-section diagonal, count) of the bar-shaped parts (legs)."""
+        out: dict[str, tuple[float, int]] = {}
+        for shape in self.shapes.values():
+            size = np.sort(2.0 * np.abs(shape.corner - shape.centre))
+            if size[2] >= BAR_ASPECT * size[1]:
+                radius = float(np.hypot(size[0], size[1])) / 2.0
+                out[shape.label] = (radius, out.get(shape.label, (radius, 0))[1] + 1)
         return out
 
     def _piece_priors(self) -> dict[str, list[tuple[np.ndarray, float]]]:

@@ -13,6 +13,7 @@ from foonkit.executors.pybullet.observe import (
     box_rotations,
     depth_jumps,
     match_parts,
+    split_bars,
 )
 
 from foonkit.geometry import make_transform, rotation_transform
@@ -64,6 +65,43 @@ def test_depth_jumps_cut_outlines_not_slanted_planes():
     assert edge[:, 38:42].all() and not edge[:, :38].any() and not edge[:, 42:].any()
 
 
+def _bars_image(ends):
+    """Points (H x W x 3, a plane 1 m away, 1 mm a pixel) and the mask of 4 cm wide bars
+    lying on it between the given pixel ``ends`` [((x0, y0), (x1, y1))]."""
+    H, W = 200, 400
+    v, u = np.mgrid[0:H, 0:W]
+    points = np.stack([u * 0.001, v * 0.001, np.ones((H, W))], axis=-1)
+    mask = np.zeros((H, W), dtype=bool)
+    for (x0, y0), (x1, y1) in ends:
+        a, b = np.array([x0, y0], float), np.array([x1, y1], float)
+        d = (b - a) / np.linalg.norm(b - a)
+        rel = np.stack([u - a[0], v - a[1]], axis=-1)
+        along = rel @ d
+        across = np.abs(rel @ np.array([-d[1], d[0]]))
+        mask |= (along >= 0) & (along <= np.linalg.norm(b - a)) & (across <= 20)
+    return points, mask
+
+
+def test_legs_touching_in_the_image_are_cut_apart_and_a_single_leg_is_not():
+    from scipy import ndimage
+
+    radius = math.hypot(0.04, 0.04) / 2
+    # two legs in a V, touching at their left ends (no depth step between them)
+    points, mask = _bars_image([((40, 60), (360, 60)), ((40, 100), (360, 150))])
+    assert ndimage.label(mask)[1] == 1
+    split = split_bars(mask, points, radius, most=4)
+    pieces, count = ndimage.label(split)
+    assert count == 2
+    sizes = np.bincount(pieces.ravel())[1:]
+    assert sizes.min() > 0.4 * mask.sum() / 2  # each about one leg, not a sliver
+    assert split.sum() > 0.95 * mask.sum()  # only the seam is cut away
+    # one leg stays whole, and so does a V when the class has no leg to spare
+    points, single = _bars_image([((40, 60), (360, 90))])
+    np.testing.assert_array_equal(split_bars(single, points, radius, most=4), single)
+    points, mask = _bars_image([((40, 60), (360, 60)), ((40, 100), (360, 150))])
+    np.testing.assert_array_equal(split_bars(mask, points, radius, most=1), mask)
+
+
 # ---------------------------------------------------------------------- on a rendered frame
 
 pytest.importorskip("pybullet")
@@ -91,6 +129,7 @@ def cell():
 def test_the_chain_finds_every_part_near_its_true_pose(cell):
     source = cell.pose_source
     assert "hfswin" in source.description and "pose" in source.description
+    assert "hfswin_cell.safetensors" in source.description  # the cell's own segmenter
     parts = sorted(cell.cell.true_poses())
     seen = source.observe(parts)
     T_camera_world = np.linalg.inv(cell.T_world_camera)
