@@ -18,6 +18,7 @@ from pathlib import Path
 
 def main() -> None:
     from foonkit.recognizers.hfswin.finetune import segmentation_scores
+
     from foonkit.resources import model_file
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])

@@ -135,11 +135,11 @@ class CellFrames:
             def __init__(self) -> None:
                 self.last_step = -1
 
-            def observe(self, parts, expected=None):
+            def observe(self, parts, expected=None, held=None):
                 if cell.steps != self.last_step:
                     frames.take("executed look")
                     self.last_step = cell.steps
-                return source.observe(parts, expected)
+                return source.observe(parts, expected, held)
 
         def on_step(_cell) -> None:
             if _cell.steps % every == 0:

@@ -60,6 +60,11 @@ EXPECTED_GATE = 0.06
 NOMINAL_MARGIN = 0.03
 
 
+#: A part the robot is not holding is hidden by it when the robot's silhouette covers more
+#: than this fraction of the part's outline where the robot put it; such a part is where the
+#: robot put it (the pose estimate of what is left in view can be a centimetre off: the arm
+#: in front of the upturned top hides the edges that fix it along the bench).
+HIDDEN_FRACTION = 0.15
 #: A piece of a bar-shaped class (a leg) is one bar when all but :data:`BAR_OUTLIERS` of its
 #: points lie within the bar's half cross-section diagonal plus this of the line fitted
 #: through them (m); else it is bars lying against each other, and is split.
@@ -81,10 +86,14 @@ class PoseSource(ABC):
 
     @abstractmethod
     def observe(
-        self, parts: list[str], expected: dict[str, np.ndarray] | None = None
+        self,
+        parts: list[str],
+        expected: dict[str, np.ndarray] | None = None,
+        held: str | None = None,
     ) -> dict[str, np.ndarray]:
         """``T_camera_part`` of each of ``parts`` the camera sees. ``expected``: where the
-        robot believes some parts are (``T_world_part``: it holds them, or put them there)."""
+        robot believes some parts are (``T_world_part``: it holds them, or put them there);
+        ``held``: the part in the gripper, if any."""
 
 
 class SimulatedPoses(PoseSource):
@@ -100,7 +109,7 @@ class SimulatedPoses(PoseSource):
         mm, deg = noise[0] * 1000, np.degrees(noise[1])
         self.description = f"simulation with noise ({mm:.1f} mm, {deg:.2f} deg)"
 
-    def observe(self, parts, expected=None) -> dict[str, np.ndarray]:
+    def observe(self, parts, expected=None, held=None) -> dict[str, np.ndarray]:
         truth = self.true_poses()
         out = {}
         out = {}
@@ -487,6 +496,8 @@ class EstimatedPoses(PoseSource):
         self._frame_key: str | None = None
         self._estimates: dict[str, list[np.ndarray]] = {}
         self.looks = 0  # frames run through the chain
+        self.hidden = 0  # observations of a part hidden by the robot (see HIDDEN_FRACTION)
+        self._robot: np.ndarray | None = None  # the robot's silhouette in the current image
         weights = getattr(segmenter, "weights_path", None)
         model = f", {weights().name}" if callable(weights) else ""
         self.description = (
@@ -585,6 +596,7 @@ class EstimatedPoses(PoseSource):
         """The chain's instances in the setup camera's current image (an image identical to
         the last one is not run through the chain again)."""
         rgb, depth, robot = self.render()
+        self._robot = robot
         key = hashlib.sha1(rgb.tobytes() + depth.astype(np.float32).tobytes()).hexdigest()
         if key != self._frame_key:
             self._estimates = self.estimate_frame(rgb, depth, robot)
@@ -594,7 +606,7 @@ class EstimatedPoses(PoseSource):
 
     # .................................................................. observing
 
-    def observe(self, parts, expected=None) -> dict[str, np.ndarray]:
+    def observe(self, parts, expected=None, held=None) -> dict[str, np.ndarray]:
         expected = {k: self.T_camera_world @ T for k, T in (expected or {}).items()}
         priors = {k: expected.get(k, self.last.get(k, self.nominal.get(k))) for k in self.shapes}
         priors = {k: T for k, T in priors.items() if T is not None}
@@ -604,6 +616,17 @@ class EstimatedPoses(PoseSource):
         out = {}
         for part in parts:
             label = self.shapes[part].label
+            hidden = (
+                part in expected
+                and part != held
+                and self.hidden_fraction(part, expected[part]) > HIDDEN_FRACTION
+            )
+            if hidden and (
+                part not in matched or not self._implausible(part, matched[part][1], expected)
+            ):
+                out[part] = expected[part]
+                self.hidden += 1
+                continue
             if part not in matched:
                 found = len(estimates.get(label, []))
                 total = sum(s.label == label for s in self.shapes.values())
@@ -619,8 +642,35 @@ class EstimatedPoses(PoseSource):
             out[part] = matched[part][0]
         for part, (T, offset) in matched.items():
             if part in out or not self._implausible(part, offset, expected):
-                self.last[part] = T
+                self.last[part] = out.get(part, T)
         return out
+
+    def hidden_fraction(self, part: str, T_camera_part: np.ndarray) -> float:
+        """The fraction of ``part``'s outline at ``T_camera_part`` (its box projected into the
+        image) that the robot's silhouette in the current image covers."""
+        from PIL import Image, ImageDraw
+        from scipy.spatial import ConvexHull, QhullError
+
+        if self._robot is None:
+            return 0.0
+        shape = self.shapes[part]
+        lo = 2.0 * shape.centre - shape.corner
+        corners = np.array(list(itertools.product(*zip(lo, shape.corner, strict=True))))
+        points = corners @ T_camera_part[:3, :3].T + T_camera_part[:3, 3]
+        if (points[:, 2] <= 0).any():
+            return 0.0
+        uv = (points @ self.K.T)[:, :2] / points[:, 2:3]
+        try:
+            hull = uv[ConvexHull(uv).vertices]
+        except QhullError:
+            return 0.0
+        H, W = self._robot.shape
+        canvas = Image.new("1", (W, H), 0)
+        ImageDraw.Draw(canvas).polygon([tuple(map(float, q)) for q in hull], fill=1)
+        outline = np.asarray(canvas, dtype=bool)
+        if not outline.any():
+            return 0.0
+        return float((outline & self._robot).sum() / outline.sum())
 
     def _implausible(self, part: str, offset: float, expected) -> str | None:
         """Why an estimate ``offset`` metres from its prior cannot be right, or None."""

@@ -138,7 +138,7 @@ class Skills:
         expected = self.expected(part)
         try:
             seen = [
-                self.source.observe([part], expected)
+                self.source.observe([part], expected, held=self.cell.grasped)
                 for _ in range(getattr(self.source, "frames", FRAMES))
             ]
         except ObservationFailed as exc:

@@ -164,3 +164,25 @@ def test_an_estimate_far_from_where_the_robot_put_the_part_fails(cell):
     believed = cell.cell.poses["leg#2"] @ make_transform((0.0, 0.0, 0.2))  # 20 cm along it
     with pytest.raises(ObservationFailed, match=r"leg#2 \d+\.\d cm from where the robot"):
         source.observe(["leg#2"], {"leg#2": believed})
+
+
+def test_a_part_the_robot_hides_is_where_the_robot_put_it(cell, monkeypatch):
+    source = cell.pose_source
+    parts = sorted(cell.cell.true_poses())
+    source.observe(parts)  # the chain's estimates of this image
+    rgb, depth, robot = source.render()
+    # the same image, with the robot's silhouette over all of it: every part is hidden
+    monkeypatch.setattr(source, "render", lambda: (rgb, depth, np.ones_like(robot)))
+    T_world_leg = cell.cell.poses["leg#2"] @ make_transform((0.0, 0.0, 0.01))  # 1 cm along it
+    hidden = source.hidden
+    seen = source.observe(["leg#2"], {"leg#2": T_world_leg})
+    np.testing.assert_allclose(cell.T_world_camera @ seen["leg#2"], T_world_leg, atol=1e-9)
+    assert source.hidden == hidden + 1
+    # a held part is looked at, however much the gripper hides of it
+    seen = source.observe(["leg#2"], {"leg#2": T_world_leg}, held="leg#2")
+    truth = np.linalg.inv(cell.T_world_camera) @ cell.cell.poses["leg#2"]
+    assert SHAPES["leg#2"].error(seen["leg#2"], truth)[0] < 0.005
+    # and an estimate far from where the robot put it fails, hidden or not
+    far = cell.cell.poses["leg#2"] @ make_transform((0.0, 0.0, 0.2))
+    with pytest.raises(ObservationFailed, match=r"leg#2 \d+\.\d cm from where the robot"):
+        source.observe(["leg#2"], {"leg#2": far})
