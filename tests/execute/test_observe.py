@@ -111,8 +111,8 @@ pytest.importorskip("safetensors")
 
 @pytest.fixture(scope="module")
 def cell():
-    """The cell of placement seed 6, one on which the chain's first look finds every part
-    (bench/observe.py: on seeds 2, 3 and 5 it misses or misplaces a leg)."""
+    """The cell of placement seed 6 (bench/observe.py: the chain's first look finds every
+    part on seeds 1-6; on 6 every part within 1 mm)."""
     from foonkit.check.load import load_document
     from foonkit.compile import compile_plan
     from foonkit.plugins import executor
