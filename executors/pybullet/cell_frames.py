@@ -29,8 +29,8 @@ import numpy as np
 
 from ...compile.cell import placement_pose
 from ...geometry import make_transform, rotation_transform
-from ...io.atomic import write_text_atomic
-from ...io.recording import RecordingWriter, staged_directory
+from ...io.atomic import staged_directory, write_text_atomic
+from ...io.recording import RecordingWriter
 from .robot_model import FINGER_CLOSED, FINGER_OPEN
 from .timing import CONTROL_RATE
 
