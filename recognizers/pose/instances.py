@@ -24,6 +24,11 @@ from scipy.optimize import linear_sum_assignment
 DEPTH_STEP = 0.02
 #: Pieces smaller than this many pixels are dropped (a leg end peeking out behind the hand).
 MIN_PIECE = 24
+#: A piece with this share of its pixels within BLEED_PIXELS of, and BLEED_STEP metres behind,
+#: another piece of the part masks is the mask spilling onto the background (:func:`drop_bleed`).
+BLEED_SHARE = 0.7
+BLEED_PIXELS = 5
+BLEED_STEP = 0.03
 
 
 def split_instances(
@@ -101,68 +106,133 @@ def instances_from_truth(
     return out
 
 
+def behind_share(piece: np.ndarray, others: np.ndarray, depth: np.ndarray) -> float:
+    """Share of ``piece``'s depth pixels that lie within :data:`BLEED_PIXELS` of a pixel of
+    ``others`` (the other pieces of any part mask) that is more than :data:`BLEED_STEP`
+    closer to the camera: a piece that is all such pixels is a band of background seen just
+    past a part's outline, which a coarse mask labelled as part (see :func:`drop_bleed`)."""
+    from scipy.ndimage import minimum_filter
+
+    valid = piece & (depth > 0)
+    count = int(valid.sum())
+    if count == 0:
+        return 0.0
+    ys, xs = np.nonzero(valid)
+    r = BLEED_PIXELS
+    y0, y1 = max(ys.min() - r, 0), ys.max() + r + 1
+    x0, x1 = max(xs.min() - r, 0), xs.max() + r + 1
+    win = (slice(y0, y1), slice(x0, x1))
+    near = np.where(others[win] & (depth[win] > 0), depth[win], np.inf)
+    nearest = minimum_filter(near, size=2 * r + 1, mode="constant", cval=np.inf)
+    behind = valid[win] & (depth[win] > nearest + BLEED_STEP)
+    return float(behind.sum()) / count
+
+
+def drop_bleed(
+    pieces: list[np.ndarray], all_masks: np.ndarray, depth: np.ndarray
+) -> list[np.ndarray]:
+    """``pieces`` without those that are bleed: at least :data:`BLEED_SHARE` of their pixels
+    just behind another piece of the part masks ``all_masks`` (:func:`behind_share`).
+
+    A class mask predicted on a coarse grid and upsampled spills a few pixels past each
+    part's outline; where the part stands in front of something far (the wall behind the
+    bench, the floor), the spilled pixels lie at that far depth and the depth split makes
+    them pieces of their own, which the network would turn into parts metres away."""
+    return [p for p in pieces if behind_share(p, all_masks & ~p, depth) < BLEED_SHARE]
+
+
 @dataclass
 class Track:
     number: int
-    position: np.ndarray  #: last estimated centre of the model in the camera frame
-    last_frame: int
-    history: list = field(default_factory=list)  #: (frame, index into that frame's items)
+    position: np.ndarray  #: last centre of the instance (camera frame, metres)
+    time: float  #: when it was last seen (seconds)
+    velocity: np.ndarray = field(default_factory=lambda: np.zeros(3))  #: metres per second
 
 
 class InstanceTracker:
     """Numbers of the instances of one class over a recording (see the module docstring).
 
-    ``assign(frame, centres, anchor)`` takes the estimated model centres (camera frame) of the
-    instances seen in a frame and returns their numbers. A detection joins the track whose
-    last centre is nearest, within ``gate`` metres (tracks unseen for a while get a wider
-    gate); when the class already has all its instances, an unmatched detection takes the
-    nearest unmatched track; otherwise it starts a track with the lowest free number.
+    ``assign(time, centres, anchor)`` takes the estimated centres (camera frame) of the
+    instances seen at ``time`` (seconds) and returns their numbers, None for a detection no
+    track may take. Each track predicts where its instance is now (last centre plus its
+    recent velocity) and may take a detection within ``gate`` metres of that, plus the way
+    a part can go at ``speed`` metres per second since the track was last seen, at most
+    ``reach`` metres: identical parts (legs) keep their numbers through crossings and short
+    losses, and a detection a hand could not have carried there is nobody's. The assignment
+    is one-to-one and minimises the total distance. A detection no track takes starts a new
+    one (the lowest free number) while the class has fewer tracks than instances and the
+    detection may start one (``may_start``); otherwise it is dropped.
     """
 
-    def __init__(self, count: int, gate: float = 0.12) -> None:
-        self.count, self.gate = count, gate
+    def __init__(
+        self, count: int, gate: float = 0.05, speed: float = 1.0, reach: float = 0.6
+    ) -> None:
+        self.count, self.gate, self.speed, self.reach = count, gate, speed, reach
         self.tracks: list[Track] = []
 
-    def assign(self, frame: int, centres: np.ndarray, anchor: np.ndarray | None) -> list[int]:
+    def _predict(self, track: Track, time: float) -> tuple[np.ndarray, float]:
+        dt = max(time - track.time, 0.0)
+        moved = track.velocity * min(dt, 0.5)
+        return track.position + moved, min(self.gate + self.speed * dt, self.reach)
+
+    def assign(
+        self,
+        time: float,
+        centres,
+        anchor: np.ndarray | None = None,
+        may_start: list[bool] | None = None,
+    ) -> list[int | None]:
         centres = np.asarray(centres, dtype=float).reshape(-1, 3)
-        numbers = [0] * len(centres)
+        numbers: list[int | None] = [None] * len(centres)
         if len(centres) == 0:
             return numbers
         free = list(range(len(centres)))
         if self.tracks:
-            cost = np.array(
-                [[np.linalg.norm(c - t.position) for t in self.tracks] for c in centres]
-            )
-            gates = np.array(
-                [self.gate * (1 + 0.5 * min(frame - t.last_frame - 1, 6)) for t in self.tracks]
-            )
+            predicted = [self._predict(t, time) for t in self.tracks]
+            cost = np.array([[np.linalg.norm(c - p) for p, _ in predicted] for c in centres])
+            gates = np.array([g for _, g in predicted])
             rows, cols = linear_sum_assignment(np.where(cost <= gates, cost, 1e6))
             for r, c in zip(rows, cols, strict=True):
-                if cost[r, c] <= gates[c]:
-                    numbers[r] = self.tracks[c].number
-                    self.tracks[c].position = centres[r]
-                    self.tracks[c].last_frame = frame
-                    free.remove(r)
-        # when every instance already has a track, a detection far from all of them is one
-        # that reappeared (after an occlusion or a fast move): it takes the nearest free track
-        if free and len(self.tracks) >= self.count:
-            used = {n for n in numbers if n}
-            for i in list(free):
-                spare = [t for t in self.tracks if t.number not in used]
-                if not spare:
-                    break
-                t = min(spare, key=lambda t: float(np.linalg.norm(centres[i] - t.position)))
-                numbers[i] = t.number
-                t.position, t.last_frame = centres[i], frame
-                used.add(t.number)
-                free.remove(i)
-        if free:
+                if cost[r, c] > gates[c]:
+                    continue
+                track = self.tracks[c]
+                dt = time - track.time
+                if 0 < dt <= 0.3:
+                    v = (centres[r] - track.position) / dt
+                    v = 0.5 * track.velocity + 0.5 * v
+                    speed = float(np.linalg.norm(v))
+                    track.velocity = v if speed <= self.speed else v * (self.speed / speed)
+                else:
+                    track.velocity = np.zeros(3)
+                track.position, track.time = centres[r], time
+                numbers[r] = track.number
+                free.remove(r)
+        starters = [i for i in free if may_start is None or may_start[i]]
+        if starters and len(self.tracks) < self.count:
             if anchor is not None:
-                free.sort(key=lambda i: float(np.linalg.norm(centres[i] - anchor)))
+                starters.sort(key=lambda i: float(np.linalg.norm(centres[i] - anchor)))
             taken = {t.number for t in self.tracks}
-            for i in free:
+            for i in starters[: self.count - len(self.tracks)]:
                 n = next(k for k in range(1, 10_000) if k not in taken)
                 taken.add(n)
                 numbers[i] = n
-                self.tracks.append(Track(n, centres[i], frame))
+                self.tracks.append(Track(n, centres[i], time))
+        return numbers
+
+    def match(self, time: float, centres, skip: set[int]) -> list[int | None]:
+        """Numbers of the tracks (not in ``skip``) that ``centres`` fall within the gate of,
+        one-to-one, nearest first, None for the rest; the tracks are left as they are (for
+        estimates that are evidence of a part's rotation but not of where it is)."""
+        centres = np.asarray(centres, dtype=float).reshape(-1, 3)
+        numbers: list[int | None] = [None] * len(centres)
+        tracks = [t for t in self.tracks if t.number not in skip]
+        if not tracks or len(centres) == 0:
+            return numbers
+        predicted = [self._predict(t, time) for t in tracks]
+        cost = np.array([[np.linalg.norm(c - p) for p, _ in predicted] for c in centres])
+        gates = np.array([g for _, g in predicted])
+        rows, cols = linear_sum_assignment(np.where(cost <= gates, cost, 1e6))
+        for r, c in zip(rows, cols, strict=True):
+            if cost[r, c] <= gates[c]:
+                numbers[r] = tracks[c].number
         return numbers

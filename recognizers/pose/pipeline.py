@@ -17,9 +17,17 @@ from foonkit.plugins import Progress
 from foonkit.schema.detections import Detections, Frame, ObjectDetection
 
 from .estimate import Estimator
-from .instances import InstanceTracker, split_instances
-from .objects import ObjectModel, bundled_furniture_object, furniture_of_domain
-from .smooth import Estimate, choose_representative, follow_representative, reject_outliers, smooth
+from .frame import MIN_COVERAGE, MIN_FIT, Candidate, FrameData, FrameEstimator
+from .instances import InstanceTracker
+from .objects import bundled_furniture_object, furniture_of_domain
+from .smooth import (
+    Estimate,
+    choose_representative,
+    fill_gaps,
+    reject_outliers,
+    representatives,
+    smooth,
+)
 
 #: The part every other part's assembled pose is relative to (the plan's anchor).
 ANCHOR = "table_top"
@@ -35,6 +43,13 @@ PART_CLASSES = (
 )
 #: Frames each side that the smoothing averages over.
 WINDOW = 2
+#: A tracked instance keeps its (refined) last pose when that scores at least this share of
+#: the new estimate's verification score (:func:`_keep_still`).
+STILL_SCORE = 0.9
+#: A held pose is contradicted when at least this many of its model points are seen (their
+#: depth agrees with the image, or they would hide what the camera sees) and too few of them
+#: fall in the class mask (:data:`.frame.MIN_COVERAGE`).
+MIN_SEEN = 30
 
 
 def _domain(rec: Recording, detections: Detections | None) -> str | None:
@@ -102,9 +117,52 @@ def _class_masks_detections(frame: Frame, shape: tuple[int, int], where: str) ->
     return out
 
 
-def _centre(model: ObjectModel, T: np.ndarray) -> np.ndarray:
-    lo, hi = model.points.min(0), model.points.max(0)
-    return T[:3, :3] @ ((lo + hi) / 2) + T[:3, 3]
+def _frame_data(rec, i, masks, frames_in, keys, estimator, shape, rgb=True):
+    """The :class:`.frame.FrameData` of frame ``i`` (depth checked against camera.json; class
+    masks of the parts with a model), and the labels without a model."""
+    depth_raw = rec.depth_raw(i)
+    check_depth(rec, i, depth_raw)
+    depth = depth_raw.astype(np.float32) * np.float32(rec.depth_scale)
+    image = None
+    if rgb:
+        image = rec.rgb(i)
+        if image.shape[:2] != shape:
+            raise InputError(
+                f"RGB frame is {image.shape[1]}x{image.shape[0]}, camera.json says "
+                f"{shape[1]}x{shape[0]}",
+                where=str(rec.folder / "rgb" / f"{i:06d}.png"),
+            )
+    if masks == "truth":
+        cmasks = _class_masks_truth(rec, i)
+    else:
+        cmasks = _class_masks_detections(frames_in[i], shape, f"/frames/{i}")
+    known = {lab: m for lab, m in cmasks.items() if lab in keys and estimator.knows(keys[lab])}
+    return FrameData(image, depth, rec.camera.K, known, seed=i), sorted(set(cmasks) - set(known))
+
+
+def _keep_still(frames: FrameEstimator, data: FrameData, cand: Candidate, T_last: np.ndarray):
+    """The pose of a tracked instance in this frame: its last pose, refined by a few ICP
+    steps on the new piece's points, when that explains the piece and the image about as
+    well as the new estimate (:data:`STILL_SCORE`); the new estimate otherwise. A part lying
+    still keeps its pose when the new piece shows less of it (a leg whose end is hidden
+    gives the network no hold along its axis); a part that moves does not fit its old pose."""
+    from .refine import icp
+    from .samples import backproject
+
+    depth = data.depth
+    ys, xs = np.nonzero(cand.mask & (depth > 0))
+    if len(xs) > 400:
+        pick = np.linspace(0, len(xs) - 1, 400).astype(int)
+        ys, xs = ys[pick], xs[pick]
+    points = backproject(xs, ys, depth[ys, xs], data.K)
+    key = frames.keys[cand.label]
+    model = frames.estimator.models[key]
+    T = icp(T_last, points, frames.estimator.trees[key], model.points, 5, normals=model.normals)
+    check = frames.check(data, cand.label, T, cand.mask)
+    if check.fit >= MIN_FIT and check.coverage >= MIN_COVERAGE:
+        if check.score() >= STILL_SCORE * cand.score:
+            return T
+    return cand.result.T
 
 
 def estimate_recording(
@@ -154,89 +212,80 @@ def estimate_recording(
     if not indices:
         raise InputError("the detections name no frame of the recording", where=str(rec.folder))
     chosen = indices[::every]
-    K = rec.camera.K
     shape = (rec.camera.height, rec.camera.width)
     trackers = {label: InstanceTracker(counts[label]) for label in counts}
+    frames = FrameEstimator(estimator, keys, counts)
     raw: dict[tuple[str, int], list[Estimate]] = {}
-    seen: dict[tuple[int, str, int], tuple] = {}  # (frame, label, number) -> (box, mask)
+    last: dict[tuple[str, int], np.ndarray] = {}  # track -> its last good pose
+    seen: dict[tuple[int, str, int], np.ndarray] = {}  # (frame, label, number) -> mask
     missing: dict[int, list[str]] = {}  # frame -> labels with no usable mask
     no_model: set[str] = set()
     anchor_pos = None
     for n, i in enumerate(chosen):
-        depth_raw = rec.depth_raw(i)
-        check_depth(rec, i, depth_raw)
-        depth = depth_raw.astype(np.float32) * np.float32(rec.depth_scale)
-        rgb = rec.rgb(i)
-        if rgb.shape[:2] != shape:
-            raise InputError(
-                f"RGB frame is {rgb.shape[1]}x{rgb.shape[0]}, camera.json says "
-                f"{shape[1]}x{shape[0]}",
-                where=str(rec.folder / "rgb" / f"{i:06d}.png"),
-            )
-        if masks == "truth":
-            cmasks = _class_masks_truth(rec, i)
-        else:
-            cmasks = _class_masks_detections(frames_in[i], shape, f"/frames/{i}")
-        jobs = []
-        for label, cmask in sorted(cmasks.items()):
-            if label not in keys or not estimator.knows(keys[label]):
-                no_model.add(label)
-                missing.setdefault(i, []).append(label)
-                continue
-            pieces = split_instances(cmask, depth)
-            if not pieces:
-                missing.setdefault(i, []).append(label)
-            jobs += [(label, p) for p in pieces]
-        results = estimator.estimate(rgb, depth, K, [(m, keys[lab]) for lab, m in jobs], seed=i)
-        found = [(lab, m, r) for (lab, m), r in zip(jobs, results, strict=True) if r is not None]
-        found = _merge_pieces(found, counts, estimator, rgb, depth, K, keys, i)
-        for label in sorted({lab for lab, _ in jobs} - {lab for lab, _, _ in found}):
-            missing.setdefault(i, []).append(label)
-        for lab, _, r in found:
-            if lab == ANCHOR:
-                anchor_pos = _centre(estimator.models[keys[lab]], r.T)
-        for label in sorted({lab for lab, _, _ in found}):
-            mine = [(m, r) for lab, m, r in found if lab == label]
-            model = estimator.models[keys[label]]
-            numbers = trackers[label].assign(
-                i, np.array([_centre(model, r.T) for _, r in mine]), anchor_pos
-            )
-            for (m, r), num in zip(mine, numbers, strict=True):
-                raw.setdefault((label, num), []).append(Estimate(i, r.T, r.confidence))
-                seen[(i, label, num)] = (r.box, m)
+        data, unknown = _frame_data(rec, i, masks, frames_in, keys, estimator, shape)
+        no_model.update(unknown)
+        missing.setdefault(i, []).extend(unknown)
+        found = frames.instances(data)
+        missing[i].extend(sorted(lab for lab, parts in found.items() if not parts.good))
+        if found.get(ANCHOR) and found[ANCHOR].good:
+            anchor_pos = found[ANCHOR].good[0].centre
+        t = i / rec.fps
+        for label, parts in sorted(found.items()):
+            numbers = trackers[label].assign(t, [c.centre for c in parts.good], anchor_pos)
+            for c, num in zip(parts.good, numbers, strict=True):
+                if num is None:
+                    continue
+                key = (label, num)
+                T = c.result.T if key not in last else _keep_still(frames, data, c, last[key])
+                raw.setdefault(key, []).append(Estimate(i, T, c.result.confidence))
+                last[key] = T
+                seen[(i, label, num)] = c.mask
+            taken = {num for num in numbers if num is not None}
+            weak = trackers[label].match(t, [c.centre for c in parts.weak], taken)
+            for c, num in zip(parts.weak, weak, strict=True):
+                if num is not None:
+                    raw.setdefault((label, num), []).append(
+                        Estimate(i, c.result.T, c.result.confidence, good=False)
+                    )
         if progress is not None:
             progress(n + 1, len(chosen))
-    smoothed = _smooth_tracks(raw, estimator, keys, rec)
+    poses, filled = _track_poses(raw, estimator, keys, rec, chosen)
+    _drop_contradicted(poses, filled, frames, rec, masks, frames_in, keys, estimator, shape)
+    _align_to_anchor(poses, estimator, keys)
     frames_out = []
     for i in indices:
         f = frames_in[i]
         objects = []
-        for (label, num), track in sorted(smoothed.items()):
-            if (i, label, num) not in seen:
-                continue
-            _, m = seen[(i, label, num)]
+        for (label, num), track in sorted(poses.items()):
             est = track.get(i)
+            if est is None:
+                continue
             multi = counts[label] > 1
-            ys, xs = np.nonzero(m)
-            bbox = (
-                float(xs.min()),
-                float(ys.min()),
-                float(xs.max() + 1 - xs.min()),
-                float(ys.max() + 1 - ys.min()),
-            )
+            m = None if ((label, num), i) in filled else seen.get((i, label, num))
+            bbox = None
+            if m is not None:
+                ys, xs = np.nonzero(m)
+                bbox = (
+                    float(xs.min()),
+                    float(ys.min()),
+                    float(xs.max() + 1 - xs.min()),
+                    float(ys.max() + 1 - ys.min()),
+                )
             objects.append(
                 ObjectDetection(
                     id=f"{label}#{num}" if multi else label,
                     label=label,
                     instance=num if multi else None,
-                    score=round(est.confidence, 6) if est is not None else 0.0,
+                    score=round(est.confidence, 6),
                     bbox=bbox,
-                    mask=encode_rle(m),
-                    pose=matrix_to_pose(est.T, "demo_camera", 6) if est is not None else None,
+                    mask=encode_rle(m) if m is not None else None,
+                    pose=matrix_to_pose(est.T, "demo_camera", 6),
                 )
             )
+        posed = {o.label for o in objects}
         for label in missing.get(i, []):
-            objects.append(ObjectDetection(label=label, score=0.0))
+            if label not in posed:
+                objects.append(ObjectDetection(label=label, score=0.0))
         frames_out.append(f.model_copy(update={"objects": objects}))
     refine = f"ICP-refined ({estimator.refine} iterations)" if estimator.refine else "unrefined"
     step = "every frame" if every == 1 else f"every {every}th frame of the detections"
@@ -244,9 +293,11 @@ def estimate_recording(
     notes = [
         f"pose: {estimator.config.name} model {estimator.weights.name}",
         f"masks from {mask_origin}, split into instances by connected components and depth, "
-        "tracked by pose",
-        f"poses in {step}, {refine}, smoothed over +-{WINDOW} frames with low-confidence "
-        "estimates rejected; score = pose confidence",
+        "poses verified against depth and masks, instances tracked over frames",
+        f"poses in {step}, {refine}, smoothed over +-{WINDOW} frames with outliers rejected, "
+        "one symmetric representative along each track; frames without a verified pose hold "
+        "or interpolate the track's pose where the image does not contradict it (objects "
+        "without a mask, lowered score); score = pose confidence",
     ]
     if no_model:
         notes.append(f"no part model for {', '.join(sorted(no_model))} (left without poses)")
@@ -266,94 +317,76 @@ def estimate_recording(
     return out
 
 
-def _piece_points(mask: np.ndarray, depth: np.ndarray, K: np.ndarray, count: int = 300):
-    from .samples import backproject
-
-    ys, xs = np.nonzero(mask & (depth > 0))
-    if len(xs) > count:
-        pick = np.linspace(0, len(xs) - 1, count).astype(int)
-        ys, xs = ys[pick], xs[pick]
-    return backproject(xs, ys, depth[ys, xs], K)
-
-
-def _explains(estimator: Estimator, key: str, T: np.ndarray, points: np.ndarray) -> float:
-    """Fraction of ``points`` (camera frame) within 1.5 cm of the model placed at ``T``."""
-    local = (points - T[:3, 3]) @ T[:3, :3]
-    dist, _ = estimator.trees[key].query(local)
-    return float(np.mean(dist < 0.015)) if len(dist) else 0.0
-
-
-def _merge_pieces(found, counts, estimator, rgb, depth, K, keys, frame):
-    """Pieces of one part (a leg cut in two by the hand that holds it) become one instance:
-    two pieces of a class are merged, and the union re-estimated, when the model placed at
-    one piece's pose covers most of the other's points, or when a class has more pieces than
-    instances (then the two whose estimated centres are nearest)."""
-    while True:
-        by_label: dict[str, list[int]] = {}
-        for k, (lab, _, _) in enumerate(found):
-            by_label.setdefault(lab, []).append(k)
-        pair = None
-        for lab, ks in sorted(by_label.items()):
-            if len(ks) < 2:
-                continue
-            pts = {k: _piece_points(found[k][1], depth, K) for k in ks}
-            for x, a in enumerate(ks):
-                for b in ks[x + 1 :]:
-                    cover = max(
-                        _explains(estimator, keys[lab], found[a][2].T, pts[b]),
-                        _explains(estimator, keys[lab], found[b][2].T, pts[a]),
-                    )
-                    if cover >= 0.6:
-                        pair = (lab, a, b)
-                        break
-                if pair:
-                    break
-            if pair is None and len(ks) > counts.get(lab, 1):
-                model = estimator.models[keys[lab]]
-                centres = {k: _centre(model, found[k][2].T) for k in ks}
-                dists = [
-                    (float(np.linalg.norm(centres[a] - centres[b])), a, b)
-                    for x, a in enumerate(ks)
-                    for b in ks[x + 1 :]
-                ]
-                _, a, b = min(dists)
-                pair = (lab, a, b)
-            if pair:
-                break
-        if pair is None:
-            return found
-        lab, a, b = pair
-        merged = found[a][1] | found[b][1]
-        r = estimator.estimate(rgb, depth, K, [(merged, keys[lab])], seed=frame)[0]
-        rest = [f for k, f in enumerate(found) if k not in (a, b)]
-        found = rest + ([(lab, merged, r)] if r is not None else [])
-
-
-def _smooth_tracks(raw, estimator: Estimator, keys, rec: Recording):
-    """Per track: outliers dropped, one symmetric representative, windowed average. The
-    anchor's representative starts nearest the world axes (camera.json's T_world_camera)
-    and follows the anchor; the other parts take the one nearest the anchor's rotation."""
+def _track_poses(raw, estimator: Estimator, keys, rec: Recording, frames: list[int]):
+    """Per track: one symmetric representative along the whole track (weak estimates count
+    as evidence of its rotation, :func:`.smooth.representatives`; the anchor's starts
+    nearest the world axes, camera.json's T_world_camera), outliers dropped, a windowed
+    average, the frames without a good estimate filled (:func:`.smooth.fill_gaps`).
+    Returns the poses by track and frame, and the filled (track, frame) pairs."""
     out: dict[tuple[str, int], dict[int, Estimate]] = {}
+    filled: set[tuple[tuple[str, int], int]] = set()
     R_start = None
     if rec.camera.T_world_camera is not None:
         R_start = invert(rec.camera.T_world_camera)[:3, :3]
-    anchor_rot: dict[int, np.ndarray] = {}
-    order = sorted(raw, key=lambda k: (k[0] != ANCHOR, k))
-    for key in order:
+    for key in sorted(raw):
         label, _ = key
         sym = estimator.models[keys[label]].symmetries
-        kept = reject_outliers(sorted(raw[key], key=lambda e: e.frame))
-        if label == ANCHOR:
-            follow_representative(kept, sym, R_start)
-        elif anchor_rot:
-            frames = np.array(sorted(anchor_rot))
-            for e in kept:
-                near = int(frames[np.argmin(np.abs(frames - e.frame))])
-                e.T = choose_representative(e.T, sym, anchor_rot[near])
-        else:
-            follow_representative(kept, sym, None)
-        track = {e.frame: e for e in smooth(kept, sym, WINDOW)}
+        chain = representatives(
+            sorted(raw[key], key=lambda e: e.frame), sym, R_start if label == ANCHOR else None
+        )
+        kept = reject_outliers([e for e in chain if e.good])
+        out[key], gaps = fill_gaps(smooth(kept, sym, WINDOW), frames, rec.fps)
+        filled |= {(key, f) for f in gaps}
+    return out, filled
+
+
+def _drop_contradicted(poses, filled, frames, rec, masks, frames_in, keys, estimator, shape):
+    """Filled poses are dropped (in place) where the frame contradicts them: its depth and
+    class mask (see :data:`MIN_SEEN`: the part is not where it was held), or another
+    instance of the class posed in the same place (one seen in the frame, or held with a
+    higher confidence: two tracks on one part)."""
+    by_frame: dict[int, list[tuple[str, int]]] = {}
+    for key, f in filled:
+        by_frame.setdefault(f, []).append(key)
+    empty = None
+    for i in sorted(by_frame):
+        data, _ = _frame_data(rec, i, masks, frames_in, keys, estimator, shape, rgb=False)
+        if empty is None:
+            empty = np.zeros(data.depth.shape, dtype=bool)
+        for key in sorted(by_frame[i]):
+            check = frames.check(data, key[0], poses[key][i].T, empty)
+            if check.seen >= MIN_SEEN and check.coverage < MIN_COVERAGE:
+                del poses[key][i]
+                filled.discard((key, i))
+        # seen poses first, then held ones by confidence: each must not overlap those before
+        here = [k for k in poses if i in poses[k]]
+        here.sort(key=lambda k: ((k, i) in filled, -poses[k][i].confidence, k))
+        for n, key in enumerate(here):
+            if (key, i) not in filled:
+                continue
+            T = poses[key][i].T
+            if any(
+                o[0] == key[0] and i in poses[o] and frames.overlaps(key[0], T, poses[o][i].T)
+                for o in here[:n]
+            ):
+                del poses[key][i]
+                filled.discard((key, i))
+
+
+def _align_to_anchor(poses, estimator: Estimator, keys) -> None:
+    """The parts other than the anchor take, frame by frame, the symmetric representative
+    nearest the anchor's rotation (the relative poses ``foonkit build`` stores use it)."""
+    anchor_rot: dict[int, np.ndarray] = {}
+    for (label, _), track in poses.items():
         if label == ANCHOR:
             anchor_rot.update({f: e.T[:3, :3] for f, e in track.items()})
-        out[key] = track
-    return out
+    if not anchor_rot:
+        return
+    near = np.array(sorted(anchor_rot))
+    for (label, _), track in poses.items():
+        if label == ANCHOR:
+            continue
+        sym = estimator.models[keys[label]].symmetries
+        for f, e in track.items():
+            R = anchor_rot[int(near[np.argmin(np.abs(near - f))])]
+            e.T = choose_representative(e.T, sym, R)
