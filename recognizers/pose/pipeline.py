@@ -50,6 +50,11 @@ STILL_SCORE = 0.9
 #: depth agrees with the image, or they would hide what the camera sees) and too few of them
 #: fall in the class mask (:data:`.frame.MIN_COVERAGE`).
 MIN_SEEN = 30
+#: A part this close to where parts.json assembles a part of its class, relative to the
+#: anchor, is attached to it; the anchor's representatives that do not put it there cost
+#: ATTACH_DEG a frame (:func:`_attachment_prior`).
+ATTACHED = 0.03
+ATTACH_DEG = 20.0
 
 
 def _domain(rec: Recording, detections: Detections | None) -> str | None:
@@ -244,12 +249,13 @@ def estimate_recording(
             weak = trackers[label].match(t, [c.centre for c in parts.weak], taken)
             for c, num in zip(parts.weak, weak, strict=True):
                 if num is not None:
+                    weight = min(1.0, c.check.coverage / MIN_COVERAGE)
                     raw.setdefault((label, num), []).append(
-                        Estimate(i, c.result.T, c.result.confidence, good=False)
+                        Estimate(i, c.result.T, c.result.confidence, False, weight)
                     )
         if progress is not None:
             progress(n + 1, len(chosen))
-    poses, filled = _track_poses(raw, estimator, keys, rec, chosen)
+    poses, filled = _track_poses(raw, frames, furniture, rec, chosen)
     _drop_contradicted(poses, filled, frames, rec, masks, frames_in, keys, estimator, shape)
     _align_to_anchor(poses, estimator, keys)
     frames_out = []
@@ -317,12 +323,48 @@ def estimate_recording(
     return out
 
 
-def _track_poses(raw, estimator: Estimator, keys, rec: Recording, frames: list[int]):
+def _attachment_prior(anchor, raw, furniture, frames: FrameEstimator, symmetries):
+    """Per estimate of the anchor, (G,) costs of its symmetric representatives from the parts
+    attached to it: a part whose centre lies within :data:`ATTACHED` of where the
+    furniture's parts.json assembles a part of its class, relative to the anchor at one
+    representative, supports the representatives that put it there and costs the others
+    :data:`ATTACH_DEG` (a table top turned over looks the same, but the legs screwed into it
+    stay on its underside)."""
+    assembled: dict[str, list[np.ndarray]] = {}
+    for part in furniture.parts:
+        if part.label != ANCHOR:
+            if part.label in frames.keys:
+                centre = frames.centre(part.label, part.T_top_part)
+                assembled.setdefault(part.label, []).append(centre)
+    by_frame: dict[int, list[tuple[str, np.ndarray]]] = {}
+    for (label, _), ests in raw.items():
+        if label in assembled:
+            for e in ests:
+                if e.good:
+                    by_frame.setdefault(e.frame, []).append((label, frames.centre(label, e.T)))
+    out = []
+    for e in anchor:
+        cost = np.zeros(len(symmetries))
+        for label, centre in by_frame.get(e.frame, []):
+            targets = np.stack(assembled[label])
+            d = np.empty(len(symmetries))
+            for g, S in enumerate(symmetries):
+                T = e.T @ S
+                local = T[:3, :3].T @ (centre - T[:3, 3])
+                d[g] = np.min(np.linalg.norm(targets - local, axis=1))
+            if d.min() <= ATTACHED:
+                cost += np.where(d <= ATTACHED + d.min(), 0.0, ATTACH_DEG)
+        out.append(cost)
+    return out
+
+
+def _track_poses(raw, frames: FrameEstimator, furniture, rec: Recording, chosen: list[int]):
     """Per track: one symmetric representative along the whole track (weak estimates count
     as evidence of its rotation, :func:`.smooth.representatives`; the anchor's starts
-    nearest the world axes, camera.json's T_world_camera), outliers dropped, a windowed
-    average, the frames without a good estimate filled (:func:`.smooth.fill_gaps`).
-    Returns the poses by track and frame, and the filled (track, frame) pairs."""
+    nearest the world axes, camera.json's T_world_camera, and follows the parts attached to
+    it, :func:`_attachment_prior`), outliers dropped, a windowed average, the frames without
+    a good estimate filled (:func:`.smooth.fill_gaps`). Returns the poses by track and
+    frame, and the filled (track, frame) pairs."""
     out: dict[tuple[str, int], dict[int, Estimate]] = {}
     filled: set[tuple[tuple[str, int], int]] = set()
     R_start = None
@@ -330,12 +372,15 @@ def _track_poses(raw, estimator: Estimator, keys, rec: Recording, frames: list[i
         R_start = invert(rec.camera.T_world_camera)[:3, :3]
     for key in sorted(raw):
         label, _ = key
-        sym = estimator.models[keys[label]].symmetries
-        chain = representatives(
-            sorted(raw[key], key=lambda e: e.frame), sym, R_start if label == ANCHOR else None
-        )
+        sym = frames.estimator.models[frames.keys[label]].symmetries
+        track = sorted(raw[key], key=lambda e: e.frame)
+        if label == ANCHOR:
+            prior = _attachment_prior(track, raw, furniture, frames, sym)
+            chain = representatives(track, sym, R_start, prior)
+        else:
+            chain = representatives(track, sym, None)
         kept = reject_outliers([e for e in chain if e.good])
-        out[key], gaps = fill_gaps(smooth(kept, sym, WINDOW), frames, rec.fps)
+        out[key], gaps = fill_gaps(smooth(kept, sym, WINDOW), chosen, rec.fps)
         filled |= {(key, f) for f in gaps}
     return out, filled
 

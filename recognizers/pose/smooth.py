@@ -42,6 +42,9 @@ class Estimate:
     #: False: the pose failed verification and only its rotation is evidence (it takes part
     #: in :func:`representatives`, nothing else)
     good: bool = True
+    #: how much a weak estimate's rotation counts, 0..1: leaving it out of the track of
+    #: representatives costs this times :data:`SKIP_DEG`
+    weight: float = 1.0
 
 
 def angle_deg(Ra: np.ndarray, Rb: np.ndarray) -> float:
@@ -60,40 +63,131 @@ def choose_representative(T: np.ndarray, symmetries: np.ndarray, R_ref: np.ndarr
     return best
 
 
-def _angles(A: np.ndarray, B: np.ndarray) -> np.ndarray:
-    """(len(A), len(B)) degrees between the rotations of two stacks of (3, 3) matrices."""
-    cos = (np.einsum("aji,bji->ab", A, B) - 1) / 2
-    return np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
+#: Weights of the two costs of a track of symmetric representatives (degrees): how far the
+#: part turns between estimates, and how much its turning rate changes (degrees a frame,
+#: times the frames between): a part keeps still or keeps turning the way it turned.
+TURN_WEIGHT = 1.0
+RATE_WEIGHT = 1.0
+#: A weak estimate may be left out of the track at this cost (degrees, times its weight), at
+#: most MAX_SKIP in a row: a rotation the image gave little reason to trust cannot turn the
+#: track over.
+SKIP_DEG = 180.0
+MAX_SKIP = 4
+
+
+def _step(A: np.ndarray, B: np.ndarray, frames: float) -> tuple[np.ndarray, np.ndarray]:
+    """Between the (G, 3, 3) representatives ``A`` of one estimate and ``B`` of a later one:
+    the (G, G) angles (degrees) and (G, G, 3) turning rates (camera-frame rotation vectors,
+    degrees a frame) of every pair."""
+    rel = np.einsum("bij,akj->abik", B, A)  # B_b @ A_a^T
+    rotvec = Rotation.from_matrix(rel.reshape(-1, 3, 3)).as_rotvec().reshape(len(A), len(B), 3)
+    angle = np.degrees(np.linalg.norm(rotvec, axis=-1))
+    return angle, np.degrees(rotvec) / max(frames, 1.0)
 
 
 def representatives(
-    estimates: list[Estimate], symmetries: np.ndarray, R_start: np.ndarray | None
+    estimates: list[Estimate],
+    symmetries: np.ndarray,
+    R_start: np.ndarray | None,
+    prior: list[np.ndarray] | None = None,
 ) -> list[Estimate]:
-    """The estimates (in frame order) with the representatives ``T @ g`` that minimise the
-    total rotation along the track: the angle from ``R_start`` to the first (the world axes,
-    when the camera pose is known; None: the first as reported) plus the angles between
-    consecutive estimates, minimised over every choice of ``g`` per estimate (Viterbi over the
-    symmetry group). A single wrong rotation cannot turn the rest of the track over, since
-    every choice for the estimates after it stays open; returns new estimates."""
+    """The estimates (in frame order) with the representatives ``T @ g`` along which the part
+    moves most plausibly: minimising, over every choice of ``g`` per estimate (Viterbi over
+    pairs of symmetry elements), the angle from ``R_start`` to the first (the world axes,
+    when the camera pose is known; None: the first as reported), plus for each step
+    :data:`TURN_WEIGHT` times the angle turned and :data:`RATE_WEIGHT` times the change of
+    the turning rate. A part lying still stays in one representative through any single
+    wrong rotation, and a part turned over fast (a table top flipped in two seconds) keeps
+    turning through the frames nobody saw. Weak estimates (``good=False``) may be left out
+    (:data:`SKIP_DEG`, :data:`MAX_SKIP`). ``prior``: per estimate, (G,) further costs of
+    its representatives (degrees; what other parts say, :func:`.pipeline._attachment_prior`).
+    Returns new estimates, the left-out weak ones with their rotation as reported."""
     if not estimates or len(symmetries) <= 1:
         return list(estimates)
     G = symmetries[:, :3, :3]
-    reps = [np.einsum("ij,gjk->gik", e.T[:3, :3], G) for e in estimates]  # (G, 3, 3) each
-    cost = (
-        _angles(R_start[None], reps[0])[0] if R_start is not None else np.zeros(len(G))
-    ) + np.arange(len(G)) * 1e-9  # ties: the reported rotation (g = identity) first
-    back = []
-    for prev, cur in zip(reps, reps[1:], strict=False):
-        step = cost[:, None] + _angles(prev, cur)
-        back.append(np.argmin(step, axis=0))
-        cost = step.min(axis=0)
-    g = [int(np.argmin(cost))]
-    for b in reversed(back):
-        g.append(int(b[g[-1]]))
-    g.reverse()
+    m, n = len(G), len(estimates)
+    reps = [np.einsum("ij,gjk->gik", e.T[:3, :3], G) for e in estimates]
+    frames = [e.frame for e in estimates]
+
+    unary = [np.zeros(m) if prior is None else np.asarray(prior[k], float) for k in range(n)]
+
+    def start(k: int) -> np.ndarray:
+        """(G,) cost of estimate k's representatives as the first used."""
+        first = np.zeros(m) if R_start is None else _step(R_start[None], reps[k], 1.0)[0][0]
+        return first + unary[k] + np.arange(m) * 1e-6  # ties: g = identity first
+
+    steps: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
+
+    def step(p: int, k: int):
+        if (p, k) not in steps:
+            steps[(p, k)] = _step(reps[p], reps[k], frames[k] - frames[p])
+        return steps[(p, k)]
+
+    def skipped(p: int, k: int) -> float | None:
+        between = estimates[p + 1 : k]
+        if len(between) > MAX_SKIP or any(e.good for e in between):
+            return None
+        return SKIP_DEG * sum(e.weight for e in between)
+
+    # cost[k][p]: (G, G) over (g of p, g of k), the best path whose last two estimates used
+    # are p and k; back[k][p]: (q, g of q) of the best one; p = -1: k is the first used.
+    cost: list[dict[int, np.ndarray]] = []
+    back: list[dict[int, tuple[np.ndarray, np.ndarray]]] = []
+    for k in range(n):
+        cost.append({})
+        back.append({})
+        lead = skipped(-1, k)
+        if lead is not None:  # k is the first estimate used
+            cost[k][-1] = np.tile(start(k)[None, :] + lead, (m, 1))
+        for p in range(k - 1, -1, -1):
+            skip = skipped(p, k)
+            if skip is None:
+                break
+            angle, rate = step(p, k)
+            gap = frames[k] - frames[p]
+            best = np.full((m, m), np.inf)
+            arg_q = np.full((m, m), -2, dtype=int)
+            arg_i = np.zeros((m, m), dtype=int)
+            for q, c in cost[p].items():
+                if q == -1:  # p was the first: no turning rate before it
+                    total = c[0][:, None] + np.zeros((m, m))
+                    i = np.zeros((m, m), dtype=int)
+                else:
+                    _, rate_before = step(q, p)  # (G_q, G_p, 3)
+                    change = np.linalg.norm(rate[None] - rate_before[:, :, None, :], axis=-1)
+                    full = c[:, :, None] + RATE_WEIGHT * change * gap  # (G_q, G_p, G_k)
+                    i = np.argmin(full, axis=0)
+                    total = np.min(full, axis=0)
+                better = total < best
+                best = np.where(better, total, best)
+                arg_q = np.where(better, q, arg_q)
+                arg_i = np.where(better, i, arg_i)
+            cost[k][p] = best + TURN_WEIGHT * angle + unary[k][None, :] + skip
+            back[k][p] = (arg_q, arg_i)
+    # the end: the last estimate used, and the weak ones after it skipped
+    best_total, state = np.inf, None
+    for k in range(n):
+        tail = skipped(k, n)
+        if tail is None:
+            continue
+        for p, c in cost[k].items():
+            j, g = np.unravel_index(np.argmin(c), c.shape)
+            if c[j, g] + tail < best_total:
+                best_total, state = c[j, g] + tail, (k, p, int(j), int(g))
+    chosen: dict[int, int] = {}
+    k, p, j, g = state
+    while True:
+        chosen[k] = g
+        if p == -1:
+            break
+        q_arr, i_arr = back[k][p]
+        q, i = int(q_arr[j, g]), int(i_arr[j, g])
+        k, p, g, j = p, q, j, i
     return [
-        Estimate(e.frame, e.T @ symmetries[k], e.confidence, e.good)
-        for e, k in zip(estimates, g, strict=True)
+        Estimate(e.frame, e.T @ symmetries[chosen[k]], e.confidence, e.good, e.weight)
+        if k in chosen
+        else e
+        for k, e in enumerate(estimates)
     ]
 
 
