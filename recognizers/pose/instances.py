@@ -3,22 +3,15 @@
 Legs look alike, so the pose network needs one mask per leg. At inference a class mask is
 split into connected components whose neighbouring pixels also agree in depth (two legs that
 touch in the image but lie at different distances come apart), tiny pieces are dropped, and
-:class:`InstanceTracker` follows the instances from frame to frame by their estimated poses.
-
-Numbering keeps the convention of ``foonkit build`` and the furniture's parts.json: when a
-class first shows its instances, they are numbered by their distance to the anchor part (the
-table top), nearest first -- the order in which the bundled scenes lay the legs out -- and a
-track keeps its number for the whole recording; an instance that appears later takes the
-lowest free number. ``instances_from_truth`` recovers instance masks of recordings made
-before ``foonkit synth`` wrote them, from the class masks and the true poses (evaluation).
+so are pieces that are the mask spilling onto the background (:func:`drop_bleed`);
+:mod:`.tracker` follows the instances from frame to frame. ``instances_from_truth`` recovers
+instance masks of recordings made before ``foonkit synth`` wrote them, from the class masks
+and the true poses (evaluation).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
 #: Neighbouring pixels further apart in depth than this belong to different instances (m).
 DEPTH_STEP = 0.02
@@ -139,100 +132,3 @@ def drop_bleed(
     bench, the floor), the spilled pixels lie at that far depth and the depth split makes
     them pieces of their own, which the network would turn into parts metres away."""
     return [p for p in pieces if behind_share(p, all_masks & ~p, depth) < BLEED_SHARE]
-
-
-@dataclass
-class Track:
-    number: int
-    position: np.ndarray  #: last centre of the instance (camera frame, metres)
-    time: float  #: when it was last seen (seconds)
-    velocity: np.ndarray = field(default_factory=lambda: np.zeros(3))  #: metres per second
-
-
-class InstanceTracker:
-    """Numbers of the instances of one class over a recording (see the module docstring).
-
-    ``assign(time, centres, anchor)`` takes the estimated centres (camera frame) of the
-    instances seen at ``time`` (seconds) and returns their numbers, None for a detection no
-    track may take. Each track predicts where its instance is now (last centre plus its
-    recent velocity) and may take a detection within ``gate`` metres of that, plus the way
-    a part can go at ``speed`` metres per second since the track was last seen, at most
-    ``reach`` metres: identical parts (legs) keep their numbers through crossings and short
-    losses, and a detection a hand could not have carried there is nobody's. The assignment
-    is one-to-one and minimises the total distance. A detection no track takes starts a new
-    one (the lowest free number) while the class has fewer tracks than instances and the
-    detection may start one (``may_start``); otherwise it is dropped.
-    """
-
-    def __init__(
-        self, count: int, gate: float = 0.05, speed: float = 1.0, reach: float = 0.6
-    ) -> None:
-        self.count, self.gate, self.speed, self.reach = count, gate, speed, reach
-        self.tracks: list[Track] = []
-
-    def _predict(self, track: Track, time: float) -> tuple[np.ndarray, float]:
-        dt = max(time - track.time, 0.0)
-        moved = track.velocity * min(dt, 0.5)
-        return track.position + moved, min(self.gate + self.speed * dt, self.reach)
-
-    def assign(
-        self,
-        time: float,
-        centres,
-        anchor: np.ndarray | None = None,
-        may_start: list[bool] | None = None,
-    ) -> list[int | None]:
-        centres = np.asarray(centres, dtype=float).reshape(-1, 3)
-        numbers: list[int | None] = [None] * len(centres)
-        if len(centres) == 0:
-            return numbers
-        free = list(range(len(centres)))
-        if self.tracks:
-            predicted = [self._predict(t, time) for t in self.tracks]
-            cost = np.array([[np.linalg.norm(c - p) for p, _ in predicted] for c in centres])
-            gates = np.array([g for _, g in predicted])
-            rows, cols = linear_sum_assignment(np.where(cost <= gates, cost, 1e6))
-            for r, c in zip(rows, cols, strict=True):
-                if cost[r, c] > gates[c]:
-                    continue
-                track = self.tracks[c]
-                dt = time - track.time
-                if 0 < dt <= 0.3:
-                    v = (centres[r] - track.position) / dt
-                    v = 0.5 * track.velocity + 0.5 * v
-                    speed = float(np.linalg.norm(v))
-                    track.velocity = v if speed <= self.speed else v * (self.speed / speed)
-                else:
-                    track.velocity = np.zeros(3)
-                track.position, track.time = centres[r], time
-                numbers[r] = track.number
-                free.remove(r)
-        starters = [i for i in free if may_start is None or may_start[i]]
-        if starters and len(self.tracks) < self.count:
-            if anchor is not None:
-                starters.sort(key=lambda i: float(np.linalg.norm(centres[i] - anchor)))
-            taken = {t.number for t in self.tracks}
-            for i in starters[: self.count - len(self.tracks)]:
-                n = next(k for k in range(1, 10_000) if k not in taken)
-                taken.add(n)
-                numbers[i] = n
-                self.tracks.append(Track(n, centres[i], time))
-        return numbers
-
-    def match(self, time: float, centres, skip: set[int]) -> list[int | None]:
-        """Numbers of the tracks (not in ``skip``) that ``centres`` fall within the gate of,
-        one-to-one, nearest first, None for the rest; the tracks are left as they are (for
-        estimates that are evidence of a part's rotation but not of where it is)."""
-        centres = np.asarray(centres, dtype=float).reshape(-1, 3)
-        numbers: list[int | None] = [None] * len(centres)
-        tracks = [t for t in self.tracks if t.number not in skip]
-        if not tracks or len(centres) == 0:
-            return numbers
-        predicted = [self._predict(t, time) for t in tracks]
-        cost = np.array([[np.linalg.norm(c - p) for p, _ in predicted] for c in centres])
-        gates = np.array([g for _, g in predicted])
-        rows, cols = linear_sum_assignment(np.where(cost <= gates, cost, 1e6))
-        for r, c in zip(rows, cols, strict=True):
-            if cost[r, c] <= gates[c]:
-                numbers[r] = tracks[c].number
-        return numbers

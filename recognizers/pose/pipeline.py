@@ -18,7 +18,6 @@ from foonkit.schema.detections import Detections, Frame, ObjectDetection
 
 from .estimate import Estimator
 from .frame import MIN_COVERAGE, MIN_FIT, Candidate, FrameData, FrameEstimator
-from .instances import InstanceTracker
 from .objects import bundled_furniture_object, furniture_of_domain
 from .smooth import (
     Estimate,
@@ -28,6 +27,7 @@ from .smooth import (
     representatives,
     smooth,
 )
+from .tracker import InstanceTracker
 
 #: The part every other part's assembled pose is relative to (the plan's anchor).
 ANCHOR = "table_top"
@@ -221,8 +221,8 @@ def estimate_recording(
     trackers = {label: InstanceTracker(counts[label]) for label in counts}
     frames = FrameEstimator(estimator, keys, counts)
     raw: dict[tuple[str, int], list[Estimate]] = {}
-    last: dict[tuple[str, int], np.ndarray] = {}  # track -> its last good pose
-    seen: dict[tuple[int, str, int], np.ndarray] = {}  # (frame, label, number) -> mask
+    last: dict[tuple[str, int], np.ndarray] = {}  # (label, track id) -> its last good pose
+    seen: dict[tuple[int, str, int], np.ndarray] = {}  # (frame, label, track) -> mask
     missing: dict[int, list[str]] = {}  # frame -> labels with no usable mask
     no_model: set[str] = set()
     anchor_pos = None
@@ -236,25 +236,33 @@ def estimate_recording(
             anchor_pos = found[ANCHOR].good[0].centre
         t = i / rec.fps
         for label, parts in sorted(found.items()):
-            numbers = trackers[label].assign(t, [c.centre for c in parts.good], anchor_pos)
-            for c, num in zip(parts.good, numbers, strict=True):
-                if num is None:
+            ids = trackers[label].assign(t, [c.centre for c in parts.good], anchor_pos)
+            for c, tid in zip(parts.good, ids, strict=True):
+                if tid is None:
                     continue
-                key = (label, num)
+                key = (label, tid)
                 T = c.result.T if key not in last else _keep_still(frames, data, c, last[key])
                 raw.setdefault(key, []).append(Estimate(i, T, c.result.confidence))
                 last[key] = T
-                seen[(i, label, num)] = c.mask
-            taken = {num for num in numbers if num is not None}
+                seen[(i, label, tid)] = c.mask
+            taken = {tid for tid in ids if tid is not None}
             weak = trackers[label].match(t, [c.centre for c in parts.weak], taken)
-            for c, num in zip(parts.weak, weak, strict=True):
-                if num is not None:
+            for c, tid in zip(parts.weak, weak, strict=True):
+                if tid is not None:
                     weight = min(1.0, c.check.coverage / MIN_COVERAGE)
-                    raw.setdefault((label, num), []).append(
+                    raw.setdefault((label, tid), []).append(
                         Estimate(i, c.result.T, c.result.confidence, False, weight)
                     )
         if progress is not None:
             progress(n + 1, len(chosen))
+    # tracks that were parts, by instance number
+    number = {
+        (label, tid): (label, trackers[label].number(tid))
+        for label, tid in raw
+        if tid in trackers[label].confirmed
+    }
+    raw = {number[k]: v for k, v in raw.items() if k in number}
+    seen = {(i, *number[(lab, t)]): m for (i, lab, t), m in seen.items() if (lab, t) in number}
     poses, filled = _track_poses(raw, frames, furniture, rec, chosen)
     _drop_contradicted(poses, filled, frames, rec, masks, frames_in, keys, estimator, shape)
     _align_to_anchor(poses, estimator, keys)
