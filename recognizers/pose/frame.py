@@ -11,11 +11,12 @@
 4. Pieces of one instance (a leg cut in two by the hand holding it) are merged: when the pose
    of one explains most of the other's points, or, for a single-instance class (the table
    top), when the union's pose explains more of the image than either piece's.
-5. Poses that do not explain their piece (:data:`MIN_FIT`) are dropped; those the image
-   contradicts (:data:`MIN_COVERAGE`) are weak (:class:`FrameParts`); the rest are ranked by
-   how much of the image they explain and at most the class's instance count are kept. Two
-   instances cannot be in one place: a pose whose model lies inside one ranked before it
-   (:data:`OVERLAP`) is a second estimate of that instance and dropped.
+5. Poses that do not explain their piece (:data:`MIN_FIT`) are dropped; the rest are ranked
+   by how much of the image they explain and at most the class's instance count are kept.
+   A pose the image contradicts (:data:`MIN_COVERAGE`) is refined both ways
+   (:meth:`FrameEstimator.repair`) and checked again, and stays weak (:class:`FrameParts`)
+   if it still fails. Two instances cannot be in one place: a pose whose model lies inside
+   one ranked before it (:data:`OVERLAP`) is a second estimate of that instance and dropped.
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ import numpy as np
 
 from .estimate import Estimator, Result
 from .instances import MIN_PIECE, drop_bleed, split_instances
-from .verify import MASK_SLACK, Check, box_grid, check_pose, dilate, inside_share
+from .verify import DEPTH_TOLERANCE, MASK_SLACK, Check, box_grid, check_pose, dilate, inside_share
 
 #: Fewest of a piece's points its pose must put on the model surface.
 MIN_FIT = 0.5
@@ -36,6 +37,8 @@ MIN_COVERAGE = 0.7
 SPLIT_UNEXPLAINED = 0.25
 #: Fewest pixels a left-over part of a piece needs to be estimated on its own.
 MIN_RESIDUAL = 2 * MIN_PIECE
+#: Steps of the two-way refinement that repairs a pose the image contradicts.
+REPAIR_STEPS = 15
 #: Two pieces are one instance when one's pose explains this share of the other's points.
 MERGE_COVER = 0.6
 #: A pose with this share of its model's volume inside the model of another instance of its
@@ -149,8 +152,71 @@ class FrameEstimator:
         for label in labels:
             mine = [c for c in found if c.label == label]
             mine = self._merge(frame, mine, self.counts.get(label, 1))
-            out[label] = self._select(mine, self.counts.get(label, 1))
+            out[label] = self._select(frame, mine, self.counts.get(label, 1))
         return out
+
+    def repair(self, frame: FrameData, c: Candidate) -> Candidate:
+        """``c`` with its pose refined both ways, when that passes verification; ``c``
+        otherwise. The estimator's ICP pulls the piece's points onto the model, which cannot
+        move a flat face along itself: a table top estimated from half its mask stays
+        centimetres off, sticking out of the mask. Here the model's points that the camera
+        would see outside the piece are pulled onto the piece's points too (the silhouette
+        pulls the model back in), over :data:`REPAIR_STEPS` point-to-plane steps."""
+        from scipy.spatial import cKDTree
+
+        from .refine import _plane_step, invert_small
+        from .samples import backproject
+
+        depth, K = frame.depth, frame.K
+        # a part of which there is one: all of its class mask is the part (the depth split
+        # cuts a table top seen edge-on into strips)
+        mask = frame.masks[c.label] if self.counts.get(c.label, 1) == 1 else c.mask
+        ys, xs = np.nonzero(mask & (depth > 0))
+        if len(xs) < MIN_PIECE:
+            return c
+        if len(xs) > 500:
+            pick = np.linspace(0, len(xs) - 1, 500).astype(int)
+            ys, xs = ys[pick], xs[pick]
+        observed = backproject(xs, ys, depth[ys, xs], K)
+        observed_tree = cKDTree(observed)
+        inside = dilate(mask, MASK_SLACK)
+        key = self.keys[c.label]
+        model, tree = self.estimator.models[key], self.estimator.trees[key]
+        H, W = depth.shape
+        T = c.result.T.copy()
+        for _ in range(REPAIR_STEPS):
+            R, t = T[:3, :3], T[:3, 3]
+            local = (observed - t) @ R
+            dist, idx = tree.query(local)
+            near = dist < 0.05
+            # model points the camera would see (not behind the observed surface) off the piece
+            X = model.points @ R.T + t
+            z = np.maximum(X[:, 2], 1e-6)
+            u = np.floor(K[0, 0] * X[:, 0] / z + K[0, 2] + 0.5).astype(np.int64)
+            v = np.floor(K[1, 1] * X[:, 1] / z + K[1, 2] + 0.5).astype(np.int64)
+            ok = (X[:, 2] > 1e-3) & (u >= 0) & (u < W) & (v >= 0) & (v < H)
+            d = np.full(len(X), np.inf)
+            d[ok] = depth[v[ok], u[ok]]
+            d = np.where(d > 0, d, np.inf)
+            outside = ok & (X[:, 2] <= d + DEPTH_TOLERANCE)
+            outside[ok] &= ~inside[v[ok], u[ok]]
+            _, nearest = observed_tree.query(X[outside])
+            local_b = (observed[nearest] - t) @ R  # the observed points, in the part frame
+            M = _plane_step(
+                local[near],
+                model.points[idx[near]],
+                model.normals[idx[near]],
+                local_b,
+                model.points[outside],
+            )
+            T = T @ invert_small(M)
+            if np.linalg.norm(M[:3, 3]) < 1e-4:
+                break
+        check = self.check(frame, c.label, T, mask)
+        if check.fit >= MIN_FIT and check.coverage >= MIN_COVERAGE:
+            result = Result(T, c.result.confidence, c.result.pixels, c.result.box)
+            return Candidate(c.label, mask, result, check, self.centre(c.label, T))
+        return c
 
     def _split(self, frame: FrameData, found: list[Candidate]) -> list[Candidate]:
         """Pieces explained only in part by their pose give their unexplained pixels a pose
@@ -233,7 +299,9 @@ class FrameEstimator:
             >= OVERLAP
         )
 
-    def _select(self, mine: list[Candidate], count: int) -> FrameParts:
+    def _select(self, frame: FrameData, mine: list[Candidate], count: int) -> FrameParts:
+        """The best candidates of a class that do not overlap: good ones up to ``count``, and
+        as many weak ones, each first given a chance to be repaired (:meth:`repair`)."""
         good: list[Candidate] = []
         weak: list[Candidate] = []
         for c in sorted(mine, key=lambda c: (not c.possible, -c.score)):
@@ -241,6 +309,12 @@ class FrameEstimator:
                 continue
             if any(self.overlaps(c.label, c.result.T, k.result.T) for k in good + weak):
                 continue
+            if not c.possible and len(weak) < count:
+                c = self.repair(frame, c)
+                if c.possible and any(
+                    self.overlaps(c.label, c.result.T, k.result.T) for k in good + weak
+                ):
+                    continue
             if c.possible and len(good) < count:
                 good.append(c)
             elif not c.possible and len(weak) < count:
