@@ -82,9 +82,12 @@ def _plane_step(
         ]
         A = np.concatenate([A, *rows])
         b = np.concatenate([b, *(target_b[:, k] - local_b[:, k] for k in range(3))])
-    # the normal equations (6 x 6): as exact as lstsq here and some 20x faster on small A
+    if len(A) < 6:
+        return np.eye(4)
+    # the normal equations (6 x 6, slightly damped): as exact as lstsq here and some 20x
+    # faster on these small systems
     AtA = A.T @ A
-    x = np.linalg.solve(AtA + 1e-9 * np.trace(AtA) * np.eye(6), A.T @ b)
+    x = np.linalg.solve(AtA + (1e-9 * np.trace(AtA) + 1e-12) * np.eye(6), A.T @ b)
     from scipy.spatial.transform import Rotation
 
     M = np.eye(4)

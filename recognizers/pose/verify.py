@@ -101,13 +101,16 @@ def check_pose(
     return Check(fit, coverage, seen, explained)
 
 
-#: The other part's box is shrunk by this before the interpenetration test (metres).
+#: The points that fill a model stay this far inside its bounding box (metres): parts that
+#: touch, estimated a few millimetres into each other, do not share space.
 INSIDE_MARGIN = 0.005
 
 
 def box_grid(lo: np.ndarray, hi: np.ndarray, per_axis: int = 6) -> np.ndarray:
-    """(per_axis ** 3, 3) points filling the box ``lo``..``hi`` (cell centres)."""
-    axes = [lo[k] + (np.arange(per_axis) + 0.5) * (hi[k] - lo[k]) / per_axis for k in range(3)]
+    """(per_axis ** 3, 3) points filling the box ``lo``..``hi`` shrunk by
+    :data:`INSIDE_MARGIN` on every side (a grid, corners included)."""
+    lo, hi = lo + INSIDE_MARGIN, hi - INSIDE_MARGIN
+    axes = [np.linspace(lo[k], hi[k], per_axis) for k in range(3)]
     return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
 
 
@@ -115,10 +118,10 @@ def inside_share(
     volume: np.ndarray, T_a: np.ndarray, T_b: np.ndarray, lo: np.ndarray, hi: np.ndarray
 ) -> float:
     """Share of the points ``volume`` (part frame: points filling a model, :func:`box_grid`)
-    of a model at pose ``T_a`` that lie inside the box ``lo``..``hi`` (shrunk by
-    :data:`INSIDE_MARGIN`) at pose ``T_b``: two solid parts cannot share space."""
+    of a model at pose ``T_a`` that lie inside the box ``lo``..``hi`` at pose ``T_b``: two
+    solid parts cannot share space."""
     R = T_b[:3, :3].T @ T_a[:3, :3]
     t = T_b[:3, :3].T @ (T_a[:3, 3] - T_b[:3, 3])
     local = volume @ R.T + t
-    inside = np.all((local > lo + INSIDE_MARGIN) & (local < hi - INSIDE_MARGIN), axis=1)
+    inside = np.all((local >= lo) & (local <= hi), axis=1)
     return float(inside.mean()) if len(volume) else 0.0
