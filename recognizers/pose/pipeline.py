@@ -1,5 +1,19 @@
-"""Poses through a whole recording: masks -> instances -> poses -> tracks -> smoothed poses
--> detections (see :mod:`foonkit.recognizers.pose.recognizer`)."""
+"""Poses through a whole recording (see :mod:`foonkit.recognizers.pose.recognizer`).
+
+1. Per frame: the class masks (the recording's, or the incoming detections'), the instances
+   and their verified poses (:mod:`.frame`), each class's instances followed by a tracker
+   (:mod:`.tracker`). A tracked part whose last pose still explains the new piece keeps it
+   (:func:`_keep_still`): a leg whose far end is hidden gives the network nothing to hold it
+   along its axis, and it would slide.
+2. Per track: one symmetric representative along the whole track, weak estimates counting
+   as evidence of the rotation and, for the anchor, the parts attached to it
+   (:func:`_attachment_prior`); outliers dropped, a short weighted average, and the frames
+   without a verified pose held or interpolated (:mod:`.smooth`).
+3. The filled poses are checked against their frames again: one the depth image and class
+   mask contradict (the part was carried away), or that shares space with another instance
+   of its class, is dropped (:func:`_drop_contradicted`). The parts other than the anchor
+   take the symmetric representative nearest the anchor's rotation (:func:`_align_to_anchor`).
+"""
 
 from __future__ import annotations
 
@@ -21,6 +35,7 @@ from .frame import MIN_COVERAGE, MIN_FIT, Candidate, FrameData, FrameEstimator
 from .objects import bundled_furniture_object, furniture_of_domain
 from .smooth import (
     Estimate,
+    angle_deg,
     choose_representative,
     fill_gaps,
     reject_outliers,
@@ -55,6 +70,9 @@ MIN_SEEN = 30
 #: ATTACH_DEG a frame (:func:`_attachment_prior`).
 ATTACHED = 0.03
 ATTACH_DEG = 20.0
+#: What choosing the other end of a part than the network reported costs a frame (degrees;
+#: :func:`_assembly_prior`).
+END_DEG = 5.0
 
 
 def _domain(rec: Recording, detections: Detections | None) -> str | None:
@@ -366,30 +384,69 @@ def _attachment_prior(anchor, raw, furniture, frames: FrameEstimator, symmetries
     return out
 
 
+def _assembly_prior(track, label, anchor: dict[int, Estimate], furniture, frames):
+    """Per estimate of a part with near symmetries (a leg end over end), (G',) costs of its
+    representatives among them: :data:`END_DEG` for each one the network did not report (the
+    ends are told apart by a detail, and the network mostly sees it), and while the part is
+    attached to the anchor (its centre within :data:`ATTACHED` of where parts.json assembles
+    a part of its class), :data:`ATTACH_DEG` for each that does not turn it the way parts.json
+    assembles it (a leg screwed into a table top turned over is turned over with it)."""
+    model = frames.estimator.models[frames.keys[label]]
+    near, exact = model.near_symmetries, model.symmetries
+    base = np.array([0.0 if k < len(exact) else END_DEG for k in range(len(near))])
+    assembled = [p for p in furniture.parts if p.label == label]
+    centres = np.stack([frames.centre(label, p.T_top_part) for p in assembled])
+    times = np.array(sorted(anchor))
+    out = []
+    for e in track:
+        cost = base.copy()
+        f = int(times[np.argmin(np.abs(times - e.frame))]) if len(times) else None
+        if f is not None and abs(f - e.frame) <= WINDOW:
+            T_top = anchor[f].T
+            local = invert(T_top) @ np.append(frames.centre(label, e.T), 1.0)
+            d = np.linalg.norm(centres - local[:3], axis=1)
+            if d.min() <= ATTACHED:
+                R_want = assembled[int(np.argmin(d))].T_top_part[:3, :3]
+                for k, g in enumerate(near):
+                    R = T_top[:3, :3].T @ (e.T @ g)[:3, :3]
+                    off = min(angle_deg(R @ s[:3, :3], R_want) for s in exact)
+                    cost[k] += 0.0 if off <= 90.0 else ATTACH_DEG
+        out.append(cost)
+    return out
+
+
 def _track_poses(raw, frames: FrameEstimator, furniture, rec: Recording, chosen: list[int]):
     """Per track: one symmetric representative along the whole track (weak estimates count
     as evidence of its rotation, :func:`.smooth.representatives`; the anchor's starts
     nearest the world axes, camera.json's T_world_camera, and follows the parts attached to
-    it, :func:`_attachment_prior`), outliers dropped, a windowed average, the frames without
-    a good estimate filled (:func:`.smooth.fill_gaps`). Returns the poses by track and
-    frame, and the filled (track, frame) pairs."""
+    it, :func:`_attachment_prior`; a part with near symmetries chooses among those too,
+    :func:`_assembly_prior`), outliers dropped, a windowed average, the frames without a
+    good estimate filled (:func:`.smooth.fill_gaps`). Returns the poses by track and frame,
+    and the filled (track, frame) pairs."""
     out: dict[tuple[str, int], dict[int, Estimate]] = {}
     filled: set[tuple[tuple[str, int], int]] = set()
     R_start = None
     if rec.camera.T_world_camera is not None:
         R_start = invert(rec.camera.T_world_camera)[:3, :3]
-    for key in sorted(raw):
+    anchor: dict[int, Estimate] = {}
+    for key in sorted(raw, key=lambda k: (k[0] != ANCHOR, k)):
         label, _ = key
-        sym = frames.estimator.models[frames.keys[label]].symmetries
+        model = frames.estimator.models[frames.keys[label]]
+        sym = model.symmetries
         track = sorted(raw[key], key=lambda e: e.frame)
         if label == ANCHOR:
             prior = _attachment_prior(track, raw, furniture, frames, sym)
             chain = representatives(track, sym, R_start, prior)
+        elif len(model.near_symmetries) > len(sym) and anchor:
+            prior = _assembly_prior(track, label, anchor, furniture, frames)
+            chain = representatives(track, model.near_symmetries, None, prior)
         else:
             chain = representatives(track, sym, None)
         kept = reject_outliers([e for e in chain if e.good])
         out[key], gaps = fill_gaps(smooth(kept, sym, WINDOW), chosen, rec.fps)
         filled |= {(key, f) for f in gaps}
+        if label == ANCHOR:
+            anchor.update(out[key])
     return out, filled
 
 
