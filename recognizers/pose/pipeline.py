@@ -34,6 +34,8 @@ from .estimate import Estimator
 from .frame import MIN_COVERAGE, MIN_FIT, Candidate, FrameData, FrameEstimator
 from .objects import bundled_furniture_object, furniture_of_domain
 from .smooth import (
+    AGREE_DEG,
+    AGREE_M,
     Estimate,
     angle_deg,
     choose_representative,
@@ -164,9 +166,11 @@ def _frame_data(rec, i, masks, frames_in, keys, estimator, shape, rgb=True):
 
 
 def _keep_still(frames: FrameEstimator, data: FrameData, cand: Candidate, T_last: np.ndarray):
-    """The pose of a tracked instance in this frame: its last pose, refined by a few ICP
-    steps on the new piece's points, when that explains the piece and the image about as
-    well as the new estimate (:data:`STILL_SCORE`); the new estimate otherwise. A part lying
+    """The pose of a tracked instance in this frame: the new estimate when it agrees with the
+    last pose refined by a few ICP steps on the new piece's points (within the smoothing's
+    :data:`.smooth.AGREE_M` and :data:`.smooth.AGREE_DEG`: its noise then averages out);
+    when it does not, that refined last pose if it explains the piece and the image about as
+    well as the new estimate (:data:`STILL_SCORE`), the new estimate otherwise. A part lying
     still keeps its pose when the new piece shows less of it (a leg whose end is hidden
     gives the network no hold along its axis); a part that moves does not fit its old pose."""
     from .refine import icp
@@ -181,6 +185,13 @@ def _keep_still(frames: FrameEstimator, data: FrameData, cand: Candidate, T_last
     key = frames.keys[cand.label]
     model = frames.estimator.models[key]
     T = icp(T_last, points, frames.estimator.trees[key], model.points, 5, normals=model.normals)
+    new = cand.result.T
+    T_new = choose_representative(new, model.symmetries, T[:3, :3])
+    if (
+        np.linalg.norm(frames.centre(cand.label, T_new) - frames.centre(cand.label, T)) <= AGREE_M
+        and angle_deg(T[:3, :3], T_new[:3, :3]) <= AGREE_DEG
+    ):
+        return new
     check = frames.check(data, cand.label, T, cand.mask)
     if check.fit >= MIN_FIT and check.coverage >= MIN_COVERAGE:
         if check.score() >= STILL_SCORE * cand.score:
@@ -450,11 +461,28 @@ def _track_poses(raw, frames: FrameEstimator, furniture, rec: Recording, chosen:
     return out, filled
 
 
+def _repair_held(frames: FrameEstimator, data: FrameData, label: str, T: np.ndarray):
+    """A held or interpolated pose of a part of which there is one (the table top turned over
+    between two verified poses), repaired on its class mask (:meth:`.frame.FrameEstimator.
+    repair`); None when that does not pass verification, or the class has several instances
+    (which piece would be whose is what the tracker could not tell)."""
+    from .estimate import Result
+
+    mask = data.masks.get(label)
+    if frames.counts.get(label, 1) != 1 or mask is None or not mask.any():
+        return None
+    check = frames.check(data, label, T, mask)
+    held = Candidate(label, mask, Result(T, 0.0, int(mask.sum()), (0, 0, 1)), check, T[:3, 3])
+    repaired = frames.repair(data, held)
+    return repaired.result.T if repaired.possible else None
+
+
 def _drop_contradicted(poses, filled, frames, rec, masks, frames_in, keys, estimator, shape):
     """Filled poses are dropped (in place) where the frame contradicts them: its depth and
-    class mask (see :data:`MIN_SEEN`: the part is not where it was held), or another
-    instance of the class posed in the same place (one seen in the frame, or held with a
-    higher confidence: two tracks on one part)."""
+    class mask (see :data:`MIN_SEEN`: the part is not where it was held; a part of which
+    there is one is first repaired on its mask, :func:`_repair_held`), or another instance
+    of the class posed in the same place (one seen in the frame, or held with a higher
+    confidence: two tracks on one part)."""
     by_frame: dict[int, list[tuple[str, int]]] = {}
     for key, f in filled:
         by_frame.setdefault(f, []).append(key)
@@ -464,10 +492,15 @@ def _drop_contradicted(poses, filled, frames, rec, masks, frames_in, keys, estim
         if empty is None:
             empty = np.zeros(data.depth.shape, dtype=bool)
         for key in sorted(by_frame[i]):
-            check = frames.check(data, key[0], poses[key][i].T, empty)
+            est = poses[key][i]
+            check = frames.check(data, key[0], est.T, empty)
             if check.seen >= MIN_SEEN and check.coverage < MIN_COVERAGE:
-                del poses[key][i]
-                filled.discard((key, i))
+                T = _repair_held(frames, data, key[0], est.T)
+                if T is None:
+                    del poses[key][i]
+                    filled.discard((key, i))
+                else:
+                    est.T = T
         # seen poses first, then held ones by confidence: each must not overlap those before
         here = [k for k in poses if i in poses[k]]
         here.sort(key=lambda k: ((k, i) in filled, -poses[k][i].confidence, k))
