@@ -86,8 +86,8 @@ def plan_counts(plans) -> dict:
 
     Object nodes are numbered by their level-3 key and units deduplicated at level 3 first, in
     those numbers; units (and nodes) that are the same at level 3 are the same at levels 2 and
-    1, so those levels only map the distinct ones. Keys are tuples of small numbers: hashing
-    them does not walk object keys again."""
+    1, so those levels only map the distinct ones. A unit's key is (side number, label, side
+    number), each distinct side numbered once: hashing it does not walk object keys again."""
     counts = {
         "files": len(plans),
         "units": sum(len(p.units) for p in plans),
@@ -101,7 +101,8 @@ def plan_counts(plans) -> dict:
         number: dict[tuple, int] = {}  # level-3 key -> node number
         first: list = []  # node number -> a node with that key
         dangling: dict[str, int] = {}  # an id no node has -> a negative number
-        units: set[tuple] = set()
+        side_number: dict[tuple, int] = {}  # a side's sorted node numbers -> a side number
+        units: set[tuple] = set()  # (side number, label, side number)
         for plan in plans:
             ids = {}
             for node in plan.objects:
@@ -111,24 +112,27 @@ def plan_counts(plans) -> dict:
                     first.append(node)
                 ids[node.id] = number[key]
             labels = {a.id: a.label for a in plan.actions}
-            sides: dict[int, tuple] = {}  # a side list's id -> its numbers (readers share sides)
+            sides: dict[int, int] = {}  # a side list's id -> its number (readers share sides)
             for unit in plan.units:
                 ins = sides.get(id(unit.inputs))
                 if ins is None:
-                    ins = sides[id(unit.inputs)] = _numbered(unit.inputs, ids, dangling)
+                    numbers = _numbered(unit.inputs, ids, dangling)
+                    ins = sides[id(unit.inputs)] = side_number.setdefault(numbers, len(side_number))
                 outs = sides.get(id(unit.outputs))
                 if outs is None:
-                    outs = sides[id(unit.outputs)] = _numbered(unit.outputs, ids, dangling)
+                    numbers = _numbered(unit.outputs, ids, dangling)
+                    outs = side_number.setdefault(numbers, len(side_number))
+                    sides[id(unit.outputs)] = outs
                 units.add((ins, labels.get(unit.action, "?" + unit.action), outs))
         counts["levels"]["3"] = {"units": len(units), "objects": len(number)}
         for level in (2, 1):
             numbers: dict[tuple, int] = {}
             at_level = [numbers.setdefault(object_key(n, level), len(numbers)) for n in first]
-
-            distinct = {
-                (_lowered(ins, at_level), label, _lowered(outs, at_level))
-                for ins, label, outs in units
-            }
+            lowered: dict[tuple, int] = {}
+            side_at_level = [
+                lowered.setdefault(_lowered(side, at_level), len(lowered)) for side in side_number
+            ]
+            distinct = {(side_at_level[i], label, side_at_level[o]) for i, label, o in units}
             counts["levels"][str(level)] = {"units": len(distinct), "objects": len(numbers)}
     finally:
         if collecting:
