@@ -113,13 +113,22 @@ def test_the_mpii_network_holds_at_most_2_kb_per_unit(tmp_path, cli):
         assert per_unit < 2048, f"{path.name}: {per_unit:.0f} bytes per unit"
 
 
-def test_a_long_detections_file_builds_in_seconds(cli, tmp_path):
-    """2 x 10^5 per-frame detections (17 MB) build in about 5 s of CPU here (29 s before:
-    the file was parsed as JSON, written back and parsed again before the model checked
-    it); 10^6 frames are bench/scale.py's."""
+def test_a_long_detections_file_is_validated_in_one_pass(cli, tmp_path):
+    """2 x 10^5 per-frame detections (17 MB): validating costs about 7x parsing the file as
+    JSON (``json.loads``, collector paused) here, 21x before (the file was parsed, written
+    back as JSON and parsed again before the model checked it); building about 15x. Both
+    are measured against the parse in the same process, so a loaded machine slows both."""
+    text = long_detections(200_000)
     detections = tmp_path / "long.json"
-    detections.write_text(long_detections(200_000))
+    detections.write_text(text)
+    parse = best_time(lambda: json.loads(text), 2)
+    started = time.process_time()
+    res = cli("validate", detections)
+    validate = time.process_time() - started
+    assert res.code == 0, res
+    assert validate < 12 * parse, f"validate took {validate / parse:.1f}x parsing the JSON"
     started = time.process_time()
     res = cli("build", detections, "-o", tmp_path / "plan.json")
+    build = time.process_time() - started
     assert res.code == 0, res
-    assert time.process_time() - started < 15
+    assert build < 30 * parse, f"build took {build / parse:.1f}x parsing the JSON"
