@@ -28,6 +28,7 @@ from foonkit.io.dataset import dataset_recordings
 from foonkit.io.recording import Recording
 
 from .data import IKEA_PART_IDS, augment, resize_mask, resize_rgb
+from .infer import domains_of
 from .train import class_weights, lr_at
 from .weights import load_model, read_weights, save_weights
 
@@ -85,6 +86,8 @@ def finetune_segmentation(
     if steps < 1:
         raise InputError(f"expected at least one step, found {steps}")
     cfg, tensors, metadata = read_weights(Path(weights))
+    # read before the run, not after it: a malformed value fails now, in one line
+    domains, training = domains_of(metadata), _base_training(metadata, Path(weights))
     if input_size is not None:
         cfg = cfg.replace(name=f"{cfg.name}-{input_size[0]}x{input_size[1]}", input_size=input_size)
     train_paths = dataset_recordings(data, "train")
@@ -143,7 +146,6 @@ def finetune_segmentation(
         if progress is not None:
             progress(done, steps, {"loss": float(np.mean(losses[-20:]))})
     cpu = time.process_time() - started
-    training = json.loads(metadata.get("training", "{}"))
     summary = {
         "finetuned_from": Path(weights).name,
         "base_training": training,
@@ -170,10 +172,23 @@ def finetune_segmentation(
         out,
         state,
         cfg,
-        domains=json.loads(metadata.get("domains", "{}")),
+        domains=domains,
         training=summary,
     )
     return summary
+
+
+def _base_training(metadata: dict, where: Path) -> dict:
+    """The training summary in the weights' metadata (an object), or an ``InputError``."""
+    try:
+        training = json.loads(metadata.get("training", "{}"))
+    except (ValueError, RecursionError):
+        training = None
+    if not isinstance(training, dict):
+        raise InputError(
+            "malformed weights metadata: 'training' is not a JSON object", where=str(where)
+        )
+    return training
 
 
 def segmentation_scores(weights: Path, data: Path, split: str = "val", threads: int = 1) -> dict:

@@ -216,6 +216,11 @@ def test_hfswin_weights_metadata_and_size_are_bounded(tmp_path):
         read_weights(bad)
     assert len(str(caught.value)) < 400
     assert domains_of({"domains": DEEP}) == {} and domains_of({"domains": "[1]"}) == {}
+    from foonkit.recognizers.hfswin.finetune import finetune_segmentation
+
+    bad = _weights_with(bundled, tmp_path / "training.safetensors", training=DEEP)
+    with pytest.raises(InputError, match="'training' is not a JSON object"):  # before any step
+        finetune_segmentation(tmp_path / "no-data", bad, tmp_path / "out.safetensors", steps=1)
     from foonkit.io.limits import MAX_WEIGHTS_BYTES
 
     huge = tmp_path / "huge.safetensors"
