@@ -5,11 +5,12 @@ from __future__ import annotations
 
 import typer
 
-from ..plugins import describe
 from ._common import OutputFormat, examples, print_json
 
 
 def _list(kind: str, output: OutputFormat) -> None:
+    from ..plugins import describe  # entry-point discovery only when the backends are listed
+
     infos = describe(kind)
     if output is OutputFormat.json:
         print_json(
