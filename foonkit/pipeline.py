@@ -35,11 +35,10 @@ from .check.domain import check_plan_against_domain
 from .check.load import load_document, raise_first
 from .check.plan import check_plan
 from .compile import bundled_scene_for, compile_plan, write_program
-from .compile.assembly import write_final_state
+from .compile.assembly import write_execution
 from .decode.build import build_plan, domain_of_track
 from .diagnostics import Severity
 from .errors import FoonkitError, InputError, UnknownName
-from .geometry import pose_to_matrix
 from .graph.diff import diff_plans
 from .graph.export import to_dot, to_mermaid
 from .graph.identity import object_key, object_name, plan_counts
@@ -52,7 +51,8 @@ from .io.kitchen import parse_item
 from .io.plan_json import plan_to_json
 from .metrics.plans import compare_plans, goal_report
 from .metrics.pose import fraction_below, match_frame_poses
-from .metrics.recognizer import score_recording, summarise
+from .metrics.recognizer import score_frames
+from .metrics.segmentation import segmentation_scores
 from .plugins import executor as make_executor
 from .plugins import recognizer as make_recognizer
 from .plugins import run_program
@@ -175,8 +175,9 @@ def run_ikea_demo(
         write_detections(detections, out / "detections.json")
         stage.files.append("detections.json")
     if truth_det is not None and truth_plan is not None:
-        scores = summarise([score_recording(recording, detections)])
-        stage.figures.update({"frame top-1": scores["top1"], "part mIoU": scores["mIoU"]})
+        scores = score_frames(recording, detections)
+        mIoU = segmentation_scores(scores["confusion"])["mIoU"]
+        stage.figures.update({"frame top-1": scores["top1"], "part mIoU": mIoU})
     stage.figures["domain"] = detections.domain or "-"
     result.stages.append(_pose_stage(detections, truth_det))
 
@@ -245,11 +246,7 @@ def run_ikea_demo(
                 seed=seed,
                 on_unit=lambda done, total, unit, outcome: bar(done, total),
             )
-        final = {k: pose_to_matrix(p) for k, p in backend.final_state().items()}
-        write_final_state(final, out / "final_state.json")
-        trace.final_state = "final_state.json"
-        data = trace.model_dump(mode="json", exclude_none=True)
-        write_text_atomic(out / "trace.json", json.dumps(data, indent=2, sort_keys=True) + "\n")
+        write_execution(trace, backend.final_state(), out / "trace.json")
         stage.files += ["trace.json", "final_state.json", "motion/motion.json"]
     stage.ok = trace.success
     done = sum(u.status == "success" for u in trace.units)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import typer
@@ -108,18 +107,16 @@ def execute(
     Exit codes: 0 the assembly succeeded, 1 a unit failed or a part ended out of tolerance
     (the message names the unit and why), 2 usage or input error.
     """
-    from ..compile.assembly import write_final_state
+    from ..compile.assembly import FINAL_STATE, write_execution
     from ..errors import ExecutionFailed, InputError
-    from ..geometry import pose_to_matrix
-    from ..io.atomic import write_text_atomic
     from ..plugins import executor as make_executor
     from ..plugins import load_backend, run_program
 
     if out.suffix.lower() != ".json":
         raise InputError(f"expected -o to name a .json file, found {out.name!r}", where=str(out))
-    final_path = out.parent / "final_state.json"
+    final_path = out.parent / FINAL_STATE
     if final_path == out:
-        raise InputError("the trace cannot be named final_state.json", where=str(out))
+        raise InputError(f"the trace cannot be named {FINAL_STATE}", where=str(out))
     check_out(out, overwrite)
     check_out(final_path, overwrite)
     if record is not None:
@@ -154,11 +151,7 @@ def execute(
             seed=seed,
             on_unit=on_unit,
         )
-    final = {k: pose_to_matrix(p) for k, p in backend.final_state().items()}
-    write_final_state(final, final_path)
-    trace.final_state = final_path.name
-    data = trace.model_dump(mode="json", exclude_none=True)
-    write_text_atomic(out, json.dumps(data, indent=2, sort_keys=True) + "\n")
+    write_execution(trace, backend.final_state(), out)
     worst = max(trace.parts, key=lambda p: p.position_error, default=None)
     summary = f"; worst part {worst.part}: {worst.position_error * 1000:.1f} mm" if worst else ""
     if not trace.success:

@@ -18,11 +18,13 @@ from ..geometry import matrix_to_pose, pose_error, pose_to_matrix, relative_pose
 from ..io.atomic import write_text_atomic
 from ..io.furniture import Furniture
 from ..schema.common import Pose
-from ..schema.trace import PartResult
+from ..schema.trace import PartResult, Trace
 from .seat import self_turns
 
 POSITION_TOLERANCE = 0.01  # metres
 ROTATION_TOLERANCE = math.radians(5.0)
+#: the file beside a trace that holds where every part ended
+FINAL_STATE = "final_state.json"
 
 
 def assembly_results(
@@ -79,6 +81,18 @@ def final_state_json(T_world: dict[str, np.ndarray]) -> str:
 
 def write_final_state(T_world: dict[str, np.ndarray], path: str | Path) -> None:
     write_text_atomic(path, final_state_json(T_world))
+
+
+def write_execution(trace: Trace, final_state: dict[str, Pose], trace_path: str | Path) -> None:
+    """Write an execution's results: ``final_state.json`` beside ``trace_path`` (the parts'
+    world poses the executor reported), then the trace, which names it."""
+    trace_path = Path(trace_path)
+    write_final_state(
+        {k: pose_to_matrix(p) for k, p in final_state.items()}, trace_path.parent / FINAL_STATE
+    )
+    trace.final_state = FINAL_STATE
+    data = trace.model_dump(mode="json", exclude_none=True)
+    write_text_atomic(trace_path, json.dumps(data, indent=2, sort_keys=True) + "\n")
 
 
 def read_final_state(path: str | Path) -> dict[str, np.ndarray]:

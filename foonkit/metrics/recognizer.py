@@ -80,14 +80,13 @@ def segmentation_confusion(recording: Path, det: Detections, classes: list[str])
     return cm
 
 
-def score_recording(recording: Path, det: Detections, *, official: bool = False) -> dict:
-    """Everything for one recording (the confusion matrix included, for pooling)."""
+def score_frames(recording: Path, det: Detections, *, official: bool = False) -> dict:
+    """The per-frame figures of one recording: actions (IKEA ASM protocol) and the
+    segmentation confusion matrix (for pooling), against its ``annotations.json``."""
     recording = Path(recording)
     truth_path = recording / "annotations.json"
-    plan_path = recording / "plan.json"
-    for path in (truth_path, plan_path):
-        if not path.is_file():
-            raise InputError(f"scoring needs {path.name} in the recording", where=str(recording))
+    if not truth_path.is_file():
+        raise InputError(f"scoring needs {truth_path.name} in the recording", where=str(recording))
     ((_, truth_track),) = load_tracks(truth_path).items()
     name = recording.name
     segments = track_segments(truth_track)
@@ -100,12 +99,6 @@ def score_recording(recording: Path, det: Detections, *, official: bool = False)
         n_frames={name: truth_track.frame_count},
     )
     classes = list(det.classes.objects)
-    cm = segmentation_confusion(recording, det, classes)
-    truth_plan = load_document(plan_path, "plan")
-    if det.domain is None:
-        raise InputError("the detections name no domain: cannot build the plan", where=name)
-    built = build_plan(pred_track, named_domain(det.domain, name)).plan  # shipped names only
-    plan = compare_plans(truth_plan, built)
     return {
         "recording": str(recording),
         "frames": len(det.frames or []),
@@ -113,6 +106,29 @@ def score_recording(recording: Path, det: Detections, *, official: bool = False)
         "top3": actions["top3"],
         "macro_recall": actions["macro_recall"],
         "mAP": actions["mAP"],
+        "confusion": segmentation_confusion(recording, det, classes),
+        "classes": ["background", *classes],
+        "track": pred_track,
+    }
+
+
+def score_recording(recording: Path, det: Detections, *, official: bool = False) -> dict:
+    """Everything for one recording: :func:`score_frames` and the plan ``build`` makes from
+    the detections against the recording's ``plan.json``."""
+    recording = Path(recording)
+    plan_path = recording / "plan.json"
+    if not plan_path.is_file():
+        raise InputError(f"scoring needs {plan_path.name} in the recording", where=str(recording))
+    frames = score_frames(recording, det, official=official)
+    truth_plan = load_document(plan_path, "plan")
+    if det.domain is None:
+        raise InputError(
+            "the detections name no domain: cannot build the plan", where=recording.name
+        )
+    built = build_plan(frames.pop("track"), named_domain(det.domain, recording.name)).plan
+    plan = compare_plans(truth_plan, built)
+    return {
+        **{k: v for k, v in frames.items() if k not in ("confusion", "classes")},
         "unit_f1": plan["unit_f1"],
         "unit_precision": plan["unit_precision"],
         "unit_recall": plan["unit_recall"],
@@ -121,8 +137,8 @@ def score_recording(recording: Path, det: Detections, *, official: bool = False)
         "domain_ok": det.domain == truth_plan.metadata.domain,
         "units": len(built.units),
         "true_units": len(truth_plan.units),
-        "confusion": cm,
-        "classes": ["background", *classes],
+        "confusion": frames["confusion"],
+        "classes": frames["classes"],
     }
 
 
