@@ -1,43 +1,50 @@
 """How fast the command line starts: ``foonkit --help`` and ``foonkit validate`` of a 2-unit plan.
 
-Baseline, measured in the same run: the same two commands with every foonkit stage imported
-before the command line starts (``--eager``), which is what the command line did before its
-commands imported their stages lazily. Prints the median wall-clock and CPU time of each over
-``--repeat`` runs (separate processes) and the ratio eager / lazy.
+Baseline, measured in the same run: the same two commands run by an earlier foonkit taken from
+git (``--baseline REV``, by default the last commit before the command line's start-up work,
+whose ``--help`` took about 0.6 s), in the same environment. Both run with their bytecode
+compiled first, as an installed package has it (``PYTHONDONTWRITEBYTECODE`` would otherwise
+make every run compile foonkit's modules again). Prints the median wall-clock and CPU time of
+each over ``--repeat`` runs (separate processes) and the ratio baseline / now.
 
-    .venv/bin/python bench/cli_startup.py --repeat 10
+    .venv/bin/python bench/cli_startup.py --repeat 20
 """
 
 from __future__ import annotations
 
 import argparse
+import compileall
+import io
 import os
 import statistics
 import subprocess
 import sys
+import tarfile
+import tempfile
 import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 PLAN = REPO / "tests" / "fixtures" / "valid" / "pour_water.json"
-
-#: what the command line imported before any command ran, before the imports became lazy
-EAGER = (
-    "import foonkit.check.load, foonkit.check.domain, foonkit.check.detections, "
-    "foonkit.check.scene, foonkit.decode.build, foonkit.decode.viterbi, foonkit.domains, "
-    "foonkit.graph.merge, foonkit.graph.retrieve, foonkit.graph.export, foonkit.io.ikea_asm, "
-    "foonkit.metrics.actions, foonkit.metrics.plans, foonkit.pipeline, foonkit.synth.generate, "
-    "foonkit.plugins; "
+#: the last commit before the command line imported its stages lazily
+BASELINE = "477a59c^"
+#: runs the foonkit found in the folder given first: an editable install's finder, which would
+#: take precedence over the path, is removed from the import system first
+CLI = (
+    "import sys; root = sys.argv.pop(1); "
+    "sys.meta_path[:] = [f for f in sys.meta_path if 'editable' not in repr(f)]; "
+    "sys.path.insert(0, root); from foonkit.cli import main; sys.exit(main(sys.argv[1:]))"
 )
 
 
-def run(code: str, args: list[str]) -> tuple[float, float]:
-    """Wall-clock and CPU seconds of one fresh process."""
+def run(root: Path, args: list[str], env: dict[str, str]) -> tuple[float, float]:
+    """Wall-clock and CPU seconds of one fresh process running the foonkit under ``root``."""
     before = os.times()
     start = time.perf_counter()
     subprocess.run(
-        [sys.executable, "-c", code, *args],
+        [sys.executable, "-c", CLI, str(root), *args],
         check=True,
+        env=env,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
     )
@@ -48,27 +55,46 @@ def run(code: str, args: list[str]) -> tuple[float, float]:
     )
 
 
-def median_of(repeat: int, code: str, args: list[str]) -> tuple[float, float]:
-    walls, cpus = zip(*(run(code, args) for _ in range(repeat)), strict=True)
+def median_of(repeat: int, root: Path, args: list[str], env: dict[str, str]) -> tuple[float, float]:
+    walls, cpus = zip(*(run(root, args, env) for _ in range(repeat)), strict=True)
     return statistics.median(walls), statistics.median(cpus)
+
+
+def extract(rev: str, folder: Path) -> Path:
+    """The ``foonkit`` package of ``rev``, unpacked under ``folder`` and byte-compiled."""
+    archive = subprocess.run(
+        ["git", "-C", str(REPO), "archive", rev, "foonkit"], check=True, capture_output=True
+    ).stdout
+    with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
+        tar.extractall(folder, filter="data")
+    compileall.compile_dir(folder / "foonkit", quiet=1)
+    return folder
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=10)
+    parser.add_argument("--baseline", default=BASELINE, help="git revision to compare against")
     args = parser.parse_args()
-    cli = "import sys; from foonkit.cli import main; sys.exit(main(sys.argv[1:]))"
+    compileall.compile_dir(REPO / "foonkit", quiet=1)
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
     cases = {"foonkit --help": ["--help"], "foonkit validate (2 units)": ["validate", str(PLAN)]}
-    print(f"median of {args.repeat} runs each; baseline: every stage imported first (eager)")
-    print(f"{'command':28s} {'lazy wall':>10s} {'lazy cpu':>9s} {'eager wall':>11s} {'ratio':>6s}")
-    for name, argv in cases.items():
-        median_of(1, cli, argv)  # warm the file cache
-        lazy_wall, lazy_cpu = median_of(args.repeat, cli, argv)
-        eager_wall, _ = median_of(args.repeat, EAGER + cli, argv)
+    with tempfile.TemporaryDirectory() as tmp:
+        old = extract(args.baseline, Path(tmp))
+        print(f"median of {args.repeat} runs each; baseline: foonkit at {args.baseline}")
         print(
-            f"{name:28s} {lazy_wall:9.3f}s {lazy_cpu:8.3f}s {eager_wall:10.3f}s "
-            f"{eager_wall / lazy_wall:5.1f}x"
+            f"{'command':28s} {'now wall':>9s} {'now cpu':>8s} {'baseline wall':>14s} "
+            f"{'baseline / now':>15s}"
         )
+        for name, argv in cases.items():
+            median_of(1, REPO, argv, env)  # warm the file cache
+            median_of(1, old, argv, env)
+            now_wall, now_cpu = median_of(args.repeat, REPO, argv, env)
+            old_wall, _ = median_of(args.repeat, old, argv, env)
+            print(
+                f"{name:28s} {now_wall:8.3f}s {now_cpu:7.3f}s {old_wall:13.3f}s "
+                f"{old_wall / now_wall:14.1f}x"
+            )
     return 0
 
 

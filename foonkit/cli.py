@@ -10,9 +10,9 @@ Exit codes (every command):
       available yet
 ====  ==============================================================================
 
-Errors print one line on stderr; ``--debug`` shows the traceback instead. Command modules are
-imported when the CLI starts but import the stages they use only when they run, so
-``foonkit --help`` and small commands start fast.
+Errors print one line on stderr; ``--debug`` shows the traceback instead. A command that runs
+builds only its own module's commands, and command modules import the stages they use only
+when they run, so ``foonkit --help`` and small commands start fast.
 """
 
 from __future__ import annotations
@@ -28,36 +28,28 @@ from .errors import FoonkitError
 
 EXIT_CODES = {0: "success / same", 1: "invalid, different or not found", 2: "usage or input error"}
 
-#: Modules under foonkit.commands that register commands, in --help order.
-COMMAND_MODULES = [
-    "demo",
-    "validate",
-    "info",
-    "convert",
-    "diff",
-    "retrieve",
-    "build",
-    "eval",
-    "synth",
-    "recognize",
-    "train",
-    "compile",
-    "execute",
-    "backends",
-    "domains",
-    "view",
-    "schema",
-]
-
-app = typer.Typer(
-    name="foonkit",
-    help="Turn demonstrations into FOON plan graphs; check, compare, merge and execute them. "
-    "'foonkit COMMAND --help' shows a command's options and examples.",
-    no_args_is_help=True,
-    add_completion=False,
-    pretty_exceptions_enable=False,
-    rich_markup_mode=None,
-)
+#: Each command and the module under foonkit.commands that registers it, in --help order.
+COMMANDS = {
+    "demo": "demo",
+    "validate": "validate",
+    "info": "info",
+    "convert": "convert",
+    "merge": "convert",
+    "diff": "diff",
+    "retrieve": "retrieve",
+    "build": "build",
+    "eval": "eval",
+    "synth": "synth",
+    "recognize": "recognize",
+    "train": "train",
+    "compile": "compile",
+    "execute": "execute",
+    "recognizers": "backends",
+    "executors": "backends",
+    "domains": "domains",
+    "view": "view",
+    "schema": "schema",
+}
 
 _state = {"debug": False}
 
@@ -87,7 +79,6 @@ def _version(value: bool) -> None:
         raise typer.Exit(0)
 
 
-@app.callback()
 def _root(
     debug: bool = typer.Option(False, "--debug", help="Show tracebacks for errors."),
     quiet: bool = typer.Option(
@@ -103,12 +94,34 @@ def _root(
     set_quiet(quiet)
 
 
-def _register_all() -> None:
-    for name in COMMAND_MODULES:
-        importlib.import_module(f".commands.{name}", __package__).register(app)
+def make_app(command: str | None = None) -> typer.Typer:
+    """The command line with only the module that registers ``command``, or with every command
+    when ``command`` is None or unknown (help, usage errors). Building a command's options costs
+    a few milliseconds each, so a command that runs builds only its own."""
+    app = typer.Typer(
+        name="foonkit",
+        help="Turn demonstrations into FOON plan graphs; check, compare, merge and execute them. "
+        "'foonkit COMMAND --help' shows a command's options and examples.",
+        no_args_is_help=True,
+        add_completion=False,
+        pretty_exceptions_enable=False,
+        rich_markup_mode=None,
+    )
+    app.callback()(_root)
+    modules = [COMMANDS[command]] if command in COMMANDS else list(dict.fromkeys(COMMANDS.values()))
+    for module in modules:
+        importlib.import_module(f".commands.{module}", __package__).register(app)
+    return app
 
 
-_register_all()
+def command_of(args: list[str]) -> str | None:
+    """The command ``args`` run: the first argument that is not one of the root options."""
+    for arg in args:
+        if arg in ("--help", "--version"):
+            return None
+        if not arg.startswith("-"):
+            return arg
+    return None
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -116,7 +129,7 @@ def main(argv: list[str] | None = None) -> int:
     args = sys.argv[1:] if argv is None else argv
     _state["debug"] = "--debug" in args
     try:
-        app(args=args, prog_name="foonkit", standalone_mode=True)
+        make_app(command_of(args))(args=args, prog_name="foonkit", standalone_mode=True)
     except FoonkitError as exc:
         if _state["debug"]:
             raise
