@@ -62,19 +62,36 @@ def _save_checkpoint(path: Path, model, optimizer, epoch: int, meta: dict) -> No
 
 
 def _load_checkpoint(path: Path, model, optimizer, meta: dict) -> int:
-    from safetensors import safe_open
+    from safetensors import SafetensorError, safe_open
     from safetensors.torch import load_file
 
-    with safe_open(str(path), "pt") as f:
-        info = f.metadata()
-    if json.loads(info["meta"]) != meta:
+    try:
+        with safe_open(str(path), "pt") as f:
+            info = f.metadata() or {}
+        saved = json.loads(info["meta"])
+        epoch = int(info["epoch"])
+        tensors = load_file(str(path))
+    except (OSError, ValueError, KeyError, TypeError, SafetensorError) as exc:
+        reason = f"no {exc.args[0]!r} in its metadata" if isinstance(exc, KeyError) else exc
+        raise InputError(
+            f"cannot resume from the checkpoint ({reason}); remove it or train without --resume",
+            where=str(path),
+        ) from None
+    if saved != meta:
         raise InputError(
             "the checkpoint was made with other settings (config, data, seed or objects); "
             "remove it or train without --resume",
             where=str(path),
         )
-    tensors = load_file(str(path))
-    model.load_state_dict({k[6:]: v for k, v in tensors.items() if k.startswith("model.")})
+    try:
+        model.load_state_dict({k[6:]: v for k, v in tensors.items() if k.startswith("model.")})
+    except RuntimeError as exc:
+        first = str(exc).strip().splitlines()[0]
+        raise InputError(
+            f"the checkpoint does not fit the network ({first}); remove it or train without "
+            "--resume",
+            where=str(path),
+        ) from None
     state = optimizer.state_dict()
     for pid in list(state["state"]) or range(len(state["param_groups"][0]["params"])):
         st = {}
@@ -85,7 +102,7 @@ def _load_checkpoint(path: Path, model, optimizer, meta: dict) -> int:
         if st:
             state["state"][pid] = st
     optimizer.load_state_dict(state)
-    return int(info["epoch"])
+    return epoch
 
 
 def train(
