@@ -397,12 +397,12 @@ def run_foon_demo(
         )
     out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
-    plans, read_problems = [], 0
+    plans, malformed = [], []
     with progress("reading FOON subgraphs", len(files)) as bar:
         for i, path in enumerate(files, 1):
-            plan, problems = read_foon_text(path)
+            plan, problems = read_foon_text(path, path=path.name)
             plans.append(plan)
-            read_problems += sum(d.severity is Severity.ERROR for d in problems)
+            malformed += [d.render() for d in problems if d.severity is Severity.ERROR]
             bar(i, len(files))
     network = merge_plans(plans, level=3, name="bundled FOON network")
     seconds = time.perf_counter() - start
@@ -437,7 +437,9 @@ def run_foon_demo(
         "files": len(files),
         "units": counts["units"],
         "distinct": len(network.units),
-        "read_problems": read_problems,
+        "read_problems": len(malformed),
+        "malformed": malformed,
+        "folder": str(folder),
         "errors": errors,
         "seconds": seconds,
         "goal": goal,

@@ -24,10 +24,10 @@ def test_version(cli):
 
 def test_every_command_has_examples_in_its_help(cli):
     names = re.findall(r"^  (\w+)\s{2,}", cli("--help").out.split("Commands:", 1)[1], flags=re.M)
-    for name in set(names) - {"eval"}:
+    for name in names:
         res = cli(name, "--help")
         assert res.code == 0 and "Examples:" in res.out and "<list[" not in res.out, name
-    for sub in ("actions", "plans", "pose"):
+    for sub in ("actions", "plans", "pose", "recognizer"):
         assert "Examples:" in cli("eval", sub, "--help").out
 
 

@@ -55,6 +55,9 @@ def test_demo_runs_the_whole_pipeline_to_a_success_report(demo):
     assert figure(stage_line(run.stdout, "validate"), "errors") == 0
     assert "legs 4 of 4 in place" in stage_line(run.stdout, "execute")
     assert "FOON: merged 111 subgraphs" in run.stdout
+    # the FOON example's read errors are shown with file and line, and where to see them all
+    assert "0032-cheeseburger.txt:114: FK010 error:" in run.stdout
+    assert re.search(r"'foonkit validate \S*examples/foon/subgraphs' lists every", run.stdout)
 
 
 def test_no_stage_starts_from_ground_truth(demo):

@@ -41,3 +41,14 @@ def test_the_readme_lists_every_command(cli):
     assert names, res
     missing = [n for n in names if f"foonkit {n}" not in text and f"`{n}`" not in text]
     assert not missing, missing
+
+
+def test_the_readme_says_how_to_reach_the_installed_command():
+    """The set-up scripts install into .venv without activating it: the README must say how to
+    call ``foonkit`` afterwards, and that path must be where the install script puts it."""
+    text = (REPO / "README.md").read_text(encoding="utf-8")
+    getting_started = text.split("## Getting started", 1)[1][:600]
+    assert "source .venv/bin/activate" in getting_started
+    assert ".venv/bin/foonkit" in getting_started
+    install = (REPO / "scripts" / "install.sh").read_text(encoding="utf-8")
+    assert ".venv" in install

@@ -70,12 +70,33 @@ def _print_ikea(result) -> None:
     typer.echo(f"result: {verdict}; open {result.out / 'report.html'} for the pictures")
 
 
+def _from_here(path: Path) -> Path:
+    """``path`` relative to the working folder when it lies under it (shorter to read and to
+    paste), else as it is."""
+    try:
+        return path.relative_to(Path.cwd())
+    except ValueError:
+        return path
+
+
+#: How many of the FOON example's malformed lines the demo prints.
+MALFORMED_SHOWN = 5
+
+
 def _print_foon(foon: dict, out: Path) -> None:
     typer.echo(
         f"FOON: merged {foon['files']} subgraphs ({foon['units']} units, "
-        f"{foon['read_problems']} malformed lines reported) into {foon['distinct']} distinct "
+        f"{foon['read_problems']} read errors) into {foon['distinct']} distinct "
         f"units in {foon['seconds']:.1f} s"
     )
+    for line in foon["malformed"][:MALFORMED_SHOWN]:
+        typer.echo(f"  {line}")
+    if foon["malformed"]:
+        more = len(foon["malformed"]) - MALFORMED_SHOWN
+        also = f"{more} more; " if more > 0 else ""
+        typer.echo(
+            f"  ({also}'foonkit validate {_from_here(Path(foon['folder']))}' lists every finding)"
+        )
     if foon["errors"]:
         typer.echo(
             f"  {foon['errors']} validation error(s) in the network: "

@@ -12,6 +12,12 @@ from ._progress import progress_bar
 
 eval_app = typer.Typer(
     help="Evaluate action recognition, built plans or part poses against ground truth.",
+    epilog=examples(
+        "foonkit eval plans --ref rec/plan.json --pred plan.json",
+        "foonkit eval actions --gt gt_segments.json --pred p3d_pred.csv.gz",
+        "foonkit eval pose --data examples/ikea/demo",
+        "foonkit eval recognizer --data data/",
+    ),
     no_args_is_help=True,
     rich_markup_mode=None,
 )
