@@ -128,6 +128,14 @@ def test_first_compile_of_the_decoder_is_announced(monkeypatch, tmp_path):
     said = []
     if viterbi.kernel.numba is None:
         pytest.skip("numba (the fast extra) is not installed: nothing is compiled")
-    monkeypatch.setattr(viterbi.kernel, "__file__", str(tmp_path / "viterbi_kernel.py"))
+    cache_file = viterbi.kernel.forward._cache._cache_file
+    monkeypatch.setattr(cache_file, "_index_path", str(tmp_path / "forward.nbi"))
     viterbi.announce_compilation(said.append)
     assert said and "compiling" in said[0]
+    monkeypatch.undo()
+    if not viterbi._kernel_index(viterbi.kernel.forward).is_file():
+        pytest.skip("the kernels were never compiled on this machine")
+    said.clear()
+    if viterbi._kernel_index(viterbi.kernel.backward).is_file():
+        viterbi.announce_compilation(said.append)
+        assert not said, "a cached kernel is announced as compiling"

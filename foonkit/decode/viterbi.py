@@ -573,15 +573,23 @@ def _backtrack(runs, cd, tr: _Trace, mark_inferred: bool = False) -> Decoded:
 def announce_compilation(say) -> None:
     """Call ``say`` with a note when this run will compile the decoder's kernels (numba, the
     ``fast`` extra): the first run on a machine pauses ~10 s for it; later runs load them from
-    numba's cache beside the module."""
+    numba's cache (beside the module, or where ``NUMBA_CACHE_DIR`` or numba's fallback puts
+    it: numba's own locator says where)."""
     if not (USE_KERNEL and kernel.numba is not None):
         return
-    cache = Path(kernel.__file__).parent / "__pycache__"
-    version = f"py{sys.version_info.major}{sys.version_info.minor}"
-    for func in (kernel._forward, kernel._backward):
-        index = (
-            cache / f"viterbi_kernel.{func.__name__}-{func.__code__.co_firstlineno}.{version}.nbi"
-        )
-        if not index.is_file():
+    for dispatcher in (kernel.forward, kernel.backward):
+        if not _kernel_index(dispatcher).is_file():
             say("compiling the decoder's kernels once (about 10 s); later runs load them cached")
             return
+
+
+def _kernel_index(dispatcher) -> Path:
+    """The index file numba's cache keeps for ``dispatcher``'s compiled versions."""
+    cache_file = getattr(getattr(dispatcher, "_cache", None), "_cache_file", None)
+    index = getattr(cache_file, "_index_path", None)
+    if index is not None:
+        return Path(index)
+    func = dispatcher.py_func  # a numba without that locator: its default place
+    version = f"py{sys.version_info.major}{sys.version_info.minor}"
+    name = f"viterbi_kernel.{func.__name__}-{func.__code__.co_firstlineno}.{version}.nbi"
+    return Path(kernel.__file__).parent / "__pycache__" / name
