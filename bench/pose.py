@@ -17,6 +17,16 @@ recording (``foonkit synth --seed S --fps 8 --duration-scale 0.6``), ``recognize
 annotations --pose --masks truth`` (the oracle's actions, the estimated poses), ``build``,
 and each leg's assembled pose relative to the table top against the true plan (position cm,
 rotation degrees; also modulo the leg's symmetries), with the time of the pose step.
+
+``.venv/bin/python bench/pose.py predicted [REC ...] [--baseline COMMIT]``: poses from predicted
+masks, the main job's chain: ``recognize -r hfswin`` (the bundled model), the pose estimator on
+its masks, and on the recording's true class masks for comparison; each scored against the
+recording's annotations.json (:mod:`foonkit.recognizers.pose.score`: per class median and
+p90 translation error, p90 rotation error under the part's symmetries, estimates turned over,
+coverage of the visible instances) and through ``build`` (assembled legs within 1 cm of the
+true plan's). Baseline: the estimator at ``--baseline`` (default :data:`BASELINE`, main's),
+imported from git and run in the same process on the same masks; the bench prints the ratio
+current / baseline. CPU time of each pose step is printed.
 """
 
 from __future__ import annotations
@@ -218,6 +228,140 @@ def build(args) -> None:
                 )
 
 
+#: The baseline of ``predicted``: the pose estimator as it is on main when this bench was
+#: written (commit of the branch point), imported from git as its own package.
+BASELINE = "db1a9e2"
+
+
+def _baseline_package(commit: str, tmp: Path):
+    """``recognizers/pose`` at ``commit`` as an importable package ``pose_baseline`` (its
+    imports are relative, so it runs beside the current one)."""
+    import importlib
+    import io
+    import tarfile
+
+    data = subprocess.run(
+        ["git", "archive", commit, "recognizers/pose"], check=True, capture_output=True
+    ).stdout
+    with tarfile.open(fileobj=io.BytesIO(data)) as tar:
+        tar.extractall(tmp / "baseline", filter="data")
+    (tmp / "baseline" / "recognizers" / "pose").rename(tmp / "baseline" / "pose_baseline")
+    sys.path.insert(0, str(tmp / "baseline"))
+    return importlib.import_module("pose_baseline.pipeline"), importlib.import_module(
+        "pose_baseline.estimate"
+    )
+
+
+def _holes(plan: dict, built: dict) -> tuple[int, int, list[float]]:
+    """Each assembled leg of ``built`` matched to the true plan's assembled legs (least total
+    distance; the legs are alike, so their numbers are not compared): (legs within 1 cm,
+    true assembled legs, the distances in cm)."""
+    from scipy.optimize import linear_sum_assignment
+
+    from foonkit.geometry import pose_to_matrix
+    from foonkit.schema.common import Pose
+
+    true = [pose_to_matrix(Pose.model_validate(p))[:3, 3] for _, p in _legs(plan)]
+    got = [pose_to_matrix(Pose.model_validate(p))[:3, 3] for _, p in _legs(built)]
+    if not true or not got:
+        return 0, len(true), []
+    cost = np.array([[np.linalg.norm(t - g) for t in true] for g in got])
+    rows, cols = linear_sum_assignment(cost)
+    d = sorted(round(100 * float(cost[r, c]), 2) for r, c in zip(rows, cols, strict=True))
+    return sum(x <= 1.0 for x in d), len(true), d
+
+
+def predicted(args) -> None:
+    import torch
+    from foonkit.recognizers.pose.estimate import Estimator
+    from foonkit.recognizers.pose.objects import furniture_of_domain
+    from foonkit.recognizers.pose.pipeline import estimate_recording
+    from foonkit.recognizers.pose.recognizer import bundled_weights
+    from foonkit.recognizers.pose.score import compare, recording_models, visible_instances
+
+    from foonkit.io.detections import write_detections
+    from foonkit.plugins import recognizer
+
+    torch.set_num_threads(1)
+    recs = [Path(r) for r in args.recording]
+    if not recs:
+        from foonkit.resources import example
+
+        recs = [Path(example("ikea/demo"))]
+    weights = Path(args.weights) if args.weights else bundled_weights()
+    report: dict = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        keep = Path(args.keep) if args.keep else tmp
+        keep.mkdir(parents=True, exist_ok=True)
+        base_pipeline, base_estimate = _baseline_package(args.baseline, tmp)
+        runs = {
+            f"baseline ({args.baseline})": (
+                base_pipeline.estimate_recording,
+                base_estimate.Estimator(weights),
+            ),
+            "current": (estimate_recording, Estimator(weights)),
+        }
+        for rec in recs:
+            truth = json.loads((rec / "annotations.json").read_text(encoding="utf-8"))
+            models = recording_models(furniture_of_domain(truth.get("domain")))
+            visible = visible_instances(rec)
+            cpu = time.process_time()
+            masks = recognizer("hfswin").recognize(rec)
+            print(f"{rec.name}: hfswin {time.process_time() - cpu:.1f} s CPU", flush=True)
+            for source in ("hfswin", "truth"):
+                rows = {}
+                for name, (run, est) in runs.items():
+                    cpu = time.process_time()
+                    out = run(
+                        rec,
+                        est,
+                        detections=masks,
+                        masks="detections" if source == "hfswin" else "truth",
+                    )
+                    cpu = time.process_time() - cpu
+                    doc = out.model_dump(mode="json")
+                    tag = "current" if name == "current" else "baseline"
+                    det = keep / f"{rec.name}_{source}_{tag}.json"
+                    write_detections(out, det)
+                    scores = {k: v.row() for k, v in compare(doc, truth, models, visible).items()}
+                    plan = det.with_suffix(".plan.json")
+                    built = subprocess.run(
+                        [sys.executable, "-m", "foonkit", "build", det, "-o", plan, "--overwrite"],
+                        capture_output=True,
+                        text=True,
+                    )
+                    if built.returncode == 0:
+                        true_plan = json.loads((rec / "plan.json").read_text(encoding="utf-8"))
+                        holes = _holes(true_plan, json.loads(plan.read_text(encoding="utf-8")))
+                    else:
+                        holes = (0, 0, [f"build failed: {built.stderr.strip()}"])
+                    rows[name] = {"cpu_s": round(cpu, 1), "classes": scores, "holes": holes}
+                    print(f"  {source} masks, {name}: pose {cpu:.1f} s CPU", flush=True)
+                    for label, r in scores.items():
+                        print(
+                            f"    {label:<10} n {r['estimates']:>4}  median {r['median_cm']} cm"
+                            f"  p90 {r['p90_cm']} cm  rot p90 {r['rot_p90_deg']} deg  "
+                            f"turned over {r['turned_over']}  coverage {r['coverage_pct']} %"
+                        )
+                    print(
+                        f"    build: {holes[0]} of {holes[1]} assembled legs within 1 cm of the "
+                        f"true plan's ({holes[2]} cm)"
+                    )
+                base, cur = rows[next(iter(runs))], rows["current"]
+                for label in cur["classes"]:
+                    b, c = base["classes"][label], cur["classes"][label]
+                    ratio = {
+                        k: round(c[k] / b[k], 3) if b[k] else None
+                        for k in ("median_cm", "p90_cm", "rot_p90_deg")
+                        if b[k] is not None and c[k] is not None
+                    }
+                    print(f"    ratio current / baseline, {label}: {ratio}")
+                report.setdefault(rec.name, {})[source] = rows
+    if args.json:
+        Path(args.json).write_text(json.dumps(report, indent=2), encoding="utf-8")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="what", required=True)
@@ -234,8 +378,15 @@ def main() -> None:
     b.add_argument("--seed", type=int, default=777)
     b.add_argument("--weights")
     b.add_argument("--keep", help="folder to keep the recording, detections and plan in")
+    p = sub.add_parser("predicted")
+    p.add_argument("recording", nargs="*", help="recordings (default: the bundled demo)")
+    p.add_argument("--baseline", default=BASELINE, help="commit of the baseline estimator")
+    p.add_argument("--weights", help="pose model (default: the bundled one)")
+    p.add_argument("--keep", help="folder to keep the detections in")
+    p.add_argument("--json", help="write the scores here")
     args = parser.parse_args()
-    {"accuracy": accuracy, "speed": speed, "build": build}[args.what](args)
+    what = {"accuracy": accuracy, "speed": speed, "build": build, "predicted": predicted}
+    what[args.what](args)
 
 
 if __name__ == "__main__":

@@ -6,9 +6,12 @@ neighbours, a global feature, and per point a pose and a confidence, trained wit
 DenseFusion's confidence-weighted point-matching loss; the original DenseFusion as an
 ablation config. Modules: ``config``, ``pointnet2``, ``network``, ``loss``, ``objects``
 (part models and symmetries), ``samples`` / ``data`` (inputs), ``train``, ``weights``,
-``estimate``, ``refine`` (ICP), ``instances``, ``smooth``, ``pipeline`` (a whole
-recording), ``evaluate``; masks are COCO RLE through ``foonkit.masks``. Importing this
-package does not import torch.
+``estimate``, ``refine`` (ICP), ``instances`` (class masks into pieces), ``verify`` (a pose
+against depth and mask), ``frame`` (the verified instances of one frame), ``tracker``
+(identical parts over frames), ``smooth`` (symmetric representatives, smoothing, holding),
+``pipeline`` (a whole recording), ``evaluate``, ``score`` (a recording's poses against its
+truth); masks are COCO RLE through ``foonkit.masks``. Importing this package does not import
+torch.
 """
 
 from .recognizer import PoseRecognizer

@@ -3,27 +3,25 @@
 Legs look alike, so the pose network needs one mask per leg. At inference a class mask is
 split into connected components whose neighbouring pixels also agree in depth (two legs that
 touch in the image but lie at different distances come apart), tiny pieces are dropped, and
-:class:`InstanceTracker` follows the instances from frame to frame by their estimated poses.
-
-Numbering keeps the convention of ``foonkit build`` and the furniture's parts.json: when a
-class first shows its instances, they are numbered by their distance to the anchor part (the
-table top), nearest first -- the order in which the bundled scenes lay the legs out -- and a
-track keeps its number for the whole recording; an instance that appears later takes the
-lowest free number. ``instances_from_truth`` recovers instance masks of recordings made
-before ``foonkit synth`` wrote them, from the class masks and the true poses (evaluation).
+so are pieces that are the mask spilling onto the background (:func:`drop_bleed`);
+:mod:`.tracker` follows the instances from frame to frame. ``instances_from_truth`` recovers
+instance masks of recordings made before ``foonkit synth`` wrote them, from the class masks
+and the true poses (evaluation).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
 #: Neighbouring pixels further apart in depth than this belong to different instances (m).
 DEPTH_STEP = 0.02
 #: Pieces smaller than this many pixels are dropped (a leg end peeking out behind the hand).
 MIN_PIECE = 24
+#: A piece with this share of its pixels within BLEED_PIXELS of, and BLEED_STEP metres behind,
+#: another piece of the part masks is the mask spilling onto the background (:func:`drop_bleed`).
+BLEED_SHARE = 0.7
+BLEED_PIXELS = 5
+BLEED_STEP = 0.03
 
 
 def split_instances(
@@ -101,68 +99,36 @@ def instances_from_truth(
     return out
 
 
-@dataclass
-class Track:
-    number: int
-    position: np.ndarray  #: last estimated centre of the model in the camera frame
-    last_frame: int
-    history: list = field(default_factory=list)  #: (frame, index into that frame's items)
+def behind_share(piece: np.ndarray, others: np.ndarray, depth: np.ndarray) -> float:
+    """Share of ``piece``'s depth pixels that lie within :data:`BLEED_PIXELS` of a pixel of
+    ``others`` (the other pieces of any part mask) that is more than :data:`BLEED_STEP`
+    closer to the camera: a piece that is all such pixels is a band of background seen just
+    past a part's outline, which a coarse mask labelled as part (see :func:`drop_bleed`)."""
+    from scipy.ndimage import minimum_filter
+
+    valid = piece & (depth > 0)
+    count = int(valid.sum())
+    if count == 0:
+        return 0.0
+    ys, xs = np.nonzero(valid)
+    r = BLEED_PIXELS
+    y0, y1 = max(ys.min() - r, 0), ys.max() + r + 1
+    x0, x1 = max(xs.min() - r, 0), xs.max() + r + 1
+    win = (slice(y0, y1), slice(x0, x1))
+    near = np.where(others[win] & (depth[win] > 0), depth[win], np.inf)
+    nearest = minimum_filter(near, size=2 * r + 1, mode="constant", cval=np.inf)
+    behind = valid[win] & (depth[win] > nearest + BLEED_STEP)
+    return float(behind.sum()) / count
 
 
-class InstanceTracker:
-    """Numbers of the instances of one class over a recording (see the module docstring).
+def drop_bleed(
+    pieces: list[np.ndarray], all_masks: np.ndarray, depth: np.ndarray
+) -> list[np.ndarray]:
+    """``pieces`` without those that are bleed: at least :data:`BLEED_SHARE` of their pixels
+    just behind another piece of the part masks ``all_masks`` (:func:`behind_share`).
 
-    ``assign(frame, centres, anchor)`` takes the estimated model centres (camera frame) of the
-    instances seen in a frame and returns their numbers. A detection joins the track whose
-    last centre is nearest, within ``gate`` metres (tracks unseen for a while get a wider
-    gate); when the class already has all its instances, an unmatched detection takes the
-    nearest unmatched track; otherwise it starts a track with the lowest free number.
-    """
-
-    def __init__(self, count: int, gate: float = 0.12) -> None:
-        self.count, self.gate = count, gate
-        self.tracks: list[Track] = []
-
-    def assign(self, frame: int, centres: np.ndarray, anchor: np.ndarray | None) -> list[int]:
-        centres = np.asarray(centres, dtype=float).reshape(-1, 3)
-        numbers = [0] * len(centres)
-        if len(centres) == 0:
-            return numbers
-        free = list(range(len(centres)))
-        if self.tracks:
-            cost = np.array(
-                [[np.linalg.norm(c - t.position) for t in self.tracks] for c in centres]
-            )
-            gates = np.array(
-                [self.gate * (1 + 0.5 * min(frame - t.last_frame - 1, 6)) for t in self.tracks]
-            )
-            rows, cols = linear_sum_assignment(np.where(cost <= gates, cost, 1e6))
-            for r, c in zip(rows, cols, strict=True):
-                if cost[r, c] <= gates[c]:
-                    numbers[r] = self.tracks[c].number
-                    self.tracks[c].position = centres[r]
-                    self.tracks[c].last_frame = frame
-                    free.remove(r)
-        # when every instance already has a track, a detection far from all of them is one
-        # that reappeared (after an occlusion or a fast move): it takes the nearest free track
-        if free and len(self.tracks) >= self.count:
-            used = {n for n in numbers if n}
-            for i in list(free):
-                spare = [t for t in self.tracks if t.number not in used]
-                if not spare:
-                    break
-                t = min(spare, key=lambda t: float(np.linalg.norm(centres[i] - t.position)))
-                numbers[i] = t.number
-                t.position, t.last_frame = centres[i], frame
-                used.add(t.number)
-                free.remove(i)
-        if free:
-            if anchor is not None:
-                free.sort(key=lambda i: float(np.linalg.norm(centres[i] - anchor)))
-            taken = {t.number for t in self.tracks}
-            for i in free:
-                n = next(k for k in range(1, 10_000) if k not in taken)
-                taken.add(n)
-                numbers[i] = n
-                self.tracks.append(Track(n, centres[i], frame))
-        return numbers
+    A class mask predicted on a coarse grid and upsampled spills a few pixels past each
+    part's outline; where the part stands in front of something far (the wall behind the
+    bench, the floor), the spilled pixels lie at that far depth and the depth split makes
+    them pieces of their own, which the network would turn into parts metres away."""
+    return [p for p in pieces if behind_share(p, all_masks & ~p, depth) < BLEED_SHARE]

@@ -31,6 +31,9 @@ class ObjectModel:
     normals: np.ndarray  #: (M, 3) the surface normal at each point (unit)
     symmetries: np.ndarray  #: (G, 4, 4) transforms T_part_part' with the identity first
     diameter: float
+    #: (G', 4, 4) the symmetries and the rotations that map all but a small detail onto the
+    #: surface (a leg end over end: only its screw tells the ends apart), symmetries first
+    near_symmetries: np.ndarray | None = None
 
     def sample(self, count: int, seed: int = 0) -> np.ndarray:
         """``count`` of the model points, the same ones for the same seed."""
@@ -53,9 +56,12 @@ def _cube_rotations() -> list[np.ndarray]:
     return out
 
 
-def find_symmetries(mesh, samples: int = 6000, seed: int = 0) -> np.ndarray:
-    """(G, 4, 4) rotations of the cube group about the bounding-box centre that map the mesh
-    surface onto itself, identity first."""
+def find_symmetries(
+    mesh, samples: int = 6000, seed: int = 0, quantile: float = 0.99, centroid: bool = False
+) -> np.ndarray:
+    """(G, 4, 4) rotations of the cube group about the bounding-box centre (``centroid``: the
+    centre of the surface, which a small detail at one end hardly moves) that map the mesh
+    surface onto itself (``quantile`` of a surface sample lands on it), identity first."""
     from scipy.spatial import cKDTree
 
     rng = np.random.default_rng(seed)
@@ -63,13 +69,13 @@ def find_symmetries(mesh, samples: int = 6000, seed: int = 0) -> np.ndarray:
     b = sample_surface(mesh, 2 * samples, rng)
     tree = cKDTree(b)
     lo, hi = mesh.bounds()
-    centre = (lo + hi) / 2
+    centre = b.mean(axis=0) if centroid else (lo + hi) / 2
     noise = np.quantile(tree.query(a)[0], 0.99)
     tolerance = 2.0 * noise + 1e-3
     found = []
     for R in _cube_rotations():
         mapped = (a - centre) @ R.T + centre
-        if np.quantile(tree.query(mapped)[0], 0.99) <= tolerance:
+        if np.quantile(tree.query(mapped)[0], quantile) <= tolerance:
             T = np.eye(4)
             T[:3, :3] = R
             T[:3, 3] = centre - R @ centre
@@ -96,8 +102,21 @@ def sample_with_normals(mesh, count: int, seed: int = 0) -> tuple[np.ndarray, np
     return points, normals
 
 
+#: A rotation that maps this share of the surface onto itself is a near symmetry.
+NEAR_QUANTILE = 0.9
+
+
+def _with_near(symmetries: np.ndarray, near: np.ndarray) -> np.ndarray:
+    """The symmetries, then the near symmetries that are not among them."""
+    extra = [
+        g for g in near if not any(np.allclose(g[:3, :3], s[:3, :3], atol=1e-6) for s in symmetries)
+    ]
+    return np.concatenate([symmetries, np.array(extra).reshape(-1, 4, 4)])
+
+
 def _model(furniture: str, model: PartModel, count: int) -> ObjectModel:
     mesh = model.mesh
+    symmetries = find_symmetries(mesh)
     points, normals = sample_with_normals(mesh, count)
     lo, hi = mesh.bounds()
     return ObjectModel(
@@ -105,8 +124,11 @@ def _model(furniture: str, model: PartModel, count: int) -> ObjectModel:
         label=model.label,
         points=points,
         normals=normals,
-        symmetries=find_symmetries(mesh),
+        symmetries=symmetries,
         diameter=float(np.linalg.norm(hi - lo)),
+        near_symmetries=_with_near(
+            symmetries, find_symmetries(mesh, quantile=NEAR_QUANTILE, centroid=True)
+        ),
     )
 
 

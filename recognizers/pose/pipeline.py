@@ -1,5 +1,19 @@
-"""Poses through a whole recording: masks -> instances -> poses -> tracks -> smoothed poses
--> detections (see :mod:`foonkit.recognizers.pose.recognizer`)."""
+"""Poses through a whole recording (see :mod:`foonkit.recognizers.pose.recognizer`).
+
+1. Per frame: the class masks (the recording's, or the incoming detections'), the instances
+   and their verified poses (:mod:`.frame`), each class's instances followed by a tracker
+   (:mod:`.tracker`). A tracked part whose last pose still explains the new piece keeps it
+   (:func:`_keep_still`): a leg whose far end is hidden gives the network nothing to hold it
+   along its axis, and it would slide.
+2. Per track: one symmetric representative along the whole track, weak estimates counting
+   as evidence of the rotation and, for the anchor, the parts attached to it
+   (:func:`_attachment_prior`); outliers dropped, a short weighted average, and the frames
+   without a verified pose held or interpolated (:mod:`.smooth`).
+3. The filled poses are checked against their frames again: one the depth image and class
+   mask contradict (the part was carried away), or that shares space with another instance
+   of its class, is dropped (:func:`_drop_contradicted`). The parts other than the anchor
+   take the symmetric representative nearest the anchor's rotation (:func:`_align_to_anchor`).
+"""
 
 from __future__ import annotations
 
@@ -17,9 +31,20 @@ from foonkit.plugins import Progress
 from foonkit.schema.detections import Detections, Frame, ObjectDetection
 
 from .estimate import Estimator
-from .instances import InstanceTracker, split_instances
-from .objects import ObjectModel, bundled_furniture_object, furniture_of_domain
-from .smooth import Estimate, choose_representative, follow_representative, reject_outliers, smooth
+from .frame import MIN_COVERAGE, MIN_FIT, Candidate, FrameData, FrameEstimator
+from .objects import bundled_furniture_object, furniture_of_domain
+from .smooth import (
+    AGREE_DEG,
+    AGREE_M,
+    Estimate,
+    angle_deg,
+    choose_representative,
+    fill_gaps,
+    reject_outliers,
+    representatives,
+    smooth,
+)
+from .tracker import InstanceTracker
 
 #: The part every other part's assembled pose is relative to (the plan's anchor).
 ANCHOR = "table_top"
@@ -35,6 +60,21 @@ PART_CLASSES = (
 )
 #: Frames each side that the smoothing averages over.
 WINDOW = 2
+#: A tracked instance keeps its (refined) last pose when that scores at least this share of
+#: the new estimate's verification score (:func:`_keep_still`).
+STILL_SCORE = 0.9
+#: A held pose is contradicted when at least this many of its model points are seen (their
+#: depth agrees with the image, or they would hide what the camera sees) and too few of them
+#: fall in the class mask (:data:`.frame.MIN_COVERAGE`).
+MIN_SEEN = 30
+#: A part this close to where parts.json assembles a part of its class, relative to the
+#: anchor, is attached to it; the anchor's representatives that do not put it there cost
+#: ATTACH_DEG a frame (:func:`_attachment_prior`).
+ATTACHED = 0.03
+ATTACH_DEG = 20.0
+#: What choosing the other end of a part than the network reported costs a frame (degrees;
+#: :func:`_assembly_prior`).
+END_DEG = 5.0
 
 
 def _domain(rec: Recording, detections: Detections | None) -> str | None:
@@ -102,9 +142,61 @@ def _class_masks_detections(frame: Frame, shape: tuple[int, int], where: str) ->
     return out
 
 
-def _centre(model: ObjectModel, T: np.ndarray) -> np.ndarray:
-    lo, hi = model.points.min(0), model.points.max(0)
-    return T[:3, :3] @ ((lo + hi) / 2) + T[:3, 3]
+def _frame_data(rec, i, masks, frames_in, keys, estimator, shape, rgb=True):
+    """The :class:`.frame.FrameData` of frame ``i`` (depth checked against camera.json; class
+    masks of the parts with a model), and the labels without a model."""
+    depth_raw = rec.depth_raw(i)
+    check_depth(rec, i, depth_raw)
+    depth = depth_raw.astype(np.float32) * np.float32(rec.depth_scale)
+    image = None
+    if rgb:
+        image = rec.rgb(i)
+        if image.shape[:2] != shape:
+            raise InputError(
+                f"RGB frame is {image.shape[1]}x{image.shape[0]}, camera.json says "
+                f"{shape[1]}x{shape[0]}",
+                where=str(rec.folder / "rgb" / f"{i:06d}.png"),
+            )
+    if masks == "truth":
+        cmasks = _class_masks_truth(rec, i)
+    else:
+        cmasks = _class_masks_detections(frames_in[i], shape, f"/frames/{i}")
+    known = {lab: m for lab, m in cmasks.items() if lab in keys and estimator.knows(keys[lab])}
+    return FrameData(image, depth, rec.camera.K, known, seed=i), sorted(set(cmasks) - set(known))
+
+
+def _keep_still(frames: FrameEstimator, data: FrameData, cand: Candidate, T_last: np.ndarray):
+    """The pose of a tracked instance in this frame: the new estimate when it agrees with the
+    last pose refined by a few ICP steps on the new piece's points (within the smoothing's
+    :data:`.smooth.AGREE_M` and :data:`.smooth.AGREE_DEG`: its noise then averages out);
+    when it does not, that refined last pose if it explains the piece and the image about as
+    well as the new estimate (:data:`STILL_SCORE`), the new estimate otherwise. A part lying
+    still keeps its pose when the new piece shows less of it (a leg whose end is hidden
+    gives the network no hold along its axis); a part that moves does not fit its old pose."""
+    from .refine import icp
+    from .samples import backproject
+
+    depth = data.depth
+    ys, xs = np.nonzero(cand.mask & (depth > 0))
+    if len(xs) > 400:
+        pick = np.linspace(0, len(xs) - 1, 400).astype(int)
+        ys, xs = ys[pick], xs[pick]
+    points = backproject(xs, ys, depth[ys, xs], data.K)
+    key = frames.keys[cand.label]
+    model = frames.estimator.models[key]
+    T = icp(T_last, points, frames.estimator.trees[key], model.points, 5, normals=model.normals)
+    new = cand.result.T
+    T_new = choose_representative(new, model.symmetries, T[:3, :3])
+    if (
+        np.linalg.norm(frames.centre(cand.label, T_new) - frames.centre(cand.label, T)) <= AGREE_M
+        and angle_deg(T[:3, :3], T_new[:3, :3]) <= AGREE_DEG
+    ):
+        return new
+    check = frames.check(data, cand.label, T, cand.mask)
+    if check.fit >= MIN_FIT and check.coverage >= MIN_COVERAGE:
+        if check.score() >= STILL_SCORE * cand.score:
+            return T
+    return cand.result.T
 
 
 def estimate_recording(
@@ -154,89 +246,89 @@ def estimate_recording(
     if not indices:
         raise InputError("the detections name no frame of the recording", where=str(rec.folder))
     chosen = indices[::every]
-    K = rec.camera.K
     shape = (rec.camera.height, rec.camera.width)
     trackers = {label: InstanceTracker(counts[label]) for label in counts}
+    frames = FrameEstimator(estimator, keys, counts)
     raw: dict[tuple[str, int], list[Estimate]] = {}
-    seen: dict[tuple[int, str, int], tuple] = {}  # (frame, label, number) -> (box, mask)
+    last: dict[tuple[str, int], np.ndarray] = {}  # (label, track id) -> its last good pose
+    seen: dict[tuple[int, str, int], np.ndarray] = {}  # (frame, label, track) -> mask
     missing: dict[int, list[str]] = {}  # frame -> labels with no usable mask
     no_model: set[str] = set()
     anchor_pos = None
     for n, i in enumerate(chosen):
-        depth_raw = rec.depth_raw(i)
-        check_depth(rec, i, depth_raw)
-        depth = depth_raw.astype(np.float32) * np.float32(rec.depth_scale)
-        rgb = rec.rgb(i)
-        if rgb.shape[:2] != shape:
-            raise InputError(
-                f"RGB frame is {rgb.shape[1]}x{rgb.shape[0]}, camera.json says "
-                f"{shape[1]}x{shape[0]}",
-                where=str(rec.folder / "rgb" / f"{i:06d}.png"),
-            )
-        if masks == "truth":
-            cmasks = _class_masks_truth(rec, i)
-        else:
-            cmasks = _class_masks_detections(frames_in[i], shape, f"/frames/{i}")
-        jobs = []
-        for label, cmask in sorted(cmasks.items()):
-            if label not in keys or not estimator.knows(keys[label]):
-                no_model.add(label)
-                missing.setdefault(i, []).append(label)
-                continue
-            pieces = split_instances(cmask, depth)
-            if not pieces:
-                missing.setdefault(i, []).append(label)
-            jobs += [(label, p) for p in pieces]
-        results = estimator.estimate(rgb, depth, K, [(m, keys[lab]) for lab, m in jobs], seed=i)
-        found = [(lab, m, r) for (lab, m), r in zip(jobs, results, strict=True) if r is not None]
-        found = _merge_pieces(found, counts, estimator, rgb, depth, K, keys, i)
-        for label in sorted({lab for lab, _ in jobs} - {lab for lab, _, _ in found}):
-            missing.setdefault(i, []).append(label)
-        for lab, _, r in found:
-            if lab == ANCHOR:
-                anchor_pos = _centre(estimator.models[keys[lab]], r.T)
-        for label in sorted({lab for lab, _, _ in found}):
-            mine = [(m, r) for lab, m, r in found if lab == label]
-            model = estimator.models[keys[label]]
-            numbers = trackers[label].assign(
-                i, np.array([_centre(model, r.T) for _, r in mine]), anchor_pos
-            )
-            for (m, r), num in zip(mine, numbers, strict=True):
-                raw.setdefault((label, num), []).append(Estimate(i, r.T, r.confidence))
-                seen[(i, label, num)] = (r.box, m)
+        data, unknown = _frame_data(rec, i, masks, frames_in, keys, estimator, shape)
+        no_model.update(unknown)
+        missing.setdefault(i, []).extend(unknown)
+        found = frames.instances(data)
+        missing[i].extend(sorted(lab for lab, parts in found.items() if not parts.good))
+        if found.get(ANCHOR) and found[ANCHOR].good:
+            anchor_pos = found[ANCHOR].good[0].centre
+        t = i / rec.fps
+        for label, parts in sorted(found.items()):
+            ids = trackers[label].assign(t, [c.centre for c in parts.good], anchor_pos)
+            for c, tid in zip(parts.good, ids, strict=True):
+                if tid is None:
+                    continue
+                key = (label, tid)
+                T = c.result.T if key not in last else _keep_still(frames, data, c, last[key])
+                raw.setdefault(key, []).append(Estimate(i, T, c.result.confidence))
+                last[key] = T
+                seen[(i, label, tid)] = c.mask
+            taken = {tid for tid in ids if tid is not None}
+            weak = trackers[label].match(t, [c.centre for c in parts.weak], taken)
+            for c, tid in zip(parts.weak, weak, strict=True):
+                if tid is not None:
+                    weight = min(1.0, c.check.coverage / MIN_COVERAGE)
+                    raw.setdefault((label, tid), []).append(
+                        Estimate(i, c.result.T, c.result.confidence, False, weight)
+                    )
         if progress is not None:
             progress(n + 1, len(chosen))
-    smoothed = _smooth_tracks(raw, estimator, keys, rec)
+    # tracks that were parts, by instance number
+    number = {
+        (label, tid): (label, trackers[label].number(tid))
+        for label, tid in raw
+        if tid in trackers[label].confirmed
+    }
+    raw = {number[k]: v for k, v in raw.items() if k in number}
+    seen = {(i, *number[(lab, t)]): m for (i, lab, t), m in seen.items() if (lab, t) in number}
+    poses, filled = _track_poses(raw, frames, furniture, rec, chosen)
+    _drop_contradicted(poses, filled, frames, rec, masks, frames_in, keys, estimator, shape)
+    _align_to_anchor(poses, estimator, keys)
     frames_out = []
     for i in indices:
         f = frames_in[i]
         objects = []
-        for (label, num), track in sorted(smoothed.items()):
-            if (i, label, num) not in seen:
-                continue
-            _, m = seen[(i, label, num)]
+        for (label, num), track in sorted(poses.items()):
             est = track.get(i)
+            if est is None:
+                continue
             multi = counts[label] > 1
-            ys, xs = np.nonzero(m)
-            bbox = (
-                float(xs.min()),
-                float(ys.min()),
-                float(xs.max() + 1 - xs.min()),
-                float(ys.max() + 1 - ys.min()),
-            )
+            m = None if ((label, num), i) in filled else seen.get((i, label, num))
+            bbox = None
+            if m is not None:
+                ys, xs = np.nonzero(m)
+                bbox = (
+                    float(xs.min()),
+                    float(ys.min()),
+                    float(xs.max() + 1 - xs.min()),
+                    float(ys.max() + 1 - ys.min()),
+                )
             objects.append(
                 ObjectDetection(
                     id=f"{label}#{num}" if multi else label,
                     label=label,
                     instance=num if multi else None,
-                    score=round(est.confidence, 6) if est is not None else 0.0,
+                    score=round(est.confidence, 6),
                     bbox=bbox,
-                    mask=encode_rle(m),
-                    pose=matrix_to_pose(est.T, "demo_camera", 6) if est is not None else None,
+                    mask=encode_rle(m) if m is not None else None,
+                    pose=matrix_to_pose(est.T, "demo_camera", 6),
                 )
             )
+        posed = {o.label for o in objects}
         for label in missing.get(i, []):
-            objects.append(ObjectDetection(label=label, score=0.0))
+            if label not in posed:
+                objects.append(ObjectDetection(label=label, score=0.0))
         frames_out.append(f.model_copy(update={"objects": objects}))
     refine = f"ICP-refined ({estimator.refine} iterations)" if estimator.refine else "unrefined"
     step = "every frame" if every == 1 else f"every {every}th frame of the detections"
@@ -244,9 +336,11 @@ def estimate_recording(
     notes = [
         f"pose: {estimator.config.name} model {estimator.weights.name}",
         f"masks from {mask_origin}, split into instances by connected components and depth, "
-        "tracked by pose",
-        f"poses in {step}, {refine}, smoothed over +-{WINDOW} frames with low-confidence "
-        "estimates rejected; score = pose confidence",
+        "poses verified against depth and masks, instances tracked over frames",
+        f"poses in {step}, {refine}, smoothed over +-{WINDOW} frames with outliers rejected, "
+        "one symmetric representative along each track; frames without a verified pose hold "
+        "or interpolate the track's pose where the image does not contradict it (objects "
+        "without a mask, lowered score); score = pose confidence",
     ]
     if no_model:
         notes.append(f"no part model for {', '.join(sorted(no_model))} (left without poses)")
@@ -266,94 +360,176 @@ def estimate_recording(
     return out
 
 
-def _piece_points(mask: np.ndarray, depth: np.ndarray, K: np.ndarray, count: int = 300):
-    from .samples import backproject
-
-    ys, xs = np.nonzero(mask & (depth > 0))
-    if len(xs) > count:
-        pick = np.linspace(0, len(xs) - 1, count).astype(int)
-        ys, xs = ys[pick], xs[pick]
-    return backproject(xs, ys, depth[ys, xs], K)
-
-
-def _explains(estimator: Estimator, key: str, T: np.ndarray, points: np.ndarray) -> float:
-    """Fraction of ``points`` (camera frame) within 1.5 cm of the model placed at ``T``."""
-    local = (points - T[:3, 3]) @ T[:3, :3]
-    dist, _ = estimator.trees[key].query(local)
-    return float(np.mean(dist < 0.015)) if len(dist) else 0.0
-
-
-def _merge_pieces(found, counts, estimator, rgb, depth, K, keys, frame):
-    """Pieces of one part (a leg cut in two by the hand that holds it) become one instance:
-    two pieces of a class are merged, and the union re-estimated, when the model placed at
-    one piece's pose covers most of the other's points, or when a class has more pieces than
-    instances (then the two whose estimated centres are nearest)."""
-    while True:
-        by_label: dict[str, list[int]] = {}
-        for k, (lab, _, _) in enumerate(found):
-            by_label.setdefault(lab, []).append(k)
-        pair = None
-        for lab, ks in sorted(by_label.items()):
-            if len(ks) < 2:
-                continue
-            pts = {k: _piece_points(found[k][1], depth, K) for k in ks}
-            for x, a in enumerate(ks):
-                for b in ks[x + 1 :]:
-                    cover = max(
-                        _explains(estimator, keys[lab], found[a][2].T, pts[b]),
-                        _explains(estimator, keys[lab], found[b][2].T, pts[a]),
-                    )
-                    if cover >= 0.6:
-                        pair = (lab, a, b)
-                        break
-                if pair:
-                    break
-            if pair is None and len(ks) > counts.get(lab, 1):
-                model = estimator.models[keys[lab]]
-                centres = {k: _centre(model, found[k][2].T) for k in ks}
-                dists = [
-                    (float(np.linalg.norm(centres[a] - centres[b])), a, b)
-                    for x, a in enumerate(ks)
-                    for b in ks[x + 1 :]
-                ]
-                _, a, b = min(dists)
-                pair = (lab, a, b)
-            if pair:
-                break
-        if pair is None:
-            return found
-        lab, a, b = pair
-        merged = found[a][1] | found[b][1]
-        r = estimator.estimate(rgb, depth, K, [(merged, keys[lab])], seed=frame)[0]
-        rest = [f for k, f in enumerate(found) if k not in (a, b)]
-        found = rest + ([(lab, merged, r)] if r is not None else [])
+def _attachment_prior(anchor, raw, furniture, frames: FrameEstimator, symmetries):
+    """Per estimate of the anchor, (G,) costs of its symmetric representatives from the parts
+    attached to it: a part whose centre lies within :data:`ATTACHED` of where the
+    furniture's parts.json assembles a part of its class, relative to the anchor at one
+    representative, supports the representatives that put it there and costs the others
+    :data:`ATTACH_DEG` (a table top turned over looks the same, but the legs screwed into it
+    stay on its underside)."""
+    assembled: dict[str, list[np.ndarray]] = {}
+    for part in furniture.parts:
+        if part.label != ANCHOR:
+            if part.label in frames.keys:
+                centre = frames.centre(part.label, part.T_top_part)
+                assembled.setdefault(part.label, []).append(centre)
+    by_frame: dict[int, list[tuple[str, np.ndarray]]] = {}
+    for (label, _), ests in raw.items():
+        if label in assembled:
+            for e in ests:
+                if e.good:
+                    by_frame.setdefault(e.frame, []).append((label, frames.centre(label, e.T)))
+    out = []
+    for e in anchor:
+        cost = np.zeros(len(symmetries))
+        for label, centre in by_frame.get(e.frame, []):
+            targets = np.stack(assembled[label])
+            d = np.empty(len(symmetries))
+            for g, S in enumerate(symmetries):
+                T = e.T @ S
+                local = T[:3, :3].T @ (centre - T[:3, 3])
+                d[g] = np.min(np.linalg.norm(targets - local, axis=1))
+            if d.min() <= ATTACHED:
+                cost += np.where(d <= ATTACHED + d.min(), 0.0, ATTACH_DEG)
+        out.append(cost)
+    return out
 
 
-def _smooth_tracks(raw, estimator: Estimator, keys, rec: Recording):
-    """Per track: outliers dropped, one symmetric representative, windowed average. The
-    anchor's representative starts nearest the world axes (camera.json's T_world_camera)
-    and follows the anchor; the other parts take the one nearest the anchor's rotation."""
+def _assembly_prior(track, label, anchor: dict[int, Estimate], furniture, frames):
+    """Per estimate of a part with near symmetries (a leg end over end), (G',) costs of its
+    representatives among them: :data:`END_DEG` for each one the network did not report (the
+    ends are told apart by a detail, and the network mostly sees it), and while the part is
+    attached to the anchor (its centre within :data:`ATTACHED` of where parts.json assembles
+    a part of its class), :data:`ATTACH_DEG` for each that does not turn it the way parts.json
+    assembles it (a leg screwed into a table top turned over is turned over with it)."""
+    model = frames.estimator.models[frames.keys[label]]
+    near, exact = model.near_symmetries, model.symmetries
+    base = np.array([0.0 if k < len(exact) else END_DEG for k in range(len(near))])
+    assembled = [p for p in furniture.parts if p.label == label]
+    centres = np.stack([frames.centre(label, p.T_top_part) for p in assembled])
+    times = np.array(sorted(anchor))
+    out = []
+    for e in track:
+        cost = base.copy()
+        f = int(times[np.argmin(np.abs(times - e.frame))]) if len(times) else None
+        if f is not None and abs(f - e.frame) <= WINDOW:
+            T_top = anchor[f].T
+            local = invert(T_top) @ np.append(frames.centre(label, e.T), 1.0)
+            d = np.linalg.norm(centres - local[:3], axis=1)
+            if d.min() <= ATTACHED:
+                R_want = assembled[int(np.argmin(d))].T_top_part[:3, :3]
+                for k, g in enumerate(near):
+                    R = T_top[:3, :3].T @ (e.T @ g)[:3, :3]
+                    off = min(angle_deg(R @ s[:3, :3], R_want) for s in exact)
+                    cost[k] += 0.0 if off <= 90.0 else ATTACH_DEG
+        out.append(cost)
+    return out
+
+
+def _track_poses(raw, frames: FrameEstimator, furniture, rec: Recording, chosen: list[int]):
+    """Per track: one symmetric representative along the whole track (weak estimates count
+    as evidence of its rotation, :func:`.smooth.representatives`; the anchor's starts
+    nearest the world axes, camera.json's T_world_camera, and follows the parts attached to
+    it, :func:`_attachment_prior`; a part with near symmetries chooses among those too,
+    :func:`_assembly_prior`), outliers dropped, a windowed average, the frames without a
+    good estimate filled (:func:`.smooth.fill_gaps`). Returns the poses by track and frame,
+    and the filled (track, frame) pairs."""
     out: dict[tuple[str, int], dict[int, Estimate]] = {}
+    filled: set[tuple[tuple[str, int], int]] = set()
     R_start = None
     if rec.camera.T_world_camera is not None:
         R_start = invert(rec.camera.T_world_camera)[:3, :3]
-    anchor_rot: dict[int, np.ndarray] = {}
-    order = sorted(raw, key=lambda k: (k[0] != ANCHOR, k))
-    for key in order:
+    anchor: dict[int, Estimate] = {}
+    for key in sorted(raw, key=lambda k: (k[0] != ANCHOR, k)):
         label, _ = key
-        sym = estimator.models[keys[label]].symmetries
-        kept = reject_outliers(sorted(raw[key], key=lambda e: e.frame))
+        model = frames.estimator.models[frames.keys[label]]
+        sym = model.symmetries
+        track = sorted(raw[key], key=lambda e: e.frame)
         if label == ANCHOR:
-            follow_representative(kept, sym, R_start)
-        elif anchor_rot:
-            frames = np.array(sorted(anchor_rot))
-            for e in kept:
-                near = int(frames[np.argmin(np.abs(frames - e.frame))])
-                e.T = choose_representative(e.T, sym, anchor_rot[near])
+            prior = _attachment_prior(track, raw, furniture, frames, sym)
+            chain = representatives(track, sym, R_start, prior)
+        elif len(model.near_symmetries) > len(sym) and anchor:
+            prior = _assembly_prior(track, label, anchor, furniture, frames)
+            chain = representatives(track, model.near_symmetries, None, prior)
         else:
-            follow_representative(kept, sym, None)
-        track = {e.frame: e for e in smooth(kept, sym, WINDOW)}
+            chain = representatives(track, sym, None)
+        kept = reject_outliers([e for e in chain if e.good])
+        out[key], gaps = fill_gaps(smooth(kept, sym, WINDOW), chosen, rec.fps)
+        filled |= {(key, f) for f in gaps}
+        if label == ANCHOR:
+            anchor.update(out[key])
+    return out, filled
+
+
+def _repair_held(frames: FrameEstimator, data: FrameData, label: str, T: np.ndarray):
+    """A held or interpolated pose of a part of which there is one (the table top turned over
+    between two verified poses), repaired on its class mask (:meth:`.frame.FrameEstimator.
+    repair`); None when that does not pass verification, or the class has several instances
+    (which piece would be whose is what the tracker could not tell)."""
+    from .estimate import Result
+
+    mask = data.masks.get(label)
+    if frames.counts.get(label, 1) != 1 or mask is None or not mask.any():
+        return None
+    check = frames.check(data, label, T, mask)
+    held = Candidate(label, mask, Result(T, 0.0, int(mask.sum()), (0, 0, 1)), check, T[:3, 3])
+    repaired = frames.repair(data, held)
+    return repaired.result.T if repaired.possible else None
+
+
+def _drop_contradicted(poses, filled, frames, rec, masks, frames_in, keys, estimator, shape):
+    """Filled poses are dropped (in place) where the frame contradicts them: its depth and
+    class mask (see :data:`MIN_SEEN`: the part is not where it was held; a part of which
+    there is one is first repaired on its mask, :func:`_repair_held`), or another instance
+    of the class posed in the same place (one seen in the frame, or held with a higher
+    confidence: two tracks on one part)."""
+    by_frame: dict[int, list[tuple[str, int]]] = {}
+    for key, f in filled:
+        by_frame.setdefault(f, []).append(key)
+    empty = None
+    for i in sorted(by_frame):
+        data, _ = _frame_data(rec, i, masks, frames_in, keys, estimator, shape, rgb=False)
+        if empty is None:
+            empty = np.zeros(data.depth.shape, dtype=bool)
+        for key in sorted(by_frame[i]):
+            est = poses[key][i]
+            check = frames.check(data, key[0], est.T, empty)
+            if check.seen >= MIN_SEEN and check.coverage < MIN_COVERAGE:
+                T = _repair_held(frames, data, key[0], est.T)
+                if T is None:
+                    del poses[key][i]
+                    filled.discard((key, i))
+                else:
+                    est.T = T
+        # seen poses first, then held ones by confidence: each must not overlap those before
+        here = [k for k in poses if i in poses[k]]
+        here.sort(key=lambda k: ((k, i) in filled, -poses[k][i].confidence, k))
+        for n, key in enumerate(here):
+            if (key, i) not in filled:
+                continue
+            T = poses[key][i].T
+            if any(
+                o[0] == key[0] and i in poses[o] and frames.overlaps(key[0], T, poses[o][i].T)
+                for o in here[:n]
+            ):
+                del poses[key][i]
+                filled.discard((key, i))
+
+
+def _align_to_anchor(poses, estimator: Estimator, keys) -> None:
+    """The parts other than the anchor take, frame by frame, the symmetric representative
+    nearest the anchor's rotation (the relative poses ``foonkit build`` stores use it)."""
+    anchor_rot: dict[int, np.ndarray] = {}
+    for (label, _), track in poses.items():
         if label == ANCHOR:
             anchor_rot.update({f: e.T[:3, :3] for f, e in track.items()})
-        out[key] = track
-    return out
+    if not anchor_rot:
+        return
+    near = np.array(sorted(anchor_rot))
+    for (label, _), track in poses.items():
+        if label == ANCHOR:
+            continue
+        sym = estimator.models[keys[label]].symmetries
+        for f, e in track.items():
+            R = anchor_rot[int(near[np.argmin(np.abs(near - f))])]
+            e.T = choose_representative(e.T, sym, R)

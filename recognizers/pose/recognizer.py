@@ -4,16 +4,21 @@ detections (``foonkit recognize REC -r NAME --pose [--masks truth|hfswin]``).
 Per frame, the part class masks -- the recording's ``masks/`` with ``masks="truth"``,
 otherwise the RLE masks of the incoming detections -- are split into instances
 (:mod:`.instances`), each instance gets a pose from the network (refined by ICP against the
-depth points), and the instances of each class are tracked over frames by pose. Over the
-recording each part's poses are freed of low-confidence estimates and isolated jumps, given
-one symmetric representative and averaged over a short window (:mod:`.smooth`).
+depth points), each pose is verified against the depth image and the class mask and repaired
+or rejected (:mod:`.verify`, :mod:`.frame`), and the instances of each class are tracked over
+frames (:mod:`.tracker`). Over the recording each part gets one symmetric representative
+along its motion (a box-shaped top is never turned over between its look-alike poses),
+outliers are dropped, poses averaged over a short window, and frames without a verified
+pose hold or interpolate the part's pose where the image does not contradict it, at a
+lowered score (:mod:`.smooth`, :mod:`.pipeline`).
 
 The output keeps the incoming detections' actions and replaces their objects with the
 estimated ones (frame ``demo_camera``): per part instance ``id`` (``leg#2``), ``instance``,
-``score`` = the network's confidence in the pose, ``bbox``, ``mask`` (the instance's RLE)
-and ``pose``; a part whose mask is empty, has too few depth pixels or has no model is an
-entry without a pose and with score 0 ("not detected"). ``source`` says where masks and poses
-came from.
+``score`` = the network's confidence in the pose (lowered where the pose is held or
+interpolated: those objects carry no ``mask`` or ``bbox``), ``bbox``, ``mask`` (the
+instance's RLE) and ``pose``; a part whose mask is empty, has too few depth pixels or has
+no model is an entry without a pose and with score 0 ("not detected"). ``source`` says where
+masks and poses came from.
 """
 
 from __future__ import annotations

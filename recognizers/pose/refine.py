@@ -59,12 +59,35 @@ def icp(
     return T
 
 
-def _plane_step(local: np.ndarray, target: np.ndarray, normal: np.ndarray) -> np.ndarray:
+def _plane_step(
+    local: np.ndarray,
+    target: np.ndarray,
+    normal: np.ndarray,
+    local_b: np.ndarray | None = None,
+    target_b: np.ndarray | None = None,
+) -> np.ndarray:
     """The small motion M (4x4) minimising sum(((M @ local_i) - target_i) . normal_i)^2,
-    linearised in the rotation."""
+    plus sum |M @ local_b_j - target_b_j|^2 when given (point-to-point pairs), linearised
+    in the rotation."""
     A = np.concatenate([np.cross(local, normal), normal], axis=1)  # (P, 6)
     b = -np.einsum("ij,ij->i", local - target, normal)
-    x, *_ = np.linalg.lstsq(A, b, rcond=None)
+    if local_b is not None and len(local_b):
+        x0, x1, x2 = local_b[:, 0], local_b[:, 1], local_b[:, 2]
+        zero, one = np.zeros(len(local_b)), np.ones(len(local_b))
+        # (I + [w]x) p + v = p - [p]x w + v, per axis
+        rows = [
+            np.stack([zero, x2, -x1, one, zero, zero], axis=1),
+            np.stack([-x2, zero, x0, zero, one, zero], axis=1),
+            np.stack([x1, -x0, zero, zero, zero, one], axis=1),
+        ]
+        A = np.concatenate([A, *rows])
+        b = np.concatenate([b, *(target_b[:, k] - local_b[:, k] for k in range(3))])
+    if len(A) < 6:
+        return np.eye(4)
+    # the normal equations (6 x 6, slightly damped): as exact as lstsq here and some 20x
+    # faster on these small systems
+    AtA = A.T @ A
+    x = np.linalg.solve(AtA + (1e-9 * np.trace(AtA) + 1e-12) * np.eye(6), A.T @ b)
     from scipy.spatial.transform import Rotation
 
     M = np.eye(4)

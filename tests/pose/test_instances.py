@@ -1,9 +1,10 @@
-"""Instance masks: splitting by components and depth, numbering over frames, RLE."""
+"""Instance masks: splitting by components and depth, dropping mask spilled onto the
+background."""
 
 from __future__ import annotations
 
 import numpy as np
-from foonkit.recognizers.pose.instances import InstanceTracker, split_instances
+from foonkit.recognizers.pose.instances import drop_bleed, split_instances
 
 
 def test_split_by_component_and_by_depth():
@@ -28,13 +29,22 @@ def test_pieces_without_depth_or_too_small_are_dropped():
     assert len(split_instances(mask, depth, min_pixels=16)) == 1
 
 
-def test_tracker_numbers_by_distance_to_the_anchor_and_keeps_numbers():
-    tr = InstanceTracker(count=3)
-    anchor = np.zeros(3)
-    first = tr.assign(0, [[0.3, 0, 1], [0.1, 0, 1], [0.2, 0, 1]], anchor)
-    assert first == [3, 1, 2]
-    # they move a little and come in another order
-    assert tr.assign(1, [[0.21, 0, 1], [0.31, 0, 1], [0.11, 0, 1]], anchor) == [2, 3, 1]
-    # one is hidden, then comes back far away: it takes the free track, not a 4th number
-    assert tr.assign(2, [[0.11, 0, 1], [0.21, 0, 1]], anchor) == [1, 2]
-    assert tr.assign(3, [[0.11, 0, 1], [0.21, 0, 1], [0.9, 0.5, 1]], anchor) == [1, 2, 3]
+def test_a_band_of_background_spilled_around_a_part_is_dropped():
+    depth = np.full((40, 60), 2.5, dtype=np.float32)  # a far wall
+    part = np.zeros((40, 60), dtype=bool)
+    part[10:30, 10:20] = True
+    depth[part] = 1.2  # the part, in front of it
+    # a coarse mask: the part and a 3-pixel band around it, which lies on the wall
+    mask = np.zeros_like(part)
+    mask[7:33, 7:23] = True
+    pieces = split_instances(mask, depth, min_pixels=10)
+    assert len(pieces) == 2  # the depth step cuts the band off
+    kept = drop_bleed(pieces, mask, depth)
+    assert len(kept) == 1 and np.array_equal(kept[0], part)
+    # a second part beside the first at the wall's depth is not bleed: it is not all near
+    # (and behind) another piece
+    other = np.zeros_like(part)
+    other[10:30, 40:55] = True
+    both = mask | other
+    kept = drop_bleed(split_instances(both, depth, min_pixels=10), both, depth)
+    assert sorted(int(p.sum()) for p in kept) == [200, 300]

@@ -1,0 +1,62 @@
+"""The bundled models on the bundled demo: hfswin's predicted masks into the pose estimator,
+over the first 48 frames (the table top is turned over in frames 9-16, the legs lie side by
+side in one mask), scored against the recording's true poses."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+pytest.importorskip("torch", reason="the recognizers need the 'vision' extra (torch)")
+
+FRAMES = 48
+
+
+@pytest.fixture(scope="module")
+def demo_poses():
+    from foonkit.plugins import recognizer
+    from foonkit.resources import example
+
+    demo = example("ikea/demo")
+    masks = recognizer("hfswin").recognize(demo)
+    masks = masks.model_copy(update={"frames": [f for f in masks.frames if f.index < FRAMES]})
+    out = recognizer("pose").recognize(demo, detections=masks)
+    truth = json.loads((demo / "annotations.json").read_text(encoding="utf-8"))
+    return demo, out, truth
+
+
+def test_poses_from_predicted_masks_hold_up(demo_poses):
+    from foonkit.recognizers.pose.score import compare, recording_models, visible_instances
+
+    demo, out, truth = demo_poses
+    scores = compare(
+        out.model_dump(mode="json"), truth, recording_models("side_table"), visible_instances(demo)
+    )
+    for label in ("table_top", "leg"):
+        row = scores[label].row()
+        assert row["median_cm"] < 2.0 and row["p90_cm"] < 5.0, (label, row)
+        assert row["rot_p90_deg"] < 10.0, (label, row)
+        assert row["unmatched"] == 0, (label, row)
+    # the top was turned over in the frames the hand hid half of it, and is followed: not one
+    # estimate has it the wrong way up before or after
+    assert scores["table_top"].row()["turned_over"] == 0
+    assert scores["table_top"].row()["coverage_pct"] > 85
+    top = [f for f in out.frames if any(o.label == "table_top" and o.pose for o in f.objects)]
+    assert {f.index for f in top} >= set(range(17, FRAMES))
+
+
+def test_frames_without_a_verified_pose_are_filled_at_a_lower_score(demo_poses):
+    from foonkit.recognizers.pose.smooth import HELD
+
+    _, out, _ = demo_poses
+    seen = [o for f in out.frames for o in f.objects if o.pose and o.mask is not None]
+    filled = [o for f in out.frames for o in f.objects if o.pose and o.mask is None]
+    assert seen and filled  # legs hidden in one mask with the others are held where they lie
+    best = {}
+    for o in seen:
+        best[o.id] = max(best.get(o.id, 0.0), o.score)
+    assert all(o.score <= HELD * best[o.id] + 1e-6 for o in filled)
+    assert "hold or interpolate" in out.source
+    legs = {o.id for f in out.frames for o in f.objects if o.label == "leg" and o.pose}
+    assert legs <= {f"leg#{k}" for k in range(1, 5)}
