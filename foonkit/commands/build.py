@@ -207,6 +207,9 @@ def build(
         fitted = fit_duration_model(tracks.values())
         write_text_atomic(fit_durations, json.dumps(fitted.to_json(), indent=2) + "\n")
         typer.echo(f"wrote {fit_durations}: durations of {len(fitted.labels)} labels")
+    for video, res in results:
+        for note in res.notes:
+            typer.echo(f"note: {video}: {note}", err=True)
     warned = sum(1 for _, r in results if r.warnings)
     if warned:
         typer.echo(f"{warned} plan(s) break their domain (see metadata.extra.warnings)", err=True)

@@ -3,9 +3,14 @@
 Each step is one unit: a label class (which action, which object class per role), its frame
 span and confidence. The tracker decides which instance a step acts on (leg#1..leg#4):
 
-1. when detections carry poses with track ids or instances, the track that moved most during
-   the step names the instance (the same track is always the same instance; a track the
-   detections number, ``leg#3``, keeps that number when it is free);
+1. when detections carry poses with track ids or instances, a track names the instance (the
+   same track is always the same instance; a track the detections number, ``leg#3``, keeps
+   that number when it is free): at a step that attaches a part (leaves it in its class's
+   last declared state, a leg ``attached``), the track whose estimates give the assembled
+   pose -- the well supported estimate nearest the anchor at the end of the step that is not
+   where an attached instance already is (a leg screwed in turns in place while a leg held
+   or moved nearby travels); at any other step, the track that moved most during it (a leg
+   picked up);
 2. otherwise, among the instances whose state the action accepts: the *focus* (the instance
    acted on last) when the step is canonical for it or leaves it unchanged -- a leg laid down
    and picked up again is the same leg, spin segments after an align continue that leg; then
@@ -14,7 +19,11 @@ span and confidence. The tracker decides which instance a step acts on (leg#1..l
 
 When poses are present, the step that leaves a part in its assembled state (its class's last
 declared state: a leg ``attached``) stores the part's pose relative to the anchor (the table
-top) on the output node and as the action's ``params["target_pose"]``.
+top) on the output node and as the action's ``params["target_pose"]``. When the detections
+have no estimate of the part in the step (a hand hides it), the instance's own nearest
+reliable pose after the step is taken (attached, it stays where it was put), else the one
+before it since it reached the anchor, and the plan says so (``metadata.extra.pose_notes``);
+when there is none, the build stops with an error naming the part and the frames.
 
 The decoder passes the pre-state it chose for each step (``pre``), so the tracker follows the
 decoder's state exactly and every decoded plan validates. Objects with several allowed initial
@@ -31,7 +40,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import geometry
-from ..errors import FoonkitError
+from ..errors import FoonkitError, InputError
 from ..geometry import matrix_to_pose, object_frame, pose_to_matrix
 from ..ids import IdMinter
 from ..schema.common import FrameSpan, Pose
@@ -68,6 +77,9 @@ class _Obj:
     changed: bool = False
     uses: list[set] = field(default_factory=list)  #: accepted-state sets since the last change
     last_used: int = -1
+    #: first frame of the step since which its state has been related to the anchor (aligned,
+    #: inserted, attached); None while it is not
+    at_anchor_from: int | None = None
 
 
 class Assembler:
@@ -96,6 +108,8 @@ class Assembler:
         self.actions: list[ActionNode] = []
         self.units: list[FunctionalUnit] = []
         self.warnings: list[str] = []
+        #: where an assembled pose came from when not from its step (see the module docstring)
+        self.notes: list[str] = []
         self.poses = poses or []
         self.track_of: dict[tuple[str, str], int] = {}
         self.step_no = 0
@@ -154,7 +168,7 @@ class Assembler:
         for frame, det in self.poses:
             if det.label != cls or det.pose is None or not (start <= frame <= end):
                 continue
-            key = det.id or (str(det.instance) if det.instance is not None else None)
+            key = _key(det)
             if key is None:
                 continue
             p = np.asarray(det.pose.position, float)
@@ -165,6 +179,51 @@ class Assembler:
             return None
         key = max(sorted(first), key=lambda k: float(np.linalg.norm(last[k] - first[k])))
         return key, instance[key]
+
+    def _attaches(self, cls: str, emap: dict | None, cands: list[_Obj]) -> bool:
+        """Whether the step moves a candidate of ``cls`` (not the anchor) into the class's
+        assembled state (its last declared state) from another state."""
+        anchor = self.domain.anchor
+        if emap is None or anchor is None or cls == anchor or cls not in self.domain.objects:
+            return False
+        final = state_labels(self.domain, cls)[-1]
+        return any(o.state != final and emap.get(o.state) == final for o in cands)
+
+    def _attached_poses(self, cls: str, but: int | None = None) -> list[np.ndarray]:
+        """The assembled poses already given to instances of ``cls`` (other than ``but``)."""
+        return [
+            pose_to_matrix(node.pose)
+            for node in self.nodes.values()
+            if node.label == cls and node.pose is not None and node.instance != but
+        ]
+
+    def _assembled_track(self, cls: str, start: int, end: int) -> tuple[str, int | None] | None:
+        """The detection track whose estimates give the assembled pose at the end of frames
+        [start, end] (:func:`assembled_estimate`, leaving out the poses of attached
+        instances), and the instance number the detections give it."""
+        anchor = self.domain.anchor
+        found = assembled_estimate(
+            self.poses,
+            cls,
+            anchor,
+            start,
+            end,
+            self.domain.objects[cls].count > 1,
+            taken=self._attached_poses(cls),
+            anchor_from=min(self.anchor_still_from, start),
+        )
+        if found is None or found[1] is None:
+            return None
+        key = found[1]
+        numbered = next(
+            (
+                det.instance
+                for f, det in self.poses
+                if det.label == cls and start <= f <= end and _key(det) == key
+            ),
+            None,
+        )
+        return key, numbered
 
     def _choose(
         self,
@@ -177,7 +236,12 @@ class Assembler:
         objs = self.objs[cls]
         self._emap = emap
         cands = [o for o in objs if o.state in accepted and (pre is None or o.state == pre)]
-        found = self._pose_track(cls, *span) if self.poses else None
+        found = None
+        if self.poses:
+            if self._attaches(cls, emap, cands):
+                found = self._assembled_track(cls, *span)
+            else:
+                found = self._pose_track(cls, *span)
         if found is not None:
             track, numbered = found
             bound = self.track_of.get((cls, track))
@@ -256,6 +320,7 @@ class Assembler:
                     )
                 obj = self._violate(cls, lc.label, step.start)
             chosen.append((role, obj, emap, cls))
+        before = [obj.state for _, obj, _, _ in chosen]
         inputs, outputs, roles = [], [], {}
         for role, obj, emap, cls in chosen:
             node_in = self._current(obj)
@@ -281,13 +346,22 @@ class Assembler:
                     obj.state, obj.changed, obj.uses = post, True, []
                     obj.node = self._node(obj)
                     outputs.append(UnitObject(object=obj.node, moving=moving))
+                    at_anchor = (
+                        self.domain.anchor is not None
+                        and cls in self.domain.objects
+                        and related_of(self.domain, cls, post) == self.domain.anchor
+                    )
+                    if not at_anchor:
+                        obj.at_anchor_from = None
+                    elif obj.at_anchor_from is None:
+                        obj.at_anchor_from = step.start
             obj.last_used = self.step_no
             self.focus[cls] = obj.k
         action_id = self.action_ids.next()
         params = {"primitive": schema.primitive}
         if step.inferred:
             params["inferred"] = True
-        target = self._target_pose(chosen, step)
+        target = self._target_pose(chosen, step, changed=before[0] != chosen[0][1].state)
         if any(cls == self.domain.anchor and role in schema.moving for role, _, _, cls in chosen):
             self.anchor_still_from = step.end + 1
         if target is not None:
@@ -328,32 +402,96 @@ class Assembler:
         self.warnings.append(f"frame {frame}: {label!r}: precondition of {cls} not met")
         return objs[0]
 
-    def _target_pose(self, chosen, step: Step) -> Pose | None:
+    def _target_pose(self, chosen, step: Step, changed: bool = True) -> Pose | None:
         """Relative pose of the moved part to the anchor when the step leaves the part in its
-        assembled state (the class's last declared state, e.g. leg ``attached``)."""
+        assembled state (the class's last declared state, e.g. leg ``attached``); when it
+        puts it there (``changed``) and the detections have no estimate of it in the step,
+        the instance's nearest reliable pose outside the step (:meth:`_nearest_pose`, with a
+        note), or an InputError when there is none."""
         anchor = self.domain.anchor
         if not self.poses or anchor is None:
             return None
         role, obj, emap, cls = chosen[0]
         if emap is None or cls == anchor or obj.state != state_labels(self.domain, cls)[-1]:
             return None
-        return relative_pose(
+        multi = self.domain.objects[cls].count > 1
+        anchor_id = anchor if self.domain.objects[anchor].count == 1 else f"{anchor}#1"
+        taken = self._attached_poses(cls, but=obj.k)
+        found = assembled_estimate(
             self.poses,
             cls,
-            obj.k,
             anchor,
             step.start,
             step.end,
-            self.domain.objects[cls].count > 1,
-            self.track_of,
-            anchor_id=anchor if self.domain.objects[anchor].count == 1 else f"{anchor}#1",
+            multi,
+            taken=taken,
             anchor_from=min(self.anchor_still_from, step.start),
-            taken=[
-                pose_to_matrix(node.pose)
-                for node in self.nodes.values()
-                if node.label == cls and node.pose is not None and node.instance != obj.k
-            ],
         )
+        if found is not None:
+            return matrix_to_pose(found[0], object_frame(anchor_id))
+        if not changed:
+            return None
+        name = f"{cls}#{obj.k}" if multi else cls
+        label = self.cd.labels[step.cls - 1].label
+        nearest = self._nearest_pose(cls, obj, step, multi, taken)
+        if nearest is None:
+            raise InputError(
+                f"{name}: the detections have no pose of it in its {label!r} step (frames "
+                f"{step.start}-{step.end}), nor a reliable one of it after that step or before "
+                f"it since it reached the {anchor} (frames {_since(obj, step)}), so the plan "
+                f"cannot say where it is assembled; expected poses of {cls} relative to "
+                f"{anchor} in those frames"
+            )
+        T, first, last, side = nearest
+        self.notes.append(
+            f"{name}: no pose of it in its {label!r} step (frames {step.start}-{step.end}); its "
+            f"assembled pose is its pose in frames {first}-{last}, {side} the step"
+        )
+        return matrix_to_pose(T, object_frame(anchor_id))
+
+    def _nearest_pose(self, cls: str, obj: _Obj, step: Step, multi: bool, taken):
+        """(T_anchor_part, first frame, last frame, "after" | "before") of the instance's own
+        estimates nearest the step (the tracks bound to it; every estimate of a class of
+        which there is one) where it stands still relative to the anchor: the first frames
+        after the step that have one (an attached part stays where it was put), else the
+        last ones before it since the instance reached the anchor (aligned, inserted), as
+        many as the step's own window (:func:`assembled_estimate`: a third of its frames,
+        at least 3), the most supported estimate, which at least two thirds of those frames
+        (and at least 2) must agree with (:data:`AGREE_RADIUS`); estimates where another
+        attached instance is (``taken``) do not count. None when there is none."""
+        keys = {key for (c, key), k in self.track_of.items() if c == cls and k == obj.k}
+        if multi and not keys:
+            return None
+        anchor = self.domain.anchor
+        tops: dict[int, list[np.ndarray]] = {}
+        for f, det in self.poses:
+            if det.label == anchor and det.pose is not None:
+                tops.setdefault(f, []).append(pose_to_matrix(det.pose))
+        estimates: list[tuple[int, np.ndarray]] = []
+        for f, det in self.poses:
+            if det.label != cls or det.pose is None or f not in tops:
+                continue
+            if multi and _key(det) not in keys:
+                continue
+            T = geometry.relative_pose(tops[f][0], pose_to_matrix(det.pose))
+            if any(np.linalg.norm(T[:3, 3] - t[:3, 3]) <= TAKEN_RADIUS for t in taken):
+                continue
+            estimates.append((f, T))
+        size = max(3, -(-(step.end - step.start + 1) // 3))
+        since = step.start if obj.at_anchor_from is None else obj.at_anchor_from
+        sides = (
+            ("after", sorted({f for f, _ in estimates if f > step.end})),
+            ("before", sorted({f for f, _ in estimates if since <= f < step.start}, reverse=True)),
+        )
+        for side, frames in sides:
+            window = set(frames[:size])
+            group = [(f, T) for f, T in estimates if f in window]
+            if len(window) < 2:
+                continue
+            f, T = _best_supported(group)
+            if _support(group, T) >= max(2, -(-2 * len(window) // 3)):
+                return T, min(window), max(window), side
+        return None
 
     def plan(self, metadata: Metadata) -> Plan:
         return Plan(
@@ -371,6 +509,15 @@ TAKEN_RADIUS = 0.03
 AGREE_RADIUS = 0.02
 
 
+def _key(det) -> str | None:
+    """The track a detection belongs to: its id, else its instance number."""
+    return det.id or (str(det.instance) if det.instance is not None else None)
+
+
+def _since(obj: _Obj, step: Step) -> str:
+    return f"{obj.at_anchor_from}-{step.start - 1}" if obj.at_anchor_from is not None else "none"
+
+
 def relative_pose(
     poses,
     cls,
@@ -384,10 +531,32 @@ def relative_pose(
     taken: list[np.ndarray] | None = None,
     anchor_from: int | None = None,
 ) -> Pose | None:
-    """The assembled pose of instance ``k`` of ``cls`` relative to the anchor (class
-    ``anchor``; its instance id ``anchor_id`` names the frame ``object:<anchor id>``):
-    ``T_anchor_part`` at the end of the step [start, end]; None when the detections there
-    lack the part or the anchor.
+    """The assembled pose of an instance of ``cls`` relative to the anchor (class ``anchor``;
+    its instance id ``anchor_id`` names the frame ``object:<anchor id>``): ``T_anchor_part``
+    at the end of the step [start, end] as :func:`assembled_estimate` chooses it; None when
+    the detections there lack the part or the anchor. (``k`` and ``track_of`` are not used:
+    the pose is chosen by agreement, not by track.)"""
+    found = assembled_estimate(
+        poses, cls, anchor, start, end, multi, taken=taken, anchor_from=anchor_from
+    )
+    if found is None:
+        return None
+    return matrix_to_pose(found[0], object_frame(anchor_id or anchor))
+
+
+def assembled_estimate(
+    poses,
+    cls,
+    anchor,
+    start,
+    end,
+    multi,
+    taken: list[np.ndarray] | None = None,
+    anchor_from: int | None = None,
+) -> tuple[np.ndarray, str | None] | None:
+    """``(T_anchor_part, track)``: the assembled pose of a part of ``cls`` relative to the
+    anchor at the end of the step [start, end], and the detection track of the estimate it
+    is; None when the detections there lack the part or the anchor.
 
     Per-frame estimates can be wrong (a mask fragment placed metres away) and track ids can
     swap between identical parts, so poses are chosen by agreement, not from one frame. An
@@ -416,11 +585,10 @@ def relative_pose(
         return None
     window = set(frames[-max(3, -(-len(frames) // 3)) :])
     found = [
-        (f, det.id or (str(det.instance) if det.instance is not None else None),
-         geometry.relative_pose(T_anchor, pose_to_matrix(det.pose)))
+        (f, _key(det), geometry.relative_pose(T_anchor, pose_to_matrix(det.pose)))
         for f, det in in_step
         if det.label == cls and f in window
-    ]  # fmt: skip
+    ]
     if multi and taken:
         found = [
             c
@@ -436,11 +604,10 @@ def relative_pose(
         good = [c for n, c in scored if n >= enough]
         if good:
             nearest = min(good, key=lambda c: float(np.linalg.norm(c[2][:3, 3])))
-            group = [(c[0], c[2]) for c in found if _close(c[2], nearest[2])]
-            pick = _best_supported(group)[1]
+            pick = _best_supported([c for c in found if _close(c[2], nearest[2])])
     if pick is None:
-        pick = _best_supported([(f, T) for f, _, T in found])[1]
-    return matrix_to_pose(pick, object_frame(anchor_id or anchor))
+        pick = _best_supported(found)
+    return pick[-1], pick[1]
 
 
 def _close(T_a: np.ndarray, T_b: np.ndarray) -> bool:
@@ -452,6 +619,6 @@ def _support(estimates, T: np.ndarray) -> int:
     return len({est[0] for est in estimates if _close(est[-1], T)})
 
 
-def _best_supported(estimates: list[tuple[int, np.ndarray]]) -> tuple[int, np.ndarray]:
-    """The (frame, pose) that most frames agree with; the later one on a tie."""
-    return max(estimates, key=lambda est: (_support(estimates, est[1]), est[0]))
+def _best_supported(estimates: list[tuple]) -> tuple:
+    """The estimate (frame, ..., pose) that most frames agree with; the later one on a tie."""
+    return max(estimates, key=lambda est: (_support(estimates, est[-1]), est[0]))

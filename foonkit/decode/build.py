@@ -9,7 +9,7 @@ its parameters) and ``assemble`` (instance tracking).
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from ..domains import domain_for_video, load_domain, named_domain
 from ..errors import InputError, UnknownName
@@ -31,6 +31,8 @@ class BuildResult:
     steps: list[Step]
     warnings: list[str]
     decode: str
+    #: where assembled poses came from when not from their own step (see ``assemble``)
+    notes: list[str] = field(default_factory=list)
 
 
 def build_plan(
@@ -78,6 +80,8 @@ def build_plan(
         extra["min_frames"] = min_frames
     if asm.warnings:
         extra["warnings"] = asm.warnings
+    if asm.notes:
+        extra["pose_notes"] = asm.notes
     metadata = Metadata(
         name=track.video,
         source=track.source,
@@ -85,7 +89,7 @@ def build_plan(
         recognizer=recognizer,
         extra=extra,
     )
-    return BuildResult(asm.plan(metadata), steps, asm.warnings, decode_mode)
+    return BuildResult(asm.plan(metadata), steps, asm.warnings, decode_mode, asm.notes)
 
 
 def domain_of_track(track: Track, domain: Domain | None = None, where: str = "") -> Domain:

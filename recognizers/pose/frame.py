@@ -17,6 +17,12 @@
    (:meth:`FrameEstimator.repair`) and checked again, and stays weak (:class:`FrameParts`)
    if it still fails. Two instances cannot be in one place: a pose whose model lies inside
    one ranked before it (:data:`OVERLAP`) is a second estimate of that instance and dropped.
+6. A piece can be cut short by another class's mask: the coarse recognizer labels the lower
+   half of a leg held in front of the table top "table top" (they look alike), and the
+   network, given the upper half, slides the leg 7-14 cm along its axis. Where every
+   instance of a class has a verified pose, the pixels of its mask that lie in front of
+   those poses are not that class; a class short of verified instances splits its mask with
+   those pixels added and estimates the new pieces (:meth:`FrameEstimator.reclaim`).
 """
 
 from __future__ import annotations
@@ -27,7 +33,17 @@ import numpy as np
 
 from .estimate import Estimator, Result
 from .instances import MIN_PIECE, drop_bleed, split_instances
-from .verify import DEPTH_TOLERANCE, MASK_SLACK, Check, box_grid, check_pose, dilate, inside_share
+from .verify import (
+    DEPTH_TOLERANCE,
+    MASK_SLACK,
+    Check,
+    box_grid,
+    check_pose,
+    dilate,
+    inside_share,
+    on_surface,
+    render_depth,
+)
 
 #: Fewest of a piece's points its pose must put on the model surface.
 MIN_FIT = 0.5
@@ -55,6 +71,9 @@ class FrameData:
     K: np.ndarray  #: (3, 3) intrinsics
     masks: dict[str, np.ndarray]  #: class label -> (H, W) bool class mask
     seed: int = 0
+    #: (H, W) bool: pixels of a class mask known not to be that class, set by
+    #: :meth:`FrameEstimator.instances` (:meth:`FrameEstimator.spare_pixels`)
+    spare: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         self.slack = {lab: dilate(m, MASK_SLACK) for lab, m in self.masks.items()}
@@ -107,20 +126,35 @@ class FrameEstimator:
         move under the part's symmetries."""
         return T[:3, :3] @ self.centres[self.keys[label]] + T[:3, 3]
 
-    def check(self, frame: FrameData, label: str, T: np.ndarray, piece: np.ndarray) -> Check:
+    def check(
+        self,
+        frame: FrameData,
+        label: str,
+        T: np.ndarray,
+        piece: np.ndarray,
+        extra: np.ndarray | None = None,
+    ) -> Check:
+        """The verification of pose ``T`` of ``piece`` (``extra``: pixels of other classes'
+        masks the piece has taken, :meth:`reclaim`; they count as its class's)."""
         key = self.keys[label]
         model = self.estimator.models[key]
         slack = frame.slack.get(label)
         if slack is None:
             slack = np.zeros(frame.depth.shape, dtype=bool)
+        if extra is not None:
+            slack = slack | dilate(extra, MASK_SLACK)
         return check_pose(
             T, model.points, self.estimator.trees[key], piece, slack, frame.depth, frame.K
         )
 
     def _estimate(
-        self, frame: FrameData, jobs: list[tuple[str, np.ndarray]]
+        self,
+        frame: FrameData,
+        jobs: list[tuple[str, np.ndarray]],
+        extras: list[np.ndarray] | None = None,
     ) -> list[Candidate | None]:
-        """Poses and checks of (label, piece) jobs, one network batch."""
+        """Poses and checks of (label, piece) jobs, one network batch (``extras``: per job,
+        the pixels of other classes the piece took, :meth:`check`)."""
         results = self.estimator.estimate(
             frame.rgb,
             frame.depth,
@@ -128,12 +162,13 @@ class FrameEstimator:
             [(m, self.keys[lab]) for lab, m in jobs],
             seed=frame.seed,
         )
+        extras = extras or [None] * len(jobs)
         out: list[Candidate | None] = []
-        for (label, m), r in zip(jobs, results, strict=True):
+        for (label, m), r, extra in zip(jobs, results, extras, strict=True):
             if r is None:
                 out.append(None)
                 continue
-            check = self.check(frame, label, r.T, m)
+            check = self.check(frame, label, r.T, m, extra)
             out.append(Candidate(label, m, r, check, self.centre(label, r.T)))
         return out
 
@@ -153,6 +188,84 @@ class FrameEstimator:
             mine = [c for c in found if c.label == label]
             mine = self._merge(frame, mine, self.counts.get(label, 1))
             out[label] = self._select(frame, mine, self.counts.get(label, 1))
+        return self.reclaim(frame, out)
+
+    def spare_pixels(self, frame: FrameData, parts: dict[str, FrameParts]) -> np.ndarray:
+        """(H, W) bool: pixels that a class mask gives to a class every instance of which
+        has a verified pose here, inside the silhouette of one of those poses and at least
+        :data:`.verify.DEPTH_TOLERANCE` in front of its surface (:func:`.verify.
+        render_depth`), on the surface of none (:func:`.verify.on_surface`): something in
+        front of that part, which the mask gave the part; whatever it is, it is not that
+        class. (The mask's outline spilling onto the bench is outside every silhouette.)"""
+        depth = frame.depth
+        spare = np.zeros(depth.shape, dtype=bool)
+        for label, found in parts.items():
+            if not found.good or len(found.good) < self.counts.get(label, 1):
+                continue
+            mask = frame.masks[label] & (depth > 0)
+            key = self.keys[label]
+            points, tree = self.estimator.models[key].points, self.estimator.trees[key]
+            front = np.zeros_like(mask)
+            explained = np.zeros_like(mask)
+            for c in found.good:
+                surface = render_depth(c.result.T, points, depth.shape, frame.K)
+                front |= mask & np.isfinite(surface) & (depth < surface - DEPTH_TOLERANCE)
+                explained |= on_surface(c.result.T, tree, mask, depth, frame.K)
+            spare |= front & ~explained
+        return spare
+
+    def reclaim(self, frame: FrameData, parts: dict[str, FrameParts]) -> dict[str, FrameParts]:
+        """``parts`` with the classes that have fewer verified instances than they have
+        instances given another chance on the spare pixels of other classes
+        (:meth:`spare_pixels`): the class mask with those pixels added is split again
+        (:func:`.instances.split_instances`), and each new piece that holds at least
+        :data:`.instances.MIN_PIECE` of them and no pixel of a verified instance of its
+        class is estimated (those pixels counting as its class's in the verification). The
+        new poses that pass, best first, become verified instances while the class has room
+        and they share no space with one; weak estimates of the same instance (sharing
+        pixels or space with it) are dropped. A leg whose lower half the top's mask took
+        and whose middle the hand hides is seen again from its lower half."""
+        spare = self.spare_pixels(frame, parts)
+        frame.spare = spare
+        if not spare.any():
+            return parts
+        jobs, extras = [], []
+        for label, found in sorted(parts.items()):
+            if len(found.good) >= self.counts.get(label, 1):
+                continue
+            mask = frame.masks[label]
+            other = spare & ~mask
+            if int(other.sum()) < MIN_PIECE:
+                continue
+            taken = np.zeros(mask.shape, dtype=bool)
+            for c in found.good:
+                taken |= c.mask
+            everything = np.zeros(mask.shape, dtype=bool)
+            for m in frame.masks.values():
+                everything |= m
+            pieces = split_instances(mask | other, frame.depth)
+            for piece in drop_bleed(pieces, everything, frame.depth):
+                extra = piece & other
+                if int(extra.sum()) >= MIN_PIECE and not (piece & taken).any():
+                    jobs.append((label, piece))
+                    extras.append(extra)
+        if not jobs:
+            return parts
+        new = [c for c in self._estimate(frame, jobs, extras) if c is not None and c.possible]
+        out = {label: FrameParts(list(f.good), list(f.weak)) for label, f in parts.items()}
+        for c in sorted(new, key=lambda c: -c.score):
+            found = out[c.label]
+            if len(found.good) >= self.counts.get(c.label, 1):
+                continue
+            if any(self.overlaps(c.label, c.result.T, g.result.T) for g in found.good):
+                continue
+            found.good.append(c)
+            found.weak = [
+                w
+                for w in found.weak
+                if not (w.mask & c.mask).any()
+                and not self.overlaps(c.label, c.result.T, w.result.T)
+            ]
         return out
 
     def repair(self, frame: FrameData, c: Candidate) -> Candidate:

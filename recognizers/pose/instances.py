@@ -24,18 +24,14 @@ BLEED_PIXELS = 5
 BLEED_STEP = 0.03
 
 
-def split_instances(
-    class_mask: np.ndarray, depth: np.ndarray, min_pixels: int = MIN_PIECE
-) -> list[np.ndarray]:
-    """Boolean masks of the instances in ``class_mask`` (H x W bool): connected components of
-    its pixels with depth, where two 4-neighbours are connected only when their depths differ
-    by less than :data:`DEPTH_STEP` (plus 2 % of the depth); largest first."""
+def _depth_components(valid: np.ndarray, depth: np.ndarray) -> tuple[int, np.ndarray]:
+    """Connected components of the ``valid`` pixels (H x W bool, all with depth), where two
+    4-neighbours are connected only when their depths differ by less than :data:`DEPTH_STEP`
+    (plus 2 % of the depth): the number of components and each valid pixel's component (in
+    the order of ``np.nonzero(valid)``)."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 
-    valid = class_mask & (depth > 0)
-    if not valid.any():
-        return []
     H, W = valid.shape
     ids = np.full((H, W), -1, dtype=np.int64)
     ids[valid] = np.arange(int(valid.sum()))
@@ -50,13 +46,25 @@ def split_instances(
     r, c = np.concatenate(rows), np.concatenate(cols)
     n = int(valid.sum())
     graph = coo_matrix((np.ones(len(r), dtype=np.int8), (r, c)), shape=(n, n))
-    count, labels = connected_components(graph, directed=False)
+    return connected_components(graph, directed=False)
+
+
+def split_instances(
+    class_mask: np.ndarray, depth: np.ndarray, min_pixels: int = MIN_PIECE
+) -> list[np.ndarray]:
+    """Boolean masks of the instances in ``class_mask`` (H x W bool): connected components of
+    its pixels with depth, where two 4-neighbours are connected only when their depths differ
+    by less than :data:`DEPTH_STEP` (plus 2 % of the depth); largest first."""
+    valid = class_mask & (depth > 0)
+    if not valid.any():
+        return []
+    count, labels = _depth_components(valid, depth)
     sizes = np.bincount(labels, minlength=count)
     out = []
     for k in np.argsort(-sizes, kind="stable"):
         if sizes[k] < min_pixels:
             break
-        m = np.zeros((H, W), dtype=bool)
+        m = np.zeros(valid.shape, dtype=bool)
         m[valid] = labels == k
         out.append(m)
     return out

@@ -253,6 +253,7 @@ def estimate_recording(
     last: dict[tuple[str, int], np.ndarray] = {}  # (label, track id) -> its last good pose
     seen: dict[tuple[int, str, int], np.ndarray] = {}  # (frame, label, track) -> mask
     missing: dict[int, list[str]] = {}  # frame -> labels with no usable mask
+    spares: dict[int, dict] = {}  # frame -> its spare pixels (FrameEstimator.spare_pixels), RLE
     no_model: set[str] = set()
     anchor_pos = None
     for n, i in enumerate(chosen):
@@ -260,6 +261,8 @@ def estimate_recording(
         no_model.update(unknown)
         missing.setdefault(i, []).extend(unknown)
         found = frames.instances(data)
+        if data.spare is not None and data.spare.any():
+            spares[i] = encode_rle(data.spare)
         missing[i].extend(sorted(lab for lab, parts in found.items() if not parts.good))
         if found.get(ANCHOR) and found[ANCHOR].good:
             anchor_pos = found[ANCHOR].good[0].centre
@@ -293,7 +296,7 @@ def estimate_recording(
     raw = {number[k]: v for k, v in raw.items() if k in number}
     seen = {(i, *number[(lab, t)]): m for (i, lab, t), m in seen.items() if (lab, t) in number}
     poses, filled = _track_poses(raw, frames, furniture, rec, chosen)
-    _drop_contradicted(poses, filled, frames, rec, masks, frames_in, keys, estimator, shape)
+    _drop_contradicted(poses, filled, frames, rec, masks, frames_in, keys, estimator, shape, spares)
     _align_to_anchor(poses, estimator, keys)
     frames_out = []
     for i in indices:
@@ -477,12 +480,16 @@ def _repair_held(frames: FrameEstimator, data: FrameData, label: str, T: np.ndar
     return repaired.result.T if repaired.possible else None
 
 
-def _drop_contradicted(poses, filled, frames, rec, masks, frames_in, keys, estimator, shape):
+def _drop_contradicted(
+    poses, filled, frames, rec, masks, frames_in, keys, estimator, shape, spares
+):
     """Filled poses are dropped (in place) where the frame contradicts them: its depth and
     class mask (see :data:`MIN_SEEN`: the part is not where it was held; a part of which
     there is one is first repaired on its mask, :func:`_repair_held`), or another instance
     of the class posed in the same place (one seen in the frame, or held with a higher
-    confidence: two tracks on one part)."""
+    confidence: two tracks on one part). The frame's spare pixels (``spares``: pixels of a
+    class mask that the verified poses of that class showed are not it,
+    :meth:`.frame.FrameEstimator.spare_pixels`) do not contradict a pose."""
     by_frame: dict[int, list[tuple[str, int]]] = {}
     for key, f in filled:
         by_frame.setdefault(f, []).append(key)
@@ -491,9 +498,10 @@ def _drop_contradicted(poses, filled, frames, rec, masks, frames_in, keys, estim
         data, _ = _frame_data(rec, i, masks, frames_in, keys, estimator, shape, rgb=False)
         if empty is None:
             empty = np.zeros(data.depth.shape, dtype=bool)
+        spare = decode_rle(spares[i]) if i in spares else None
         for key in sorted(by_frame[i]):
             est = poses[key][i]
-            check = frames.check(data, key[0], est.T, empty)
+            check = frames.check(data, key[0], est.T, empty, spare)
             if check.seen >= MIN_SEEN and check.coverage < MIN_COVERAGE:
                 T = _repair_held(frames, data, key[0], est.T)
                 if T is None:

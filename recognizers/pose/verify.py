@@ -56,6 +56,61 @@ def dilate(mask: np.ndarray, pixels: int) -> np.ndarray:
     return binary_dilation(mask, structure=np.ones((3, 3), bool), iterations=pixels)
 
 
+def on_surface(
+    T_camera_part: np.ndarray, model_tree, pixels: np.ndarray, depth: np.ndarray, K: np.ndarray
+) -> np.ndarray:
+    """(H, W) bool: the ``pixels`` with depth whose 3-D points lie on the model surface
+    (within :data:`ON_SURFACE`) at pose ``T_camera_part`` (``model_tree``: a ``cKDTree`` of
+    the model's points in the part frame)."""
+    from .samples import backproject
+
+    out = np.zeros(depth.shape, dtype=bool)
+    ys, xs = np.nonzero(pixels & (depth > 0))
+    if len(xs):
+        pts = backproject(xs, ys, depth[ys, xs], K)
+        R, t = T_camera_part[:3, :3], T_camera_part[:3, 3]
+        dist, _ = model_tree.query((pts - t) @ R)
+        on = dist < ON_SURFACE
+        out[ys[on], xs[on]] = True
+    return out
+
+
+#: Model points are splatted over a square this many pixels wide when a pose's depth image is
+#: rendered (:func:`render_depth`): they lie about a centimetre apart.
+SPLAT = 5
+
+
+def render_depth(
+    T_camera_part: np.ndarray, model_points: np.ndarray, shape: tuple[int, int], K: np.ndarray
+) -> np.ndarray:
+    """(H, W) float: the depth of the model's nearest surface at pose ``T_camera_part`` in
+    each pixel (its points splatted over :data:`SPLAT` pixels), ``inf`` outside its
+    silhouette (the pixels its points fall in, closed over :data:`SPLAT` pixels: holes
+    between the points are filled, the outline is not grown)."""
+    from scipy.ndimage import binary_closing, minimum_filter
+
+    H, W = shape
+    X = model_points @ T_camera_part[:3, :3].T + T_camera_part[:3, 3]
+    X = X[X[:, 2] > 1e-3]
+    u = np.floor(K[0, 0] * X[:, 0] / X[:, 2] + K[0, 2] + 0.5).astype(np.int64)
+    v = np.floor(K[1, 1] * X[:, 1] / X[:, 2] + K[1, 2] + 0.5).astype(np.int64)
+    ok = (u >= 0) & (u < W) & (v >= 0) & (v < H)
+    out = np.full((H, W), np.inf)
+    if not ok.any():
+        return out
+    u, v, z = u[ok], v[ok], X[ok, 2]
+    # the work is done on the box around the silhouette
+    x0, y0 = max(int(u.min()) - SPLAT, 0), max(int(v.min()) - SPLAT, 0)
+    x1, y1 = min(int(u.max()) + SPLAT + 1, W), min(int(v.max()) + SPLAT + 1, H)
+    zbuf = np.full((y1 - y0, x1 - x0), np.inf)
+    np.minimum.at(zbuf, (v - y0, u - x0), z)
+    square = np.ones((SPLAT, SPLAT), dtype=bool)
+    silhouette = binary_closing(np.isfinite(zbuf), structure=square, border_value=0)
+    near = minimum_filter(zbuf, size=SPLAT, mode="constant", cval=np.inf)
+    out[y0:y1, x0:x1] = np.where(silhouette, near, np.inf)
+    return out
+
+
 def check_pose(
     T_camera_part: np.ndarray,
     model_points: np.ndarray,
@@ -68,20 +123,12 @@ def check_pose(
     """Fit and coverage of a pose (see the module docstring). ``model_points``: (M, 3) in the
     part frame, ``model_tree`` their ``cKDTree``; ``piece`` the instance's pixels;
     ``class_mask_slack`` its class mask already dilated (:func:`dilate`); ``depth`` metres."""
-    from .samples import backproject
-
     R, t = T_camera_part[:3, :3], T_camera_part[:3, 3]
     H, W = depth.shape
     # fit: the piece's own points against the model surface
-    ys, xs = np.nonzero(piece & (depth > 0))
-    explained = np.zeros((H, W), dtype=bool)
-    fit = 0.0
-    if len(xs):
-        pts = backproject(xs, ys, depth[ys, xs], K)
-        dist, _ = model_tree.query((pts - t) @ R)
-        on = dist < ON_SURFACE
-        explained[ys[on], xs[on]] = True
-        fit = float(on.mean())
+    explained = on_surface(T_camera_part, model_tree, piece, depth, K)
+    with_depth = int((piece & (depth > 0)).sum())
+    fit = float(explained.sum()) / with_depth if with_depth else 0.0
     # coverage: the model projected into the image
     X = model_points @ R.T + t
     z = X[:, 2]
