@@ -197,33 +197,56 @@ class Assembler:
             if node.label == cls and node.pose is not None and node.instance != but
         ]
 
-    def _assembled_track(self, cls: str, start: int, end: int) -> tuple[str, int | None] | None:
-        """The detection track whose estimates give the assembled pose at the end of frames
-        [start, end] (:func:`assembled_estimate`, leaving out the poses of attached
-        instances), and the instance number the detections give it."""
-        anchor = self.domain.anchor
-        found = assembled_estimate(
+    def _tracks_of(self, cls: str, k: int) -> set[str]:
+        """The detection tracks bound to instance ``k`` of ``cls``."""
+        return {key for (c, key), bound in self.track_of.items() if c == cls and bound == k}
+
+    def _assembled(self, cls: str, start: int, end: int, keys, but: int | None = None):
+        """:func:`assembled_estimate` of ``cls`` at the end of frames [start, end] from the
+        tracks ``keys`` (None: every estimate), leaving out where attached instances other
+        than ``but`` are."""
+        return assembled_estimate(
             self.poses,
             cls,
-            anchor,
+            self.domain.anchor,
             start,
             end,
             self.domain.objects[cls].count > 1,
-            taken=self._attached_poses(cls),
+            taken=self._attached_poses(cls, but=but),
             anchor_from=min(self.anchor_still_from, start),
+            keys=keys,
         )
-        if found is None or found[1] is None:
+
+    def _attaching(self, cls: str, cands: list[_Obj], span: tuple[int, int]) -> _Obj | None:
+        """The instance a step that attaches a part acts on: among the candidates whose own
+        tracks have estimates in the step, the one whose assembled estimate ends nearest the
+        anchor (a leg screwed in ends on the top, a leg moved nearby does not); else the
+        sequence's choice (:meth:`_rank`), which, when no track is bound to it yet, takes
+        the unbound track whose estimates give the assembled pose."""
+        best = None
+        for o in cands:
+            keys = self._tracks_of(cls, o.k)
+            found = self._assembled(cls, *span, keys, but=o.k) if keys else None
+            if found is not None:
+                d = float(np.linalg.norm(found[0][:3, 3]))
+                if best is None or d < best[0]:
+                    best = (d, o)
+        if best is not None:
+            return best[1]
+        if not cands:
             return None
-        key = found[1]
-        numbered = next(
-            (
-                det.instance
+        pick = self._rank(cls, cands)
+        if not self._tracks_of(cls, pick.k):
+            bound = {key for (c, key) in self.track_of if c == cls}
+            unbound = {
+                _key(det)
                 for f, det in self.poses
-                if det.label == cls and start <= f <= end and _key(det) == key
-            ),
-            None,
-        )
-        return key, numbered
+                if det.label == cls and span[0] <= f <= span[1] and _key(det) not in bound
+            } - {None}
+            found = self._assembled(cls, *span, unbound) if unbound else None
+            if found is not None and found[1] is not None:
+                self.track_of[(cls, found[1])] = pick.k
+        return pick
 
     def _choose(
         self,
@@ -237,11 +260,11 @@ class Assembler:
         self._emap = emap
         cands = [o for o in objs if o.state in accepted and (pre is None or o.state == pre)]
         found = None
-        if self.poses:
-            if self._attaches(cls, emap, cands):
-                found = self._assembled_track(cls, *span)
-            else:
-                found = self._pose_track(cls, *span)
+        if self.poses and self._attaches(cls, emap, cands):
+            if cands:
+                return self._attaching(cls, cands, span)
+        elif self.poses:
+            found = self._pose_track(cls, *span)
         if found is not None:
             track, numbered = found
             bound = self.track_of.get((cls, track))
@@ -417,16 +440,9 @@ class Assembler:
         multi = self.domain.objects[cls].count > 1
         anchor_id = anchor if self.domain.objects[anchor].count == 1 else f"{anchor}#1"
         taken = self._attached_poses(cls, but=obj.k)
-        found = assembled_estimate(
-            self.poses,
-            cls,
-            anchor,
-            step.start,
-            step.end,
-            multi,
-            taken=taken,
-            anchor_from=min(self.anchor_still_from, step.start),
-        )
+        # an instance the detections track is found by its own tracks
+        keys = self._tracks_of(cls, obj.k) if multi else set()
+        found = self._assembled(cls, step.start, step.end, keys or None, but=obj.k)
         if found is not None:
             return matrix_to_pose(found[0], object_frame(anchor_id))
         if not changed:
@@ -459,7 +475,7 @@ class Assembler:
         at least 3), the most supported estimate, which at least two thirds of those frames
         (and at least 2) must agree with (:data:`AGREE_RADIUS`); estimates where another
         attached instance is (``taken``) do not count. None when there is none."""
-        keys = {key for (c, key), k in self.track_of.items() if c == cls and k == obj.k}
+        keys = self._tracks_of(cls, obj.k)
         if multi and not keys:
             return None
         anchor = self.domain.anchor
@@ -553,10 +569,12 @@ def assembled_estimate(
     multi,
     taken: list[np.ndarray] | None = None,
     anchor_from: int | None = None,
+    keys: set[str] | None = None,
 ) -> tuple[np.ndarray, str | None] | None:
     """``(T_anchor_part, track)``: the assembled pose of a part of ``cls`` relative to the
     anchor at the end of the step [start, end], and the detection track of the estimate it
-    is; None when the detections there lack the part or the anchor.
+    is; None when the detections there lack the part or the anchor. ``keys``: only the
+    estimates of these tracks count (None: every estimate of the class).
 
     Per-frame estimates can be wrong (a mask fragment placed metres away) and track ids can
     swap between identical parts, so poses are chosen by agreement, not from one frame. An
@@ -570,7 +588,13 @@ def assembled_estimate(
     anchor is taken (an attached part touches what it is attached to). The most supported
     estimate of the chosen group is returned, unaveraged (averaging the orientations of a
     symmetric part could give a pose it never had)."""
-    in_step = [(f, det) for f, det in poses if start <= f <= end and det.pose is not None]
+    in_step = [
+        (f, det)
+        for f, det in poses
+        if start <= f <= end
+        and det.pose is not None
+        and (keys is None or det.label != cls or _key(det) in keys)
+    ]
     still = start if anchor_from is None else anchor_from
     tops = [
         (f, pose_to_matrix(det.pose))

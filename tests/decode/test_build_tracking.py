@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from foonkit.check.domain import check_plan_against_domain
 from foonkit.decode.build import build_plan
 from foonkit.domains import load_domain
+from foonkit.errors import InputError
 from foonkit.io.ikea_asm import ACTION_CLASSES, CLASS_INDEX
 from foonkit.schema.common import Pose
 from foonkit.schema.detections import ObjectDetection
@@ -241,3 +243,130 @@ def test_assembled_pose_survives_wrong_estimates_and_swapped_tracks():
     taken = [np.array([[1, 0, 0, 0.155], [0, 1, 0, 0.155], [0, 0, 1, -0.02], [0, 0, 0, 1.0]])]
     other = relative_pose(poses, "leg", 2, "table_top", 0, 29, True, {}, taken=taken)
     np.testing.assert_allclose(other.position, [0.6, -0.3, 0.0], atol=1e-9)
+
+
+# -- steps that attach a part ----------------------------------------------------------------
+
+TOP = np.array([0.5, 0.5, 0.0])
+HOLE = TOP + np.array([0.155, 0.155, -0.02])  # where leg A is screwed in
+
+
+def scene_track(steps, where, after=0):
+    """Per-frame scores of the labels ``steps`` (label, frames) followed by ``after`` NA
+    frames, and poses: the top resting at :data:`TOP`, and legs ``leg#1`` and ``leg#2`` where
+    ``where(leg, step_no, k)`` puts them (None: not detected; ``step_no`` is None after the
+    steps, ``k`` the frame within the step)."""
+    P, dets, t = [], [], 0
+    frames = [(n, label, k) for n, (label, count) in enumerate(steps) for k in range(count)]
+    frames += [(None, "NA", k) for k in range(after)]
+    for n, label, k in frames:
+        row = np.full(len(ACTION_CLASSES), 0.01)
+        row[CLASS_INDEX[label]] = 0.9
+        P.append(row / row.sum())
+        dets.append((t, _det("top", "table_top", *TOP)))
+        for leg in ("leg#1", "leg#2"):
+            p = where(leg, n, k)
+            if p is not None:
+                det = _det(leg, "leg", *p).model_copy(update={"instance": int(leg[-1])})
+                dets.append((t, det))
+        t += 1
+    return Track(
+        video="posed",
+        labels=ACTION_CLASSES,
+        frame_index=np.arange(len(P)),
+        frame_probs=np.array(P),
+        objects=dets,
+    )
+
+
+ATTACH = [
+    ("flip table top", 20),
+    ("pick up leg", 20),
+    ("align leg screw with table thread", 20),
+    ("spin leg", 20),
+    ("tighten leg", 20),
+]
+
+
+def leg_a(n, k):
+    """Leg ``leg#1``: lies on the bench, is carried to the hole (pick up, align) and stays
+    there (spin, tighten, after)."""
+    bench = np.array([0.0, 0.0, 0.0])
+    if n == 0:
+        return bench
+    if n == 1:
+        return bench + (HOLE - bench) * 0.5 * min(k, 12) / 12
+    if n == 2:
+        return bench + (HOLE - bench) * (0.5 + 0.5 * min(k, 12) / 12)
+    return HOLE
+
+
+def target_position(plan):
+    return [a.params["target_pose"]["position"] for a in plan.actions if "target_pose" in a.params]
+
+
+def test_the_attached_leg_is_the_one_that_ends_on_the_top_not_the_one_moved_most():
+    """While leg#1 turns in its hole, the other hand carries leg#2 across the bench: the
+    leg that moved most during the tighten step is leg#2, the one screwed in is leg#1."""
+
+    def where(leg, n, k):
+        if leg == "leg#1":
+            return leg_a(n, k)
+        return np.array([1.0 + (0.3 * min(k, 12) / 12 if n == 4 else 0.0), 0.0, 0.0])
+
+    plan = build_plan(scene_track(ATTACH, where), SIDE, decode_mode="none").plan
+    assert names(plan) == [
+        "flip_top(table_top)",
+        "pick_up(leg#1)",
+        "align(leg#1)",
+        "spin(leg#1)",
+        "tighten(leg#1)",
+    ]
+    np.testing.assert_allclose(target_position(plan), [HOLE - TOP], atol=1e-9)
+    assert "pose_notes" not in plan.metadata.extra
+
+
+def hidden_in_the_tighten_step(after_the_step: bool):
+    """Leg#1 as :func:`leg_a`, undetected in the tighten step (the hand hides it); leg#2
+    lies on the bench. Seen again after the step, or not."""
+
+    def where(leg, n, k):
+        if leg == "leg#2":
+            return np.array([1.0, 0.0, 0.0])
+        if n == 4 or (n is None and not after_the_step):
+            return None
+        return leg_a(n, k)
+
+    return where
+
+
+def test_a_leg_hidden_in_its_tighten_step_takes_its_pose_after_the_step():
+    track = scene_track(ATTACH, hidden_in_the_tighten_step(True), after=10)
+    res = build_plan(track, SIDE, decode_mode="none")
+    np.testing.assert_allclose(target_position(res.plan), [HOLE - TOP], atol=1e-9)
+    assert len(res.notes) == 1 and res.plan.metadata.extra["pose_notes"] == res.notes
+    note = res.notes[0]
+    assert note.startswith("leg#1: no pose of it in its 'tighten leg' step (frames 80-99)")
+    assert note.endswith("its pose in frames 100-106, after the step")
+
+
+def test_without_a_pose_after_the_step_the_pose_before_it_at_the_top_is_taken():
+    res = build_plan(
+        scene_track(ATTACH, hidden_in_the_tighten_step(False)), SIDE, decode_mode="none"
+    )
+    np.testing.assert_allclose(target_position(res.plan), [HOLE - TOP], atol=1e-9)
+    assert res.notes[0].endswith("its pose in frames 73-79, before the step")
+
+
+def test_a_leg_never_seen_at_the_top_is_an_error_naming_it_and_the_frames():
+    """Leg#1 is seen only on the bench and in the hand, never at the top: nothing says where
+    it was screwed in (its pose on the bench, before it reached the top, is not that)."""
+
+    def where(leg, n, k):
+        return leg_a(n, k) if leg == "leg#1" and n in (0, 1) else None
+
+    with pytest.raises(InputError) as err:
+        build_plan(scene_track(ATTACH, where, after=10), SIDE, decode_mode="none")
+    text = str(err.value)
+    assert text.startswith("leg#1: the detections have no pose of it in its 'tighten leg' step")
+    assert "(frames 80-99)" in text and "(frames 40-79)" in text
