@@ -10,7 +10,7 @@ span and confidence. The tracker decides which instance a step acts on (leg#1..l
    pose -- the well supported estimate nearest the anchor at the end of the step that is not
    where an attached instance already is (a leg screwed in turns in place while a leg held
    or moved nearby travels); at any other step, the track that moved most during it (a leg
-   picked up);
+   picked up), if any moved;
 2. otherwise, among the instances whose state the action accepts: the *focus* (the instance
    acted on last) when the step is canonical for it or leaves it unchanged -- a leg laid down
    and picked up again is the same leg, spin segments after an align continue that leg; then
@@ -80,6 +80,9 @@ class _Obj:
     #: first frame of the step since which its state has been related to the anchor (aligned,
     #: inserted, attached); None while it is not
     at_anchor_from: int | None = None
+    #: first frame of the step that took it out of an initial state (a leg picked up); None
+    #: while it is in one
+    away_from: int | None = None
 
 
 class Assembler:
@@ -161,7 +164,10 @@ class Assembler:
     # -- instance choice -------------------------------------------------------------------
     def _pose_track(self, cls: str, start: int, end: int) -> tuple[str, int | None] | None:
         """The detection track of ``cls`` that moved most during frames [start, end], and the
-        instance number the detections give it (None when they give none)."""
+        instance number the detections give it (None when they give none); None when no
+        track moved further than two estimates of a still part may disagree
+        (:data:`AGREE_RADIUS`): a leg lying still does not name the leg picked up while the
+        hand hid it."""
         first: dict[str, np.ndarray] = {}
         last: dict[str, np.ndarray] = {}
         instance: dict[str, int | None] = {}
@@ -177,7 +183,10 @@ class Assembler:
             instance.setdefault(key, det.instance)
         if not first:
             return None
-        key = max(sorted(first), key=lambda k: float(np.linalg.norm(last[k] - first[k])))
+        moved = {k: float(np.linalg.norm(last[k] - first[k])) for k in first}
+        key = max(sorted(first), key=lambda k: moved[k])
+        if moved[key] <= AGREE_RADIUS:
+            return None
         return key, instance[key]
 
     def _attaches(self, cls: str, emap: dict | None, cands: list[_Obj]) -> bool:
@@ -201,10 +210,25 @@ class Assembler:
         """The detection tracks bound to instance ``k`` of ``cls``."""
         return {key for (c, key), bound in self.track_of.items() if c == cls and bound == k}
 
-    def _assembled(self, cls: str, start: int, end: int, keys, but: int | None = None):
-        """:func:`assembled_estimate` of ``cls`` at the end of frames [start, end] from the
-        tracks ``keys`` (None: every estimate), leaving out where attached instances other
-        than ``but`` are."""
+    def _lying_before(self, cls: str, frame: int | None) -> np.ndarray:
+        """(N, 3) camera positions of estimates of ``cls`` before ``frame``: where parts lay
+        before the part now being attached was taken (None: nowhere)."""
+        if frame is None:
+            return np.zeros((0, 3))
+        pts = [
+            det.pose.position
+            for f, det in self.poses
+            if f < frame and det.label == cls and det.pose is not None
+        ]
+        return np.asarray(pts, dtype=float).reshape(-1, 3)
+
+    def _assembled(self, cls: str, start: int, end: int, objs: list[_Obj], but=None):
+        """:func:`assembled_estimate` of ``cls`` at the end of frames [start, end], leaving
+        out where attached instances other than ``but`` are, and the places where a part lay
+        since before every instance of ``objs`` was taken (a leg lying on the bench while
+        another is screwed in is not that one)."""
+        since = [o.away_from for o in objs]
+        first = None if any(f is None for f in since) else min(since)
         return assembled_estimate(
             self.poses,
             cls,
@@ -214,38 +238,24 @@ class Assembler:
             self.domain.objects[cls].count > 1,
             taken=self._attached_poses(cls, but=but),
             anchor_from=min(self.anchor_still_from, start),
-            keys=keys,
+            lying=self._lying_before(cls, first),
         )
 
-    def _attaching(self, cls: str, cands: list[_Obj], span: tuple[int, int]) -> _Obj | None:
-        """The instance a step that attaches a part acts on: among the candidates whose own
-        tracks have estimates in the step, the one whose assembled estimate ends nearest the
-        anchor (a leg screwed in ends on the top, a leg moved nearby does not); else the
-        sequence's choice (:meth:`_rank`), which, when no track is bound to it yet, takes
-        the unbound track whose estimates give the assembled pose."""
-        best = None
-        for o in cands:
-            keys = self._tracks_of(cls, o.k)
-            found = self._assembled(cls, *span, keys, but=o.k) if keys else None
-            if found is not None:
-                d = float(np.linalg.norm(found[0][:3, 3]))
-                if best is None or d < best[0]:
-                    best = (d, o)
-        if best is not None:
-            return best[1]
-        if not cands:
-            return None
+    def _attaching(self, cls: str, cands: list[_Obj], span: tuple[int, int]) -> _Obj:
+        """The instance a step that attaches a part acts on: the candidate bound to the track
+        whose estimates give the assembled pose (:meth:`_assembled`: nearest the anchor at
+        the end of the step, not where an attached instance or a part lying since before is;
+        a leg screwed in ends on the top, a leg moved nearby does not); else the sequence's
+        choice (:meth:`_rank`), which takes that track when no track is bound to it yet."""
+        found = self._assembled(cls, *span, cands)
+        key = found[1] if found is not None else None
+        bound = self.track_of.get((cls, key)) if key is not None else None
+        hit = [o for o in cands if o.k == bound]
+        if hit:
+            return hit[0]
         pick = self._rank(cls, cands)
-        if not self._tracks_of(cls, pick.k):
-            bound = {key for (c, key) in self.track_of if c == cls}
-            unbound = {
-                _key(det)
-                for f, det in self.poses
-                if det.label == cls and span[0] <= f <= span[1] and _key(det) not in bound
-            } - {None}
-            found = self._assembled(cls, *span, unbound) if unbound else None
-            if found is not None and found[1] is not None:
-                self.track_of[(cls, found[1])] = pick.k
+        if key is not None and bound is None and not self._tracks_of(cls, pick.k):
+            self.track_of[(cls, key)] = pick.k
         return pick
 
     def _choose(
@@ -378,6 +388,13 @@ class Assembler:
                         obj.at_anchor_from = None
                     elif obj.at_anchor_from is None:
                         obj.at_anchor_from = step.start
+                    initial = (
+                        cls in self.domain.objects and post in self.domain.objects[cls].initial
+                    )
+                    if initial:
+                        obj.away_from = None
+                    elif obj.away_from is None:
+                        obj.away_from = step.start
             obj.last_used = self.step_no
             self.focus[cls] = obj.k
         action_id = self.action_ids.next()
@@ -440,9 +457,7 @@ class Assembler:
         multi = self.domain.objects[cls].count > 1
         anchor_id = anchor if self.domain.objects[anchor].count == 1 else f"{anchor}#1"
         taken = self._attached_poses(cls, but=obj.k)
-        # an instance the detections track is found by its own tracks
-        keys = self._tracks_of(cls, obj.k) if multi else set()
-        found = self._assembled(cls, step.start, step.end, keys or None, but=obj.k)
+        found = self._assembled(cls, step.start, step.end, [obj], but=obj.k)
         if found is not None:
             return matrix_to_pose(found[0], object_frame(anchor_id))
         if not changed:
@@ -523,6 +538,9 @@ class Assembler:
 TAKEN_RADIUS = 0.03
 #: Estimates of one part in different frames agree when their positions are this close.
 AGREE_RADIUS = 0.02
+#: A place that held this many estimates of a class before a part was taken holds a part that
+#: lay there, not the part taken.
+LYING_FRAMES = 3
 
 
 def _key(det) -> str | None:
@@ -569,12 +587,11 @@ def assembled_estimate(
     multi,
     taken: list[np.ndarray] | None = None,
     anchor_from: int | None = None,
-    keys: set[str] | None = None,
+    lying: np.ndarray | None = None,
 ) -> tuple[np.ndarray, str | None] | None:
     """``(T_anchor_part, track)``: the assembled pose of a part of ``cls`` relative to the
     anchor at the end of the step [start, end], and the detection track of the estimate it
-    is; None when the detections there lack the part or the anchor. ``keys``: only the
-    estimates of these tracks count (None: every estimate of the class).
+    is; None when the detections there lack the part or the anchor.
 
     Per-frame estimates can be wrong (a mask fragment placed metres away) and track ids can
     swap between identical parts, so poses are chosen by agreement, not from one frame. An
@@ -587,14 +604,11 @@ def assembled_estimate(
     (``taken``, :data:`TAKEN_RADIUS`) are left out and the well supported one nearest the
     anchor is taken (an attached part touches what it is attached to). The most supported
     estimate of the chosen group is returned, unaveraged (averaging the orientations of a
-    symmetric part could give a pose it never had)."""
-    in_step = [
-        (f, det)
-        for f, det in poses
-        if start <= f <= end
-        and det.pose is not None
-        and (keys is None or det.label != cls or _key(det) in keys)
-    ]
+    symmetric part could give a pose it never had). ``lying``: (N, 3) camera positions of
+    parts of the class lying somewhere before the part was taken; an estimate in a place
+    (:data:`AGREE_RADIUS`) that :data:`LYING_FRAMES` of them held is such a part, not this
+    one."""
+    in_step = [(f, det) for f, det in poses if start <= f <= end and det.pose is not None]
     still = start if anchor_from is None else anchor_from
     tops = [
         (f, pose_to_matrix(det.pose))
@@ -608,10 +622,17 @@ def assembled_estimate(
     if not frames:
         return None
     window = set(frames[-max(3, -(-len(frames) // 3)) :])
+    mine = [(f, det) for f, det in in_step if det.label == cls and f in window]
+    if multi and lying is not None and len(lying):
+        mine = [
+            (f, det)
+            for f, det in mine
+            if np.sum(np.linalg.norm(lying - np.asarray(det.pose.position), axis=1) <= AGREE_RADIUS)
+            < LYING_FRAMES
+        ]
     found = [
         (f, _key(det), geometry.relative_pose(T_anchor, pose_to_matrix(det.pose)))
-        for f, det in in_step
-        if det.label == cls and f in window
+        for f, det in mine
     ]
     if multi and taken:
         found = [

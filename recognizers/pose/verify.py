@@ -75,18 +75,22 @@ def on_surface(
     return out
 
 
-#: Model points are splatted over a square this many pixels wide when a pose's depth image is
-#: rendered (:func:`render_depth`): they lie about a centimetre apart.
+#: A pose's silhouette is the pixels its model points fall in, closed over a square this many
+#: pixels wide (:func:`render_depth`): the points lie about a centimetre apart.
 SPLAT = 5
+#: The rendered depth of a pixel is the nearest model point's within a square this many
+#: pixels wide: randomly sampled points leave gaps on a face where only the points of the
+#: face behind it fall.
+NEAREST_WINDOW = 9
 
 
 def render_depth(
     T_camera_part: np.ndarray, model_points: np.ndarray, shape: tuple[int, int], K: np.ndarray
 ) -> np.ndarray:
     """(H, W) float: the depth of the model's nearest surface at pose ``T_camera_part`` in
-    each pixel (its points splatted over :data:`SPLAT` pixels), ``inf`` outside its
-    silhouette (the pixels its points fall in, closed over :data:`SPLAT` pixels: holes
-    between the points are filled, the outline is not grown)."""
+    each pixel (the nearest of its points within :data:`NEAREST_WINDOW` pixels), ``inf``
+    outside its silhouette (the pixels its points fall in, closed over :data:`SPLAT` pixels:
+    holes between the points are filled, the outline is not grown)."""
     from scipy.ndimage import binary_closing, minimum_filter
 
     H, W = shape
@@ -100,13 +104,14 @@ def render_depth(
         return out
     u, v, z = u[ok], v[ok], X[ok, 2]
     # the work is done on the box around the silhouette
-    x0, y0 = max(int(u.min()) - SPLAT, 0), max(int(v.min()) - SPLAT, 0)
-    x1, y1 = min(int(u.max()) + SPLAT + 1, W), min(int(v.max()) + SPLAT + 1, H)
+    pad = max(SPLAT, NEAREST_WINDOW)
+    x0, y0 = max(int(u.min()) - pad, 0), max(int(v.min()) - pad, 0)
+    x1, y1 = min(int(u.max()) + pad + 1, W), min(int(v.max()) + pad + 1, H)
     zbuf = np.full((y1 - y0, x1 - x0), np.inf)
     np.minimum.at(zbuf, (v - y0, u - x0), z)
     square = np.ones((SPLAT, SPLAT), dtype=bool)
     silhouette = binary_closing(np.isfinite(zbuf), structure=square, border_value=0)
-    near = minimum_filter(zbuf, size=SPLAT, mode="constant", cval=np.inf)
+    near = minimum_filter(zbuf, size=NEAREST_WINDOW, mode="constant", cval=np.inf)
     out[y0:y1, x0:x1] = np.where(silhouette, near, np.inf)
     return out
 

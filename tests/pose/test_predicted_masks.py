@@ -14,14 +14,26 @@ FRAMES = 48
 
 
 @pytest.fixture(scope="module")
-def demo_poses():
+def demo_masks():
     from foonkit.plugins import recognizer
     from foonkit.resources import example
 
     demo = example("ikea/demo")
-    masks = recognizer("hfswin").recognize(demo)
-    masks = masks.model_copy(update={"frames": [f for f in masks.frames if f.index < FRAMES]})
-    out = recognizer("pose").recognize(demo, detections=masks)
+    return demo, recognizer("hfswin").recognize(demo)
+
+
+def _frames(detections, first: int, last: int):
+    return detections.model_copy(
+        update={"frames": [f for f in detections.frames if first <= f.index <= last]}
+    )
+
+
+@pytest.fixture(scope="module")
+def demo_poses(demo_masks):
+    from foonkit.plugins import recognizer
+
+    demo, masks = demo_masks
+    out = recognizer("pose").recognize(demo, detections=_frames(masks, 0, FRAMES - 1))
     truth = json.loads((demo / "annotations.json").read_text(encoding="utf-8"))
     return demo, out, truth
 
@@ -60,3 +72,47 @@ def test_frames_without_a_verified_pose_are_filled_at_a_lower_score(demo_poses):
     assert "hold or interpolate" in out.source
     legs = {o.id for f in out.frames for o in f.objects if o.label == "leg" and o.pose}
     assert legs <= {f"leg#{k}" for k in range(1, 5)}
+
+
+#: The demo's last leg is screwed in over frames 194-227 (align, spin, tighten) while the
+#: hand hides its middle; the predicted top mask takes its lower half.
+LAST_LEG = (196, 227)
+
+
+def _last_leg_found(demo, detections) -> float:
+    """Share of the frames of :data:`LAST_LEG` in which an estimated leg is within 2 cm of the
+    last leg's true pose (model centres)."""
+    import numpy as np
+    from foonkit.recognizers.pose.score import recording_models
+
+    from foonkit.geometry import pose_to_matrix
+    from foonkit.schema.common import Pose
+
+    centre = recording_models("side_table")["leg"][0]
+    truth = json.loads((demo / "annotations.json").read_text(encoding="utf-8"))
+    true = {f["index"]: f for f in truth["frames"]}
+    found = []
+    for f in detections.frames:
+        obj = next(o for o in true[f.index]["objects"] if o.get("id") == "leg#1")
+        T = pose_to_matrix(Pose.model_validate(obj["pose"]))
+        c_true = T[:3, :3] @ centre + T[:3, 3]
+        legs = [pose_to_matrix(o.pose) for o in f.objects if o.label == "leg" and o.pose]
+        d = [np.linalg.norm(E[:3, :3] @ centre + E[:3, 3] - c_true) for E in legs]
+        found.append(bool(d) and min(d) <= 0.02)
+    return sum(found) / len(found)
+
+
+def test_a_leg_whose_lower_half_the_top_mask_took_is_found_again(demo_masks, monkeypatch):
+    """The pixels of the top's mask in front of the verified top are not the top: with them
+    the last leg gets its pose in most frames of its assembly; without them (the pieces the
+    leg mask gives alone), in few."""
+    from foonkit.recognizers.pose.frame import FrameEstimator
+
+    from foonkit.plugins import recognizer
+
+    demo, masks = demo_masks
+    with_spare = recognizer("pose").recognize(demo, detections=_frames(masks, *LAST_LEG))
+    assert _last_leg_found(demo, with_spare) >= 0.65  # 0.75 measured
+    monkeypatch.setattr(FrameEstimator, "reclaim", lambda self, frame, parts: parts)
+    without = recognizer("pose").recognize(demo, detections=_frames(masks, *LAST_LEG))
+    assert _last_leg_found(demo, without) <= 0.25  # 0.09 measured
