@@ -136,9 +136,11 @@ def test_demo_report_renders_in_a_browser(demo, tmp_path):
     assert "<svg" in dom and "flip_top" in dom
     for link in re.findall(r'<a href="([^"]+)"', dom):
         assert (out / link).is_file(), link  # every file the report names is there
-    # the page is drawn: the predicted masks' tints show in the frames
+    # the page is drawn: the predicted masks' tints show in the frames (the table top's tint,
+    # where its mask lies over bright pixels; 68 with the pose estimator's verified instance
+    # masks, which leave out the recognizer's coarse mask spilling onto the background)
     tint = np.all(np.abs(pixels.astype(int) - (220, 120, 40)) < 40, axis=-1).sum()
-    assert tint > 100, tint
+    assert tint > 30, tint
 
 
 def test_demo_refuses_the_demonstration_seed_and_writes_nothing(cli, tmp_path):

@@ -247,7 +247,7 @@ def estimate_recording(
         raise InputError("the detections name no frame of the recording", where=str(rec.folder))
     chosen = indices[::every]
     shape = (rec.camera.height, rec.camera.width)
-    trackers = {label: InstanceTracker(counts[label]) for label in counts}
+    trackers = {label: InstanceTracker(counts[label], frames=len(chosen)) for label in counts}
     frames = FrameEstimator(estimator, keys, counts)
     raw: dict[tuple[str, int], list[Estimate]] = {}
     last: dict[tuple[str, int], np.ndarray] = {}  # (label, track id) -> its last good pose

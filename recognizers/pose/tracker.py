@@ -9,7 +9,9 @@ through crossings and short losses, and a detection a hand could not have carrie
 nobody's. The assignment is one-to-one and minimises the total distance (Hungarian).
 
 A detection no track takes starts a new track while the class has fewer live tracks than
-instances. A new track is tentative until it has been seen in :data:`CONFIRM` frames; one that
+instances. A new track is tentative until it has been seen in :data:`CONFIRM` frames (or in
+every frame of a recording shorter than that: one image alone, as the robot's cell estimates
+it, has nothing to confirm with); one that
 is lost before that (unseen for ``patience`` seconds) was not a part (a piece of mask spilled
 onto the floor) and is deleted, freeing its place. Tracks have ids (unique for the
 recording) and numbers: when a class first shows its instances they are numbered by their
@@ -38,10 +40,6 @@ class Track:
     velocity: np.ndarray = field(default_factory=lambda: np.zeros(3))  #: metres per second
     hits: int = 1  #: frames it was seen in
 
-    @property
-    def confirmed(self) -> bool:
-        return self.hits >= CONFIRM
-
 
 class InstanceTracker:
     """Tracks of the ``count`` instances of one class (see the module docstring).
@@ -52,6 +50,8 @@ class InstanceTracker:
     tracks (for estimates that say something of a part's rotation but not where it is).
     ``number(id)`` is a track's instance number; ``confirmed`` the ids of the tracks that are
     parts (tentative tracks still alive at the end count when seen in :data:`CONFIRM` frames).
+    ``frames``: how many frames the recording has, when known (a track seen in all of fewer
+    than :data:`CONFIRM` frames is confirmed).
     """
 
     def __init__(
@@ -61,9 +61,11 @@ class InstanceTracker:
         speed: float = 1.0,
         reach: float = 0.6,
         patience: float = 1.0,
+        frames: int | None = None,
     ) -> None:
         self.count, self.gate, self.speed, self.reach = count, gate, speed, reach
         self.patience = patience
+        self.confirm = CONFIRM if frames is None else max(1, min(CONFIRM, frames))
         self.tracks: list[Track] = []
         self._numbers: dict[int, int] = {}  # track id -> number, every track ever confirmed
         self._next_id = 1
@@ -76,7 +78,7 @@ class InstanceTracker:
 
     @property
     def confirmed(self) -> set[int]:
-        return set(self._numbers) | {t.id for t in self.tracks if t.confirmed}
+        return set(self._numbers) | {t.id for t in self.tracks if t.hits >= self.confirm}
 
     def _predict(self, track: Track, time: float) -> tuple[np.ndarray, float]:
         dt = max(time - track.time, 0.0)
@@ -107,11 +109,13 @@ class InstanceTracker:
                 track.velocity = np.zeros(3)
             track.position, track.time = centres[r], time
             track.hits += 1
-            if track.confirmed:
+            if track.hits >= self.confirm:
                 self._numbers[track.id] = track.number
             ids[r] = track.id
         # tentative tracks lost before they were confirmed were not parts
-        self.tracks = [t for t in self.tracks if t.confirmed or time - t.time <= self.patience]
+        self.tracks = [
+            t for t in self.tracks if t.hits >= self.confirm or time - t.time <= self.patience
+        ]
         free = [i for i in range(len(centres)) if ids[i] is None]
         if free and len(self.tracks) < self.count:
             if anchor is not None:

@@ -76,6 +76,20 @@ def test_a_tentative_track_that_is_lost_is_deleted_and_frees_its_place():
     assert tr.number(ids[1]) == 2
 
 
+def test_in_a_recording_shorter_than_the_confirmation_every_track_seen_throughout_counts():
+    """One image (the robot's cell estimates its parts from one): the parts seen in it are
+    parts; in a recording of CONFIRM frames or more, one frame is not enough."""
+    one = InstanceTracker(count=2, frames=1)
+    ids = one.assign(0.0, [[0.0, 0, 1], [0.3, 0, 1]])
+    assert one.confirmed == set(ids)
+    two = InstanceTracker(count=2, frames=2)
+    a, b = two.assign(0.0, [[0.0, 0, 1], [0.3, 0, 1]])
+    assert two.assign(1 / FPS, [[0.0, 0, 1]]) == [a]
+    assert two.confirmed == {a}
+    long = InstanceTracker(count=2, frames=100)
+    assert long.confirmed == set() and not (set(long.assign(0.0, [[0.0, 0, 1]])) & long.confirmed)
+
+
 def test_match_takes_tracks_without_moving_them():
     tr = InstanceTracker(count=2)
     ids = tr.assign(0.0, [[0.0, 0, 1], [0.3, 0, 1]])
