@@ -7,10 +7,11 @@ span and confidence. The tracker decides which instance a step acts on (leg#1..l
    same track is always the same instance; a track the detections number, ``leg#3``, keeps
    that number when it is free): at a step that attaches a part (leaves it in its class's
    last declared state, a leg ``attached``), the track whose estimates give the assembled
-   pose -- the well supported estimate nearest the anchor at the end of the step that is not
-   where an attached instance already is (a leg screwed in turns in place while a leg held
-   or moved nearby travels); at any other step, the track that moved most during it (a leg
-   picked up), if any moved;
+   pose -- the well supported estimate nearest the anchor at the end of the step that is
+   neither where an attached instance already is nor where a part has lain since before the
+   candidates were taken (a leg screwed in turns in place while a leg held or moved nearby
+   travels, and one on the bench lies still); at any other step, the track that moved most
+   during it (a leg picked up), if any moved;
 2. otherwise, among the instances whose state the action accepts: the *focus* (the instance
    acted on last) when the step is canonical for it or leaves it unchanged -- a leg laid down
    and picked up again is the same leg, spin segments after an align continue that leg; then
@@ -466,11 +467,16 @@ class Assembler:
         label = self.cd.labels[step.cls - 1].label
         nearest = self._nearest_pose(cls, obj, step, multi, taken)
         if nearest is None:
+            before = (
+                f"or before it since it reached the {anchor} (frames "
+                f"{obj.at_anchor_from}-{step.start - 1})"
+                if obj.at_anchor_from is not None and obj.at_anchor_from < step.start
+                else f"(it was not at the {anchor} before the step)"
+            )
             raise InputError(
                 f"{name}: the detections have no pose of it in its {label!r} step (frames "
-                f"{step.start}-{step.end}), nor a reliable one of it after that step or before "
-                f"it since it reached the {anchor} (frames {_since(obj, step)}), so the plan "
-                f"cannot say where it is assembled; expected poses of {cls} relative to "
+                f"{step.start}-{step.end}), nor a reliable one of it after that step {before}, "
+                f"so the plan cannot say where it is assembled; expected poses of {cls} and "
                 f"{anchor} in those frames"
             )
         T, first, last, side = nearest
@@ -546,10 +552,6 @@ LYING_FRAMES = 3
 def _key(det) -> str | None:
     """The track a detection belongs to: its id, else its instance number."""
     return det.id or (str(det.instance) if det.instance is not None else None)
-
-
-def _since(obj: _Obj, step: Step) -> str:
-    return f"{obj.at_anchor_from}-{step.start - 1}" if obj.at_anchor_from is not None else "none"
 
 
 def relative_pose(

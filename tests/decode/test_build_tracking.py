@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -370,3 +372,54 @@ def test_a_leg_never_seen_at_the_top_is_an_error_naming_it_and_the_frames():
     text = str(err.value)
     assert text.startswith("leg#1: the detections have no pose of it in its 'tighten leg' step")
     assert "(frames 80-99)" in text and "(frames 40-79)" in text
+
+
+def detections_file(path, steps, where, after=0):
+    """:func:`scene_track` as a detections file (decoded with ``--decode none``)."""
+    track = scene_track(steps, where, after)
+    labels = [label for label, _ in steps] + ["NA"]
+    frames = []
+    for t, row in enumerate(track.frame_probs):
+        objects = [det.model_dump(mode="json", exclude_none=True) for f, det in track.objects
+                   if f == t]  # fmt: skip
+        frames.append(
+            {
+                "index": t,
+                "actions": [
+                    {"label": label, "score": round(float(row[CLASS_INDEX[label]]), 4)}
+                    for label in dict.fromkeys(labels)
+                ],
+                "objects": objects,
+            }
+        )
+    doc = {
+        "schema_version": "1.0",
+        "kind": "detections",
+        "video": "posed",
+        "fps": 25,
+        "domain": "ikea_lack_side_table",
+        "classes": {"actions": list(dict.fromkeys(labels))},
+        "frames": frames,
+    }
+    path.write_text(json.dumps(doc))
+    return path
+
+
+def test_build_says_where_a_hidden_legs_pose_came_from_and_fails_without_one(cli, tmp_path):
+    hidden = detections_file(
+        tmp_path / "hidden.json", ATTACH, hidden_in_the_tighten_step(True), after=10
+    )
+    out = tmp_path / "plan.json"
+    res = cli("build", hidden, "-o", out, "--decode", "none")
+    assert res.code == 0, res
+    assert "note: posed: leg#1: no pose of it in its 'tighten leg' step" in res.err
+    assert json.loads(out.read_text())["metadata"]["extra"]["pose_notes"]
+
+    def never(leg, n, k):
+        return leg_a(n, k) if leg == "leg#1" and n in (0, 1) else None
+
+    unseen = detections_file(tmp_path / "unseen.json", ATTACH, never, after=10)
+    res = cli("build", unseen, "-o", tmp_path / "no.json", "--decode", "none")
+    assert res.code == 2 and "leg#1: the detections have no pose of it" in res.err
+    assert "Traceback" not in res.err and len(res.err.strip().splitlines()) == 1
+    assert not (tmp_path / "no.json").exists()
