@@ -9,7 +9,12 @@ ways), per-leg position and rotation errors, wall time per run and simulated tim
 Baseline, measured in the same run: the human demonstration the plan came from (its last
 action's end time in the plan), against the robot's simulated execution time.
 
-Run: ``.venv/bin/python bench/execute.py [--seeds 0-9] [--planner rrtconnect|ompl]``.
+With ``--pose-source simulation,estimator`` each seed runs once per pose source (the
+simulation's poses with noise, the default; foonkit's own estimator on the setup camera), so
+the estimator is measured against the simulation's poses in the same run.
+
+Run: ``.venv/bin/python bench/execute.py [--seeds 0-9] [--planner rrtconnect|ompl]
+[--pose-source simulation,estimator]``.
 """
 
 from __future__ import annotations
@@ -64,7 +69,13 @@ def main() -> None:
     parser.add_argument("--seeds", default="0-9")
     parser.add_argument("--planner", default="rrtconnect")
     parser.add_argument("--keep", type=Path, help="keep each run's trace here")
+    parser.add_argument(
+        "--pose-source",
+        default="simulation",
+        help="pose sources to run each seed with, comma-separated: simulation, estimator",
+    )
     args = parser.parse_args()
+    sources = [s.strip() for s in args.pose_source.split(",") if s.strip()]
 
     from foonkit.resources import example, furniture_dir
 
@@ -73,15 +84,16 @@ def main() -> None:
     human = demo_seconds(plan)
     furniture = furniture_dir("side_table")
     rows = []
-    for seed in seeds_of(args.seeds):
+    for seed, source in ((seed, s) for seed in seeds_of(args.seeds) for s in sources):
         with tempfile.TemporaryDirectory() as tmp:
-            folder = Path(tmp) if args.keep is None else args.keep / f"seed{seed}"
+            name = f"seed{seed}" if len(sources) == 1 else f"{source}-seed{seed}"
+            folder = Path(tmp) if args.keep is None else args.keep / name
             folder.mkdir(parents=True, exist_ok=True)
             trace_path = folder / "trace.json"
             started = time.perf_counter()
             cmd = [sys.executable, "-m", "foonkit", "execute", str(plan_path), "--sim"]
             cmd += ["pybullet", "--seed", str(seed), "--planner", args.planner]
-            cmd += ["-o", str(trace_path)]
+            cmd += ["--pose-source", source, "-o", str(trace_path)]
             run = subprocess.run(cmd, capture_output=True, text=True)
             wall = time.perf_counter() - started
             trace = json.loads(trace_path.read_text()) if trace_path.is_file() else {}
@@ -101,6 +113,7 @@ def main() -> None:
         rows.append(
             {
                 "seed": seed,
+                "source": source,
                 "exit": run.returncode,
                 "executor_success": bool(trace.get("success")),
                 "checked_success": ok,
@@ -117,11 +130,18 @@ def main() -> None:
         check_text = "ok" if ok else "FAIL"
         note = f" -- {trace.get('message')}" if trace.get("message") else ""
         print(
-            f"seed {seed}: exit {run.returncode}, executor {verdict_text}, final_state check "
-            f"{check_text}, worst leg {worst * 1000:.1f} mm, {wall:.0f} s wall, {cpu:.0f} s CPU, "
+            f"seed {seed} ({source}): exit {run.returncode}, executor {verdict_text}, "
+            f"final_state check {check_text}, worst leg {worst * 1000:.1f} mm, "
+            f"{wall:.0f} s wall, {cpu:.0f} s CPU, "
             f"{sim:.0f} s simulated{note}",
             flush=True,
         )
+    for source in sources:
+        print()
+        summarise([r for r in rows if r["source"] == source], source, human)
+
+
+def summarise(rows: list[dict], source: str, human: float) -> None:
     n = len(rows)
     checked = sum(r["checked_success"] for r in rows)
     verdict = sum(r["executor_success"] for r in rows)
@@ -129,9 +149,8 @@ def main() -> None:
     rot = [np.degrees(e[1]) for r in rows for e in r["errors"].values()]
     walls = [r["wall"] for r in rows]
     sims = [r["sim"] for r in rows if r["sim"]]
-    print()
     print(
-        f"runs: {n}; success (final_state.json vs parts.json): {checked}/{n}; "
+        f"{source}: runs {n}; success (final_state.json vs parts.json): {checked}/{n}; "
         f"executor: {verdict}/{n}"
     )
     if pos:
