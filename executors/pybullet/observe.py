@@ -32,6 +32,7 @@ from scipy.spatial.transform import Rotation
 
 from ...errors import FoonkitError, InputError
 from ...geometry import invert, pose_to_matrix, rotation_angle
+from .bar_ends import BarEnds, BarShape, FrameView, along, measure_ends
 
 #: Default noise of simulated observations: 2 mm and 0.5 degrees (standard deviations).
 DEFAULT_NOISE = (0.002, float(np.radians(0.5)))
@@ -60,11 +61,14 @@ EXPECTED_GATE = 0.06
 NOMINAL_MARGIN = 0.03
 
 
-#: A part the robot is not holding is hidden by it when the robot's silhouette covers more
-#: than this fraction of the part's outline where the robot put it; such a part is where the
-#: robot put it (the pose estimate of what is left in view can be a centimetre off: the arm
-#: in front of the upturned top hides the edges that fix it along the bench).
+#: A part the robot is not holding is hidden when the robot's silhouette, or something
+#: nearer to the camera, covers more than this fraction of the part's outline where the robot
+#: put it; such a part is where the robot put it (the pose estimate of what is left in view
+#: can be a centimetre off: the arm, or the leg it holds, in front of the upturned top hides
+#: the edges that fix it along the bench).
 HIDDEN_FRACTION = 0.15
+#: ... "nearer" meaning by more than this in front of the part's box (m).
+OCCLUDER_MARGIN = 0.01
 #: A piece of a bar-shaped class (a leg) is one bar when all but :data:`BAR_OUTLIERS` of its
 #: points lie within the bar's half cross-section diagonal plus this of the line fitted
 #: through them (m); else it is bars lying against each other, and is split.
@@ -72,6 +76,24 @@ BAR_MARGIN = 0.008
 BAR_OUTLIERS = 0.05
 #: A part is a bar when its longest side is this many times its second longest.
 BAR_ASPECT = 4.0
+
+
+def box_entry_depth(xs, ys, K, T_camera_box, lo, hi) -> np.ndarray:
+    """Depth (camera z, m) at which the rays of pixels (``xs``, ``ys``) enter the box
+    [``lo``, ``hi``] (its frame) placed at ``T_camera_box``; inf where a ray misses it."""
+    rays = np.stack(
+        [(np.asarray(xs) - K[0, 2]) / K[0, 0], (np.asarray(ys) - K[1, 2]) / K[1, 1]], axis=-1
+    )
+    rays = np.concatenate([rays, np.ones((len(rays), 1))], axis=1)  # z = 1: t is the depth
+    R, t = T_camera_box[:3, :3], T_camera_box[:3, 3]
+    origin = -R.T @ t
+    direction = rays @ R
+    with np.errstate(divide="ignore", invalid="ignore"):
+        a = (lo - origin) / direction
+        b = (hi - origin) / direction
+    near = np.nanmax(np.minimum(a, b), axis=1)
+    far = np.nanmin(np.maximum(a, b), axis=1)
+    return np.where((near <= far) & (far > 0), np.maximum(near, 0.0), np.inf)
 
 
 class ObservationFailed(Exception):
@@ -229,20 +251,8 @@ def clean_masks(
     classes), bars touching in the image are cut apart (:func:`split_bars`)."""
 
     H, W = depth.shape
-    v, u = np.mgrid[0:H, 0:W]
-    points = np.stack(
-        [(u - K[0, 2]) / K[0, 0] * depth, (v - K[1, 2]) / K[1, 1] * depth, depth], axis=-1
-    )
-    world = points @ T_world_camera[:3, :3].T + T_world_camera[:3, 3]
-    sx, sy, _ = bench_size
-    keep = (
-        (depth > 0)
-        & ~robot
-        & (world[..., 2] > BENCH_CLEARANCE)
-        & (np.abs(world[..., 0]) < sx / 2 + FOOTPRINT_MARGIN)
-        & (np.abs(world[..., 1]) < sy / 2 + FOOTPRINT_MARGIN)
-    )
-    keep &= ~depth_jumps(depth)
+    points, world = cell_points(depth, K, T_world_camera)
+    keep = _part_like(depth, robot, world, bench_size) & ~depth_jumps(depth)
     min_pixels = max(1, int(MIN_PIECE_FRACTION * H * W))
     labelled = label_pieces(masks, keep, min_pixels)
     if priors is not None:
@@ -251,6 +261,46 @@ def clean_masks(
         if label in labelled:
             labelled[label] = split_bars(labelled[label], points, radius, most)
     return labelled
+
+
+def cell_points(depth: np.ndarray, K: np.ndarray, T_world_camera: np.ndarray):
+    """(points in the camera frame, points in the world frame), H x W x 3 each, of a depth
+    image in metres."""
+    H, W = depth.shape
+    v, u = np.mgrid[0:H, 0:W]
+    points = np.stack(
+        [(u - K[0, 2]) / K[0, 0] * depth, (v - K[1, 2]) / K[1, 1] * depth, depth], axis=-1
+    )
+    return points, points @ T_world_camera[:3, :3].T + T_world_camera[:3, 3]
+
+
+def _part_like(depth, robot, world, bench_size) -> np.ndarray:
+    """Pixels that can show a part: with depth, not the robot, above the bench top by
+    :data:`BENCH_CLEARANCE`, within :data:`FOOTPRINT_MARGIN` of the bench's footprint."""
+    sx, sy, _ = bench_size
+    return (
+        (depth > 0)
+        & ~robot
+        & (world[..., 2] > BENCH_CLEARANCE)
+        & (np.abs(world[..., 0]) < sx / 2 + FOOTPRINT_MARGIN)
+        & (np.abs(world[..., 1]) < sy / 2 + FOOTPRINT_MARGIN)
+    )
+
+
+def frame_view(depth, robot, K, T_world_camera, bench_size) -> FrameView:
+    """The :class:`~.bar_ends.FrameView` of one image of the cell (``parts`` left empty for
+    the caller to fill with the cleaned masks)."""
+    points, world = cell_points(depth, K, T_world_camera)
+    return FrameView(
+        points=points,
+        depth=depth,
+        robot=robot,
+        part_like=_part_like(depth, robot, world, bench_size),
+        bench_z=world[..., 2],
+        jumps=depth_jumps(depth),
+        parts=np.zeros(depth.shape, dtype=bool),
+        K=np.asarray(K, dtype=float),
+    )
 
 
 def line_distances(points: np.ndarray, line_points: np.ndarray | None = None) -> np.ndarray:
@@ -359,14 +409,22 @@ def depth_jumps(depth: np.ndarray) -> np.ndarray:
     """Pixels beside a jump in depth: where the step to the next pixel differs by more than
     :data:`DEPTH_EDGE` from the mean of the steps before and after it. A plane seen aslant
     changes depth by the same step from pixel to pixel and has none; one part in front of
-    another has one along its outline."""
+    another has one along its outline. Pixels without depth (0: nothing within range) make
+    no jump: a part seen against nothing has no neighbour to be told apart from, and a thin
+    one (a leg standing up, 13 pixels wide) would lose a third of its width."""
     edge = np.zeros(depth.shape, dtype=bool)
+    valued = np.where(depth > 0, depth, np.nan)
     for axis in (0, 1):
-        step = np.diff(depth, axis=axis)
+        step = np.diff(valued, axis=axis)
         padded = np.pad(step, [(1, 1) if a == axis else (0, 0) for a in (0, 1)], mode="edge")
         before = np.take(padded, range(0, step.shape[axis]), axis=axis)
         after = np.take(padded, range(2, step.shape[axis] + 2), axis=axis)
-        jump = np.abs(step - (before + after) / 2.0) > DEPTH_EDGE
+        slope = np.where(
+            np.isnan(before), after, np.where(np.isnan(after), before, (before + after) / 2.0)
+        )
+        slope = np.where(np.isnan(slope), 0.0, slope)
+        with np.errstate(invalid="ignore"):
+            jump = np.abs(step - slope) > DEPTH_EDGE
         if axis == 0:
             edge[1:] |= jump
             edge[:-1] |= jump
@@ -383,8 +441,9 @@ def label_pieces(
     occlusion edges) and the segmenter's class masks: a piece most of whose labelled pixels
     one class has (:data:`PIECE_MAJORITY`) is that class whole, so the segmenter's ragged
     borders and stray pixels do not cut parts short or spill over onto neighbours; in a
-    piece where classes mix (a leg standing on the table top) each pixel keeps the class
-    the segmenter gave it. Pieces the segmenter hardly labels at all
+    piece where classes mix, or where another class labels a connected region of part size
+    (``min_pixels``: a leg standing on the table top), each pixel keeps the class the
+    segmenter gave it. Pieces the segmenter hardly labels at all
     (:data:`PIECE_SUPPORT`), and pieces smaller than ``min_pixels``, are dropped."""
     from scipy import ndimage
 
@@ -404,7 +463,9 @@ def label_pieces(
             continue
         inside = pieces == piece
         best = int(np.argmax(votes[:, piece]))
-        if votes[best, piece] >= PIECE_MAJORITY * labelled:
+        if votes[best, piece] >= PIECE_MAJORITY * labelled and not _holds_another_part(
+            inside, masks, labels[best], min_pixels
+        ):
             out[labels[best]] |= inside
         else:
             for label in labels:
@@ -421,6 +482,26 @@ def label_pieces(
     return result
 
 
+def _holds_another_part(
+    inside: np.ndarray, masks: dict[str, np.ndarray], majority: str, min_pixels: int
+) -> bool:
+    """Whether a class other than ``majority`` labels a connected region of part size
+    (``min_pixels``) in the piece ``inside``: a leg standing in the upturned top meets it
+    without a depth edge, and would otherwise go to the top's class with the rest."""
+    from scipy import ndimage
+
+    for label, mask in masks.items():
+        if label == majority:
+            continue
+        region = inside & mask
+        if int(region.sum()) < min_pixels:
+            continue
+        parts, n = ndimage.label(region)
+        if n and np.bincount(parts.ravel())[1:].max() >= min_pixels:
+            return True
+    return False
+
+
 # ---------------------------------------------------------------------- matching
 
 
@@ -428,12 +509,13 @@ def match_parts(
     estimates: dict[str, list[np.ndarray]],
     priors: dict[str, np.ndarray],
     shapes: dict[str, PartShape],
-) -> dict[str, tuple[np.ndarray, float]]:
-    """Part id -> (``T_camera_part``, distance of its centre from the prior's) for the
-    estimated instances of each class: the assignment of instances to the part ids of that
-    class with the least total centre distance to the priors (where each part is believed,
-    or was last seen), each pose turned into its symmetric equivalent nearest the prior's
-    orientation. ``estimates``: label -> instance poses; ``priors``: part id -> pose."""
+) -> dict[str, tuple[np.ndarray, float, int]]:
+    """Part id -> (``T_camera_part``, distance of its centre from the prior's, index of the
+    instance in its class's list) for the estimated instances of each class: the assignment
+    of instances to the part ids of that class with the least total centre distance to the
+    priors (where each part is believed, or was last seen), each pose turned into its
+    symmetric equivalent nearest the prior's orientation. ``estimates``: label -> instance
+    poses; ``priors``: part id -> pose."""
     from scipy.optimize import linear_sum_assignment
 
     out = {}
@@ -453,7 +535,7 @@ def match_parts(
         rows, cols = linear_sum_assignment(cost)
         for r, c in zip(rows, cols, strict=True):
             part = ids[c]
-            out[part] = (shapes[part].nearest(poses[r], priors[part]), float(cost[r, c]))
+            out[part] = (shapes[part].nearest(poses[r], priors[part]), float(cost[r, c]), int(r))
     return out
 
 
@@ -488,6 +570,11 @@ class EstimatedPoses(PoseSource):
         self.K = np.asarray(camera_json["K"], dtype=float)
         self.bench_size = bench_size
         self.shapes = {p.id: PartShape.of(p) for p in furniture.parts}
+        self.bar_shapes: dict[str, BarShape] = {}  # label -> shape of the bar-shaped classes
+        for p in furniture.parts:
+            size = np.sort(2.0 * np.abs(self.shapes[p.id].corner - self.shapes[p.id].centre))
+            if size[2] >= BAR_ASPECT * size[1] and p.model.label not in self.bar_shapes:
+                self.bar_shapes[p.model.label] = BarShape.of(p.model.mesh.vertices)
         self.nominal = {k: self.T_camera_world @ T for k, T in nominal.items()}
         placements = placements or {}
         self.spread = {k: placement_spread(self.shapes[k], placements.get(k)) for k in self.shapes}
@@ -495,9 +582,14 @@ class EstimatedPoses(PoseSource):
         self._priors: dict[str, np.ndarray] = dict(self.nominal)
         self._frame_key: str | None = None
         self._estimates: dict[str, list[np.ndarray]] = {}
+        self._ends: dict[str, list[BarEnds | None]] = {}  # label -> ends of each bar instance
         self.looks = 0  # frames run through the chain
-        self.hidden = 0  # observations of a part hidden by the robot (see HIDDEN_FRACTION)
+        self.hidden = 0  # observations of a part hidden from view (see HIDDEN_FRACTION)
+        #: how the position along its axis of each bar observation was found: counts by
+        #: "both ends", "one end", ..., "belief" (no free end: where the robot believes it)
+        self.along: dict[str, int] = {}
         self._robot: np.ndarray | None = None  # the robot's silhouette in the current image
+        self._depth: np.ndarray | None = None  # depth of the current image (m)
         weights = getattr(segmenter, "weights_path", None)
         model = f", {weights().name}" if callable(weights) else ""
         self.description = (
@@ -541,6 +633,7 @@ class EstimatedPoses(PoseSource):
                     self._piece_priors(),
                     self._bars(),
                 )
+                self._raw_masks, self._cleaned = raw, cleaned
                 objects, done = [], set()
                 for obj in frame.objects:
                     if obj.label in cleaned and obj.label not in done:
@@ -569,6 +662,44 @@ class EstimatedPoses(PoseSource):
                         "expected the camera's frame"
                     )
                 out.setdefault(obj.label, []).append(pose_to_matrix(obj.pose))
+        self._ends = self._measure_bar_ends(out, depth_read, robot)
+        return out
+
+    def _measure_bar_ends(self, estimates, depth, robot) -> dict[str, list[BarEnds | None]]:
+        """Label -> the observed ends (:func:`~.bar_ends.measure_ends`) of each estimated
+        instance of the bar-shaped classes in the current frame."""
+        if not any(label in self.bar_shapes for label in estimates):
+            return {}
+        view = frame_view(depth, robot, self.K, self.T_world_camera, self.bench_size)
+        view.parts = np.zeros(depth.shape, dtype=bool)
+        for mask in self._cleaned.values():
+            view.parts |= mask
+        boxes = {}
+        for shape in self.shapes.values():
+            boxes.setdefault(shape.label, (2.0 * shape.centre - shape.corner, shape.corner))
+        instances = [
+            (label, k, T) for label, poses in estimates.items() for k, T in enumerate(poses)
+        ]
+        out: dict[str, list[BarEnds | None]] = {}
+        for label, k, T in instances:
+            if label not in self.bar_shapes:
+                continue
+            others = [
+                (T_o, self.bar_shapes.get(lab_o, boxes.get(lab_o)))
+                for lab_o, k_o, T_o in instances
+                if (lab_o, k_o) != (label, k) and (lab_o in self.bar_shapes or lab_o in boxes)
+            ]
+            empty = np.zeros(depth.shape, dtype=bool)
+            out.setdefault(label, []).append(
+                measure_ends(
+                    T,
+                    self.bar_shapes[label],
+                    view,
+                    self._cleaned.get(label, empty),
+                    self._raw_masks.get(label, empty),
+                    others,
+                )
+            )
         return out
 
     def _bars(self) -> dict[str, tuple[float, int]]:
@@ -596,10 +727,19 @@ class EstimatedPoses(PoseSource):
         """The chain's instances in the setup camera's current image (an image identical to
         the last one is not run through the chain again)."""
         rgb, depth, robot = self.render()
-        self._robot = robot
+        self._robot, self._depth = robot, depth
         key = hashlib.sha1(rgb.tobytes() + depth.astype(np.float32).tobytes()).hexdigest()
         if key != self._frame_key:
-            self._estimates = self.estimate_frame(rgb, depth, robot)
+            self._ends = {}
+            estimates = self.estimate_frame(rgb, depth, robot)
+            # bars placed along their axes by their free ends, for matching them to ids
+            for label, ends in self._ends.items():
+                shape = self.bar_shapes[label]
+                for k, measured in enumerate(ends):
+                    shift = measured.shift(estimates[label][k], shape)[0] if measured else None
+                    if shift is not None:
+                        estimates[label][k] = along(estimates[label][k], shape, shift)
+            self._estimates = estimates
             self._frame_key = key
             self.looks += 1
         return self._estimates
@@ -613,6 +753,17 @@ class EstimatedPoses(PoseSource):
         self._priors = priors
         estimates = self._current()
         matched = match_parts(estimates, priors, self.shapes)
+        for part, (T, _, index) in list(matched.items()):
+            label = self.shapes[part].label
+            if label in self.bar_shapes:
+                known = expected.get(part, self.last.get(part))
+                T = self._place_along(label, T, self._ends.get(label, [])[index : index + 1], known)
+                offset = float(
+                    np.linalg.norm(
+                        self.shapes[part].centre_of(T) - self.shapes[part].centre_of(priors[part])
+                    )
+                )
+                matched[part] = (T, offset, index)
         out = {}
         for part in parts:
             label = self.shapes[part].label
@@ -640,14 +791,33 @@ class EstimatedPoses(PoseSource):
                     f"the pose estimate of the setup camera's image puts {problem}"
                 )
             out[part] = matched[part][0]
-        for part, (T, offset) in matched.items():
+        for part, (T, offset, _) in matched.items():
             if part in out or not self._implausible(part, offset, expected):
                 self.last[part] = out.get(part, T)
         return out
 
+    def _place_along(self, label: str, T, measured: list, known) -> np.ndarray:
+        """``T`` (a bar's ``T_camera_part``) placed along its axis by its free ends in the
+        image (``measured``: [:class:`BarEnds`], or empty); with no free end, at the position
+        along the axis of ``known`` (where the robot believes the part is, or last saw it),
+        else where the estimator put it."""
+        shape = self.bar_shapes[label]
+        shift, how = measured[0].shift(T, shape) if measured and measured[0] else (None, "")
+        if shift is None and known is not None:
+            part_shape = next(s for s in self.shapes.values() if s.label == label)
+            axis = T[:3, shape.axis]
+            shift = float((part_shape.centre_of(known) - part_shape.centre_of(T)) @ axis)
+            how = "belief"
+        elif shift is None:
+            how = "estimate"
+        self.along[how] = self.along.get(how, 0) + 1
+        return along(T, shape, shift) if shift is not None else T
+
     def hidden_fraction(self, part: str, T_camera_part: np.ndarray) -> float:
         """The fraction of ``part``'s outline at ``T_camera_part`` (its box projected into the
-        image) that the robot's silhouette in the current image covers."""
+        image) that something hides in the current image: the robot's silhouette, or a
+        surface nearer than the box by more than :data:`OCCLUDER_MARGIN` (the held leg in
+        front of the table top, the legs standing in it)."""
         from PIL import Image, ImageDraw
         from scipy.spatial import ConvexHull, QhullError
 
@@ -670,7 +840,16 @@ class EstimatedPoses(PoseSource):
         outline = np.asarray(canvas, dtype=bool)
         if not outline.any():
             return 0.0
-        return float((outline & self._robot).sum() / outline.sum())
+        hidden = outline & self._robot
+        if self._depth is not None:
+            ys, xs = np.nonzero(outline & ~self._robot)
+            entry = box_entry_depth(
+                xs, ys, self.K, T_camera_part, lo, np.asarray(shape.corner, dtype=float)
+            )
+            seen = self._depth[ys, xs]
+            nearer = (seen > 0) & np.isfinite(entry) & (seen < entry - OCCLUDER_MARGIN)
+            hidden[ys[nearer], xs[nearer]] = True
+        return float(hidden.sum() / outline.sum())
 
     def _implausible(self, part: str, offset: float, expected) -> str | None:
         """Why an estimate ``offset`` metres from its prior cannot be right, or None."""

@@ -51,7 +51,8 @@ def test_identical_legs_take_the_ids_of_the_nearest_beliefs_and_the_right_ends()
     shapes = {k: SHAPES[k] for k in priors}
     matched = match_parts({"leg": estimates}, priors, shapes)
     assert sorted(matched) == ["leg#1", "leg#2", "leg#3"]
-    for part, (T, offset) in matched.items():
+    for part, (T, offset, index) in matched.items():
+        assert index == (3, 1, 2).index(int(part[-1]))  # the instance it was given
         assert offset == pytest.approx(0.005)
         np.testing.assert_allclose(T[:3, :3], priors[part][:3, :3], atol=1e-9)  # same end
 
