@@ -69,6 +69,9 @@ NOMINAL_MARGIN = 0.03
 HIDDEN_FRACTION = 0.15
 #: ... "nearer" meaning by more than this in front of the part's box (m).
 OCCLUDER_MARGIN = 0.01
+#: A pose's disagreement with the depth image is clipped at this per pixel (m): a pixel
+#: where the part is seen but the pose puts none, or the reverse, counts this much.
+RESIDUAL_CLIP = 0.02
 #: A piece of a bar-shaped class (a leg) is one bar when all but :data:`BAR_OUTLIERS` of its
 #: points lie within the bar's half cross-section diagonal plus this of the line fitted
 #: through them (m); else it is bars lying against each other, and is split.
@@ -585,6 +588,7 @@ class EstimatedPoses(PoseSource):
         self._ends: dict[str, list[BarEnds | None]] = {}  # label -> ends of each bar instance
         self.looks = 0  # frames run through the chain
         self.hidden = 0  # observations of a part hidden from view (see HIDDEN_FRACTION)
+        self.believed = 0  # observations where the robot's belief explained the image better
         #: how the position along its axis of each bar observation was found: counts by
         #: "both ends", "one end", ..., "belief" (no free end: where the robot believes it)
         self.along: dict[str, int] = {}
@@ -785,6 +789,14 @@ class EstimatedPoses(PoseSource):
                     f"the pose estimate of the setup camera's image has no {part} (it found "
                     f"{found} of {total} {label} instance{'s' if total != 1 else ''})"
                 )
+            if part in expected:
+                seen, believed = self.residuals(part, [matched[part][0], expected[part]])
+                if believed < seen:
+                    # where the robot put or holds it explains the image better than the
+                    # estimate does (which can be centimetres off on the upturned top)
+                    out[part] = expected[part]
+                    self.believed += 1
+                    continue
             problem = self._implausible(part, matched[part][1], expected)
             if problem:
                 raise ObservationFailed(
@@ -813,43 +825,86 @@ class EstimatedPoses(PoseSource):
         self.along[how] = self.along.get(how, 0) + 1
         return along(T, shape, shift) if shift is not None else T
 
-    def hidden_fraction(self, part: str, T_camera_part: np.ndarray) -> float:
-        """The fraction of ``part``'s outline at ``T_camera_part`` (its box projected into the
-        image) that something hides in the current image: the robot's silhouette, or a
-        surface nearer than the box by more than :data:`OCCLUDER_MARGIN` (the held leg in
-        front of the table top, the legs standing in it)."""
+    def _outline(self, part: str, T_camera_part: np.ndarray) -> np.ndarray | None:
+        """The pixels of ``part``'s box at ``T_camera_part`` projected into the image (None
+        when the box is behind the camera or degenerate)."""
         from PIL import Image, ImageDraw
         from scipy.spatial import ConvexHull, QhullError
 
-        if self._robot is None:
-            return 0.0
         shape = self.shapes[part]
         lo = 2.0 * shape.centre - shape.corner
         corners = np.array(list(itertools.product(*zip(lo, shape.corner, strict=True))))
         points = corners @ T_camera_part[:3, :3].T + T_camera_part[:3, 3]
         if (points[:, 2] <= 0).any():
-            return 0.0
+            return None
         uv = (points @ self.K.T)[:, :2] / points[:, 2:3]
         try:
             hull = uv[ConvexHull(uv).vertices]
         except QhullError:
-            return 0.0
+            return None
         H, W = self._robot.shape
         canvas = Image.new("1", (W, H), 0)
         ImageDraw.Draw(canvas).polygon([tuple(map(float, q)) for q in hull], fill=1)
-        outline = np.asarray(canvas, dtype=bool)
-        if not outline.any():
+        return np.asarray(canvas, dtype=bool)
+
+    def _box_depth(self, part: str, T_camera_part, xs, ys) -> np.ndarray:
+        """Depth at which the rays of pixels (``xs``, ``ys``) meet ``part``'s box at
+        ``T_camera_part`` (inf: they miss it)."""
+        shape = self.shapes[part]
+        lo = 2.0 * shape.centre - shape.corner
+        return box_entry_depth(
+            xs, ys, self.K, T_camera_part, lo, np.asarray(shape.corner, dtype=float)
+        )
+
+    def hidden_fraction(self, part: str, T_camera_part: np.ndarray) -> float:
+        """The fraction of ``part``'s outline at ``T_camera_part`` (its box projected into the
+        image) that something hides in the current image: the robot's silhouette, or a
+        surface nearer than the box by more than :data:`OCCLUDER_MARGIN` (the held leg in
+        front of the table top, the legs standing in it)."""
+        if self._robot is None:
+            return 0.0
+        outline = self._outline(part, T_camera_part)
+        if outline is None or not outline.any():
             return 0.0
         hidden = outline & self._robot
         if self._depth is not None:
             ys, xs = np.nonzero(outline & ~self._robot)
-            entry = box_entry_depth(
-                xs, ys, self.K, T_camera_part, lo, np.asarray(shape.corner, dtype=float)
-            )
+            entry = self._box_depth(part, T_camera_part, xs, ys)
             seen = self._depth[ys, xs]
             nearer = (seen > 0) & np.isfinite(entry) & (seen < entry - OCCLUDER_MARGIN)
             hidden[ys[nearer], xs[nearer]] = True
         return float(hidden.sum() / outline.sum())
+
+    def residuals(self, part: str, poses: list[np.ndarray]) -> list[float]:
+        """How badly each of ``poses`` (``T_camera_part``) explains the current image of
+        ``part``: over the pixels of their outlines that nothing nearer than all of them hides
+        (nor the robot), the mean of |seen depth - depth of the box| where a pose puts the
+        box, and of the part's class mask where it does not, each clipped at
+        :data:`RESIDUAL_CLIP` (m)."""
+        outlines = [self._outline(part, T) for T in poses]
+        if self._robot is None or self._depth is None or any(o is None for o in outlines):
+            return [math.inf] * len(poses)
+        region = np.logical_or.reduce(outlines) & ~self._robot
+        ys, xs = np.nonzero(region)
+        if len(xs) == 0:
+            return [math.inf] * len(poses)
+        seen = self._depth[ys, xs]
+        label = self.shapes[part].label
+        mask = getattr(self, "_cleaned", {}).get(label)
+        ours = mask[ys, xs] if mask is not None else np.zeros(len(xs), dtype=bool)
+        depths = [self._box_depth(part, T, xs, ys) for T in poses]
+        nearest = np.min(depths, axis=0)
+        visible = ~((seen > 0) & np.isfinite(nearest) & (seen < nearest - OCCLUDER_MARGIN))
+        out = []
+        for d in depths:
+            hit = np.isfinite(d)
+            r = np.where(
+                hit,
+                np.where(seen > 0, np.minimum(np.abs(seen - d), RESIDUAL_CLIP), RESIDUAL_CLIP),
+                np.where(ours, RESIDUAL_CLIP, 0.0),
+            )
+            out.append(float(r[visible].mean()) if visible.any() else math.inf)
+        return out
 
     def _implausible(self, part: str, offset: float, expected) -> str | None:
         """Why an estimate ``offset`` metres from its prior cannot be right, or None."""

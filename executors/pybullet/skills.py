@@ -284,6 +284,7 @@ class Skills:
         to either."""
         if self.T_tcp_held_belief is not None:
             self.believe(part, self.kin.fk(self.cell.q_target) @ self.T_tcp_held_belief)
+            self.rest_belief(part)
         self.cell.open_gripper(max(0.0, self.cell.finger_angle() - RELEASE_OPENING))
         self.settle(part)
         self.grasp_kind, self.T_tcp_held_belief = None, None
@@ -313,6 +314,26 @@ class Skills:
                     self.record("retreat", part, executed)
                     return
         raise PrimitiveFailed(f"retreat from {part}: {reasons[0] if reasons else 'no IK'}")
+
+    def rest_belief(self, part: str) -> None:
+        """Where the robot believes a part it lets go of on the bench comes to rest: on the
+        bench top (its believed lowest point, and its group's, moved onto it when within
+        :data:`SETTLE` of it), as :meth:`settle` makes it do."""
+        if part in self.engaged or part in self.cell.parent:
+            return
+        group = [x for x in self.cell.group(part) if x in self.part_belief]
+        lowest = min(
+            float(
+                transform_points(self.part_belief[x], self.furniture.part(x).model.mesh.vertices)[
+                    :, 2
+                ].min()
+            )
+            for x in group
+        )
+        if abs(lowest) <= SETTLE:
+            T = self.part_belief[part].copy()
+            T[2, 3] -= lowest
+            self.believe(part, T)
 
     def settle(self, part: str) -> None:
         """A released part not engaged in a hole drops onto the bench if it is just above it;
