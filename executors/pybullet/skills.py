@@ -603,12 +603,7 @@ class Skills:
         """Grasp the standing leg at its top so the wrist can turn it by ``turns``."""
         self.require_free_gripper(part)
         self.preshape(self.grip_width(part, "axial"))
-        T_obs = self.observe(part)  # it is still there: an observation far off fails
-        if part in self.engaged and part in self.part_belief:
-            # the hole holds it where the robot put it and turned it: across the screw's
-            # axis and about it the robot knows it better than a look at a thin standing
-            # bar beside the gripper gives it (which can be centimetres off)
-            T_obs = self.part_belief[part]
+        T_obs = self.observe(part)
         self.part_belief[part] = T_obs
         need = 2.0 * math.pi * turns
         lo, hi = self.kin.lower[5] + WRIST_MARGIN, self.kin.upper[5] - WRIST_MARGIN

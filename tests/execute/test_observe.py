@@ -10,8 +10,10 @@ import pytest
 from foonkit.executors.pybullet.observe import (
     ObservationFailed,
     PartShape,
+    box_entry_depth,
     box_rotations,
     depth_jumps,
+    label_pieces,
     match_parts,
     split_bars,
 )
@@ -64,6 +66,41 @@ def test_depth_jumps_cut_outlines_not_slanted_planes():
     step[:, 40:] += 0.05
     edge = depth_jumps(step)
     assert edge[:, 38:42].all() and not edge[:, :38].any() and not edge[:, 42:].any()
+
+
+def test_a_part_seen_against_nothing_keeps_its_outline():
+    depth = np.zeros((20, 40))
+    depth[:, 14:27] = 1.6  # a leg standing up, 13 pixels wide, with no reading around it
+    edge = depth_jumps(depth)
+    assert not edge.any()  # nothing to tell it apart from: no pixel of it is cut
+    depth[:, :14] = 2.4  # the bench far behind it on one side: that side is an edge
+    edge = depth_jumps(depth)
+    assert edge[:, 13:15].all() and not edge[:, 16:].any()
+
+
+def test_a_part_sized_region_of_another_class_keeps_its_pixels():
+    keep = np.zeros((60, 80), dtype=bool)
+    keep[10:50, 5:75] = True  # one piece: a top with a leg standing on it, no depth edge
+    top = keep.copy()
+    top[10:50, 60:75] = False
+    leg = keep & ~top  # 600 pixels of leg, 2200 of top: the top has 79 % of the votes
+    stray = np.zeros_like(keep)
+    stray[30:33, 20:23] = True  # a few pixels of the top the segmenter called leg
+    out = label_pieces({"table_top": top & ~stray, "leg": leg | stray}, keep, min_pixels=100)
+    np.testing.assert_array_equal(out["leg"], leg)  # the leg stays a leg (the stray
+    assert out["table_top"].sum() == top.sum() - stray.sum()  # pixels are too few for one)
+    # a piece with only stray pixels of another class is that class whole
+    out = label_pieces({"table_top": top | leg, "leg": stray}, keep, min_pixels=100)
+    assert "leg" not in out and out["table_top"].sum() == keep.sum()
+
+
+def test_rays_enter_a_box_at_its_near_face():
+    K = np.array([[100.0, 0.0, 50.0], [0.0, 100.0, 50.0], [0.0, 0.0, 1.0]])
+    T = make_transform((0.0, 0.0, 1.0))
+    lo, hi = np.array([-0.1, -0.1, -0.05]), np.array([0.1, 0.1, 0.05])
+    depth = box_entry_depth([50, 55, 95], [50, 50, 50], K, T, lo, hi)
+    np.testing.assert_allclose(depth[:2], 0.95)
+    assert depth[2] == np.inf  # that ray passes beside the box
 
 
 def _bars_image(ends):
@@ -187,3 +224,66 @@ def test_a_part_the_robot_hides_is_where_the_robot_put_it(cell, monkeypatch):
     far = cell.cell.poses["leg#2"] @ make_transform((0.0, 0.0, 0.2))
     with pytest.raises(ObservationFailed, match=r"leg#2 \d+\.\d cm from where the robot"):
         source.observe(["leg#2"], {"leg#2": far})
+
+
+def test_a_part_behind_the_held_leg_is_where_the_robot_put_it(cell, monkeypatch):
+    source = cell.pose_source
+    parts = sorted(cell.cell.true_poses())
+    source.observe(parts)
+    rgb, depth, robot = source.render()
+    T_camera_world = np.linalg.inv(cell.T_world_camera)
+    T_top = cell.cell.poses["table_top"]
+    believed = T_top @ make_transform((0.004, 0.0, 0.0))  # where the robot put it, 4 mm off
+    outline = source._outline("table_top", T_camera_world @ believed)
+    # something held up in front of the top covers half its outline (not the robot: the
+    # silhouette stays empty)
+    nearer = depth.copy()
+    cols = np.nonzero(outline.any(axis=0))[0]
+    front = outline & (np.arange(depth.shape[1])[None, :] < cols[len(cols) // 2])
+    nearer[front] = depth[front] - 0.2
+    monkeypatch.setattr(source, "render", lambda: (rgb, nearer, np.zeros_like(robot)))
+    hidden = source.hidden
+    seen = source.observe(["table_top"], {"table_top": believed})
+    np.testing.assert_allclose(cell.T_world_camera @ seen["table_top"], believed, atol=1e-9)
+    assert source.hidden == hidden + 1
+
+
+def test_a_placed_part_is_where_the_robot_put_it_unless_the_image_says_otherwise(cell):
+    source = cell.pose_source
+    parts = sorted(cell.cell.true_poses())
+    T_camera_world = np.linalg.inv(cell.T_world_camera)
+    truth = T_camera_world @ cell.cell.poses["table_top"]
+    source.observe(parts)
+    estimate = source._estimates["table_top"][0].copy()
+    assert SHAPES["table_top"].error(estimate, truth)[0] < 0.003
+    try:
+        # an estimate 3 cm and 8 degrees off, and the robot's belief where the top is: the
+        # belief explains the depth image better and is taken
+        bad = rotation_transform((0, 0, 1), math.radians(8)) @ estimate
+        bad[:3, 3] += (0.03, 0.0, 0.0)
+        source._estimates["table_top"][0] = bad
+        believed = source.believed
+        seen = source.observe(["table_top"], {"table_top": cell.cell.poses["table_top"]})
+        np.testing.assert_allclose(seen["table_top"], truth, atol=1e-9)
+        assert source.believed == believed + 1
+    finally:
+        source._estimates["table_top"][0] = estimate
+    # a good estimate and a belief 1.5 cm off: the estimate explains the image better
+    off = cell.cell.poses["table_top"] @ make_transform((0.015, 0.0, 0.0))
+    seen = source.observe(["table_top"], {"table_top": off})
+    assert SHAPES["table_top"].error(seen["table_top"], truth)[0] < 0.003
+
+
+def test_a_part_let_go_on_the_bench_is_believed_resting_on_it(cell):
+    skills = cell.skills
+    T_leg = cell.cell.poses["leg#2"]
+    try:
+        skills.part_belief["leg#2"] = make_transform((0.0, 0.0, 0.004)) @ T_leg  # 4 mm up
+        skills.rest_belief("leg#2")
+        np.testing.assert_allclose(skills.part_belief["leg#2"], T_leg, atol=1e-9)
+        high = make_transform((0.0, 0.0, 0.05)) @ T_leg  # too high to be resting: kept
+        skills.part_belief["leg#2"] = high
+        skills.rest_belief("leg#2")
+        np.testing.assert_allclose(skills.part_belief["leg#2"], high)
+    finally:
+        skills.part_belief.pop("leg#2", None)
