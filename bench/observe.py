@@ -5,7 +5,8 @@ it, and every part is observed once at the start, by two pose sources measured i
 run:
 
 * ``estimator`` (``--pose-source estimator``): hfswin part masks and the pose estimator on the
-  setup camera's rendered RGB-D image, instances matched to the part ids;
+  setup camera's rendered RGB-D image, instances matched to the part ids, legs placed along
+  their axis by the ends the camera sees (printed: how many by both ends, one end, ...);
 * ``simulation`` (the default, the baseline): the simulation's poses with the default noise
   (2 mm, 0.5 degrees), averaged over the 8 frames a skill takes, as the skills see them.
 
@@ -62,6 +63,7 @@ def measure(seed: int, prog) -> dict:
         started = time.process_time()
         estimated = backend.pose_source.observe(parts)
         cpu = time.process_time() - started
+        along = dict(backend.pose_source.along)
         simulated = SimulatedPoses(
             backend.cell.true_poses, backend.T_world_camera, np.random.default_rng([seed, 1])
         )
@@ -88,7 +90,7 @@ def measure(seed: int, prog) -> dict:
         centre = shapes[k].centre_of(estimated[k])
         nearest = min(same, key=lambda j: np.linalg.norm(shapes[j].centre_of(truth[j]) - centre))
         swapped += nearest != k
-    return {"errors": out, "cpu": cpu, "swapped": swapped}
+    return {"errors": out, "cpu": cpu, "swapped": swapped, "along": along}
 
 
 def summary(values: list[float]) -> str:
@@ -105,7 +107,7 @@ def main() -> None:
     args = parser.parse_args()
     prog = program()
     rows = {}
-    cpu, swapped, failed = [], 0, []
+    cpu, swapped, failed, along = [], 0, [], {}
     for seed in seeds_of(args.seeds):
         try:
             result = measure(seed, prog)
@@ -115,6 +117,8 @@ def main() -> None:
             continue
         cpu.append(result["cpu"])
         swapped += result["swapped"]
+        for how, n in result["along"].items():
+            along[how] = along.get(how, 0) + n
         worst = max(e["estimator"][0] for e in result["errors"].values())
         print(
             f"seed {seed}: worst estimator error {worst * 1000:.1f} mm, "
@@ -139,6 +143,7 @@ def main() -> None:
         sim = statistics.median(p for p, _ in rows[(label, "simulation")])
         print(f"{label}: median position error estimator / simulation-with-noise {est / sim:.2f}x")
     print(f"ids swapped among identical parts: {swapped}")
+    print(f"legs placed along their axis by: {along or 'nothing (no leg estimated)'}")
     print(f"seeds whose first look failed (a part missing or implausible): {failed or 'none'}")
     print(f"CPU seconds per look (render, hfswin, pose): median {statistics.median(cpu):.2f}")
 

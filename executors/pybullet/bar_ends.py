@@ -118,6 +118,17 @@ class FrameView:
     parts: np.ndarray
     K: np.ndarray
 
+    def crop(self, y0: int, y1: int, x0: int, x1: int) -> FrameView:
+        """The rows ``y0:y1`` and columns ``x0:x1`` (``K`` moved with them)."""
+        K = self.K.copy()
+        K[0, 2] -= x0
+        K[1, 2] -= y0
+        box = (slice(y0, y1), slice(x0, x1))
+        return FrameView(
+            self.points[box], self.depth[box], self.robot[box], self.part_like[box],
+            self.bench_z[box], self.jumps[box], self.parts[box], K,
+        )  # fmt: skip
+
 
 @dataclass
 class BarEnds:
@@ -193,6 +204,12 @@ def measure_ends(
     other estimated parts (shape a :class:`BarShape`, or (box lo, box hi) for other parts)."""
     from scipy import ndimage
 
+    window = _window(T_camera_part, shape, view)
+    if window is None:
+        return None
+    y0, y1, x0, x1 = window
+    view = view.crop(y0, y1, x0, x1)
+    class_mask, raw_class_mask = class_mask[y0:y1, x0:x1], raw_class_mask[y0:y1, x0:x1]
     local = _local(T_camera_part, view.points)
     i, j = shape.across
     k = shape.axis
@@ -248,6 +265,32 @@ def measure_ends(
             )
         )  # fmt: skip
     return BarEnds((origin, axis), (ends[0], ends[1]), (free[0], free[1]), int(own.sum()))
+
+
+def _window(T_camera_part, shape: BarShape, view: FrameView):
+    """(y0, y1, x0, x1): the part of the image where the bar's points can lie (its box
+    stretched by :data:`WINDOW` along the axis, projected, with room for the end tests
+    around it); the whole image when the box reaches behind the camera; None when it lies
+    outside the image."""
+    H, W = view.depth.shape
+    lo, hi = shape.box_lo.copy(), shape.box_hi.copy()
+    lo[shape.axis] = shape.body[0] - WINDOW
+    hi[shape.axis] = shape.body[1] + WINDOW
+    for a in shape.across:
+        lo[a] -= MARGIN
+        hi[a] += MARGIN
+    corners = np.array([[(lo, hi)[b >> a & 1][a] for a in range(3)] for b in range(8)])
+    points = corners @ T_camera_part[:3, :3].T + T_camera_part[:3, 3]
+    if (points[:, 2] <= 1e-3).any():
+        return 0, H, 0, W
+    uv = (points @ view.K.T)[:, :2] / points[:, 2:3]
+    pad = RING + 4
+    x0, y0 = (int(np.floor(v)) - pad for v in uv.min(axis=0))
+    x1, y1 = (int(np.ceil(v)) + pad + 1 for v in uv.max(axis=0))
+    x0, y0, x1, y1 = max(x0, 0), max(y0, 0), min(x1, W), min(y1, H)
+    if x1 <= x0 or y1 <= y0:
+        return None
+    return y0, y1, x0, x1
 
 
 def _project(K, p) -> np.ndarray:
