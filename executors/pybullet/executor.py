@@ -359,6 +359,23 @@ class PyBulletExecutor(Executor):
         poses = self._final or (self.cell.true_poses() if self.cell is not None else {})
         return {k: matrix_to_pose(T, "world", 6) for k, T in sorted(poses.items())}
 
+    def _observation_counts(self) -> dict:
+        """What the estimator's observations rested on (``--pose-source estimator``): images
+        run through the chain, parts taken where the robot put them because something hid
+        them or because that explained the image better, and how legs were placed along
+        their axis."""
+        source = getattr(self, "pose_source", None)
+        if not isinstance(source, EstimatedPoses):
+            return {}
+        return {
+            "observations": {
+                "images": source.looks,
+                "hidden": source.hidden,
+                "belief_explained_better": source.believed,
+                "legs_along_axis": dict(sorted(source.along.items())),
+            }
+        }
+
     def results(self) -> dict:
         poses = self.cell.true_poses() if self.cell is not None else self._final
         return {
@@ -370,6 +387,7 @@ class PyBulletExecutor(Executor):
                 "cpu_seconds": round(time.process_time() - self.cpu_started, 2),
                 "collision_checks": self.world.checks if self.world else None,
                 "overlapping_at_start": [list(pair) for pair in self.overlaps],
+                **self._observation_counts(),
                 "initial_poses": {
                     k: matrix_to_pose(T, "world", 6).model_dump(mode="json")
                     for k, T in sorted(self.initial.items())

@@ -312,3 +312,24 @@ def test_the_demo_plan_assembles_the_side_table(cli, tmp_path):
         )
         assert position < 0.01 and rotation < math.radians(5), leg.id
     assert final["table_top"][2, 2] > 0.99  # standing on its legs again
+
+
+@pytest.mark.slow
+def test_the_demo_plan_assembles_the_side_table_with_the_estimator(cli, tmp_path):
+    pytest.importorskip("torch")
+    out = tmp_path / "trace.json"
+    res = cli(
+        "execute", PLAN, "--sim", "pybullet", "--seed", "2", "--pose-source", "estimator",
+        "-o", out,
+    )  # fmt: skip
+    assert res.code == 0, res
+    trace = json.loads(out.read_text())
+    assert "estimated on the setup camera" in trace["pose_source"]
+    counts = trace["extra"]["observations"]
+    assert counts["images"] > 10 and sum(counts["legs_along_axis"].values()) > 0
+    final = read_final_state(tmp_path / "final_state.json")
+    for leg in load_furniture(FURNITURE).legs:
+        position, rotation = pose_error(
+            relative_pose(final["table_top"], final[leg.id]), leg.T_top_part
+        )
+        assert position < 0.005 and rotation < math.radians(3), leg.id
