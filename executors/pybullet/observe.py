@@ -11,6 +11,10 @@ takes them to the world frame with the camera's calibration ``T_world_camera``.
   class masks, the masks are cleaned with what the robot knows of its cell (see
   :func:`clean_masks`), the pose estimator (``pose``) turns them into part instances with
   poses, and the instances are matched to the executor's part ids (see :func:`match_parts`).
+  A leg is then placed along its axis by the ends the camera sees free (:mod:`.bar_ends`;
+  with none, where the robot believes it is). A part the robot put down or holds is where
+  the robot believes it is when something hides it (:data:`HIDDEN_FRACTION`) or when that
+  explains the depth image better than the estimate (:meth:`EstimatedPoses.residuals`).
   Nothing of the simulation's part poses is used; a part the chain misses, or places where
   the part cannot be, fails the observation (:class:`ObservationFailed`).
 """
@@ -594,6 +598,8 @@ class EstimatedPoses(PoseSource):
         self.along: dict[str, int] = {}
         self._robot: np.ndarray | None = None  # the robot's silhouette in the current image
         self._depth: np.ndarray | None = None  # depth of the current image (m)
+        self._raw_masks: dict[str, np.ndarray] = {}  # label -> the segmenter's mask (frame)
+        self._cleaned: dict[str, np.ndarray] = {}  # label -> the cleaned mask (frame)
         weights = getattr(segmenter, "weights_path", None)
         model = f", {weights().name}" if callable(weights) else ""
         self.description = (
@@ -761,7 +767,8 @@ class EstimatedPoses(PoseSource):
             label = self.shapes[part].label
             if label in self.bar_shapes:
                 known = expected.get(part, self.last.get(part))
-                T = self._place_along(label, T, self._ends.get(label, [])[index : index + 1], known)
+                measured = self._ends.get(label, [])[index : index + 1]
+                T = self._place_along(label, T, measured, known, count=part in parts)
                 offset = float(
                     np.linalg.norm(
                         self.shapes[part].centre_of(T) - self.shapes[part].centre_of(priors[part])
@@ -808,11 +815,11 @@ class EstimatedPoses(PoseSource):
                 self.last[part] = out.get(part, T)
         return out
 
-    def _place_along(self, label: str, T, measured: list, known) -> np.ndarray:
+    def _place_along(self, label: str, T, measured: list, known, count: bool) -> np.ndarray:
         """``T`` (a bar's ``T_camera_part``) placed along its axis by its free ends in the
         image (``measured``: [:class:`BarEnds`], or empty); with no free end, at the position
         along the axis of ``known`` (where the robot believes the part is, or last saw it),
-        else where the estimator put it."""
+        else where the estimator put it. ``count``: add it to :attr:`along`."""
         shape = self.bar_shapes[label]
         shift, how = measured[0].shift(T, shape) if measured and measured[0] else (None, "")
         if shift is None and known is not None:
@@ -822,7 +829,8 @@ class EstimatedPoses(PoseSource):
             how = "belief"
         elif shift is None:
             how = "estimate"
-        self.along[how] = self.along.get(how, 0) + 1
+        if count:
+            self.along[how] = self.along.get(how, 0) + 1
         return along(T, shape, shift) if shift is not None else T
 
     def _outline(self, part: str, T_camera_part: np.ndarray) -> np.ndarray | None:
@@ -890,7 +898,7 @@ class EstimatedPoses(PoseSource):
             return [math.inf] * len(poses)
         seen = self._depth[ys, xs]
         label = self.shapes[part].label
-        mask = getattr(self, "_cleaned", {}).get(label)
+        mask = self._cleaned.get(label)
         ours = mask[ys, xs] if mask is not None else np.zeros(len(xs), dtype=bool)
         depths = [self._box_depth(part, T, xs, ys) for T in poses]
         nearest = np.min(depths, axis=0)
