@@ -142,15 +142,18 @@ def run_ikea_demo(
     out: Path,
     *,
     seed: int = 1,
+    pose_source: str = "estimator",
     recording: Path | None = None,
     progress: ProgressFactory = _no_progress,
     say: Callable[[str], None] = lambda line: None,
     final: Path | None = None,
 ) -> DemoResult:
     """The whole pipeline on ``recording`` (default: the bundled demonstration), writing every
-    intermediate file into ``out``; the robot's cell is laid out from ``seed``. ``final``: the
-    folder ``out`` becomes once complete (a staging folder is renamed to it), the one the
-    files name and the messages show."""
+    intermediate file into ``out``; the robot's cell is laid out from ``seed``, and the robot
+    sees its parts through ``pose_source`` (``estimator``: foonkit's recognizers on its setup
+    camera; ``simulation``: the simulator's poses with noise). ``final``: the folder ``out``
+    becomes once complete (a staging folder is renamed to it), the one the files name and the
+    messages show."""
     recording = check_ikea_demo(seed, recording)
     out.mkdir(parents=True, exist_ok=True)
     named = final or out
@@ -236,8 +239,13 @@ def run_ikea_demo(
     stage = StageResult("execute")
     result.stages.append(stage)
     with _timed(stage):
-        say(f"executing the plan with the UR5e in pybullet (placement seed {seed}) ...")
-        backend = make_executor("pybullet", seed=seed, record=str(out / "motion"))
+        say(
+            f"executing the plan with the UR5e in pybullet (placement seed {seed}, part poses "
+            f"from the {pose_source}) ..."
+        )
+        backend = make_executor(
+            "pybullet", seed=seed, record=str(out / "motion"), pose_source=pose_source
+        )
         with progress("pybullet: executing", len(program.units)) as bar:
             trace = run_program(
                 backend,
@@ -255,6 +263,7 @@ def run_ikea_demo(
             "success": _yes(trace.success),
             "units done": f"{done} of {len(trace.units)}",
             "legs": _leg_errors(trace),
+            "part poses from": pose_source,
         }
     )
     for key in ("simulated_seconds", "cpu_seconds"):

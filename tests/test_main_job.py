@@ -70,6 +70,9 @@ def test_no_stage_starts_from_ground_truth(demo):
     trace = load_document(out / "trace.json", "trace")
     program = json.loads((out / "program.json").read_text())
     assert trace.success
+    # the robot sees its parts through foonkit's recognizers, not the simulator's poses
+    assert trace.pose_source.startswith("estimated on the setup camera"), trace.pose_source
+    assert "part poses from estimator" in stage_line(run.stdout, "execute")
     # the files name where they are, not the staging folder they were written in
     assert program["plan"] == str(out / "plan.json") and trace.program == str(out / "program.json")
     assert not any(p.name.endswith(".partial") for p in out.parent.iterdir())

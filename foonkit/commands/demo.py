@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from enum import Enum
 from pathlib import Path
 
 import typer
@@ -10,12 +11,25 @@ from ._common import check_out, examples, overwrite_option
 from ._progress import is_quiet, progress_bar
 
 
+class PoseSource(str, Enum):
+    """Where the robot's part poses come from (the pybullet executor's pose sources)."""
+
+    estimator = "estimator"
+    simulation = "simulation"
+
+
 def demo(
     out: Path = typer.Option(
         Path("out/demo"), "--out", "-o", metavar="FOLDER", help="Folder for every result."
     ),
     seed: int = typer.Option(
         1, "--seed", help="Seed of the robot cell's part placements (not the demonstration's)."
+    ),
+    pose_source: PoseSource = typer.Option(
+        "estimator",
+        "--pose-source",
+        help="Where the robot's part poses come from: foonkit's recognizers on its setup camera "
+        "(estimator), or the simulator's poses with noise (simulation).",
     ),
     goal: str = typer.Option(
         "whipped cream", "--goal", metavar="ITEM", help="FOON part: the task tree's goal."
@@ -37,7 +51,14 @@ def demo(
     with staged_directory(out, overwrite=overwrite) as stage:
         # the FOON part is quick and checks --goal: a bad goal fails before the long work
         foon = run_foon_demo(stage / "foon", goal, progress=progress_bar)
-        result = run_ikea_demo(stage, seed=seed, progress=progress_bar, say=say, final=out)
+        result = run_ikea_demo(
+            stage,
+            seed=seed,
+            pose_source=pose_source.value,
+            progress=progress_bar,
+            say=say,
+            final=out,
+        )
     _print_ikea(result)
     _print_foon(foon, out / "foon")
     if not result.ok:
@@ -114,6 +135,10 @@ def _print_foon(foon: dict, out: Path) -> None:
 def register(app: typer.Typer) -> set[str]:
     app.command(
         "demo",
-        epilog=examples("foonkit demo", "foonkit demo -o results --seed 3 --overwrite"),
+        epilog=examples(
+            "foonkit demo",
+            "foonkit demo -o results --seed 3 --overwrite",
+            "foonkit demo --pose-source simulation",
+        ),
     )(demo)
     return {"demo"}

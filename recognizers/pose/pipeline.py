@@ -268,18 +268,27 @@ def estimate_recording(
             anchor_pos = found[ANCHOR].good[0].centre
         t = i / rec.fps
         for label, parts in sorted(found.items()):
-            ids = trackers[label].assign(t, [c.centre for c in parts.good], anchor_pos)
-            for c, tid in zip(parts.good, ids, strict=True):
+            # a single image has no other frame to hold or repair a pose from: its weak
+            # estimates are reported (their verification lowers their confidence) rather than
+            # dropped, and the caller judges them (the robot cell's estimator does)
+            good = parts.good + parts.weak if len(chosen) == 1 else parts.good
+            weak_ids = {id(c) for c in parts.weak}
+            ids = trackers[label].assign(t, [c.centre for c in good], anchor_pos)
+            for c, tid in zip(good, ids, strict=True):
                 if tid is None:
                     continue
                 key = (label, tid)
                 T = c.result.T if key not in last else _keep_still(frames, data, c, last[key])
-                raw.setdefault(key, []).append(Estimate(i, T, c.result.confidence))
+                confidence = c.result.confidence
+                if id(c) in weak_ids:
+                    confidence *= min(1.0, c.check.coverage / MIN_COVERAGE)
+                raw.setdefault(key, []).append(Estimate(i, T, confidence))
                 last[key] = T
                 seen[(i, label, tid)] = c.mask
             taken = {tid for tid in ids if tid is not None}
-            weak = trackers[label].match(t, [c.centre for c in parts.weak], taken)
-            for c, tid in zip(parts.weak, weak, strict=True):
+            weak_parts = [] if len(chosen) == 1 else parts.weak
+            weak = trackers[label].match(t, [c.centre for c in weak_parts], taken)
+            for c, tid in zip(weak_parts, weak, strict=True):
                 if tid is not None:
                     weight = min(1.0, c.check.coverage / MIN_COVERAGE)
                     raw.setdefault((label, tid), []).append(
