@@ -25,7 +25,7 @@ from ..io.foon_json import is_foon_json, read_foon_json
 from ..io.foon_text import read_foon_text
 from ..io.formats import WRITE_ONLY
 from ..io.jsonfile import parse_json, read_text, read_yaml, scan_json
-from ..io.plan_json import share_values
+from ..io.plan_reader import read_plan_json, share_values
 from ..io.quote import found_text
 from ..schema.plan import ActionNode, Plan
 from .kinds import KINDS
@@ -123,7 +123,12 @@ def _read_document(path: Path) -> Document:
     text, problems = read_text(path)
     if text is None:
         return Document(where, "unknown", diagnostics=problems)
-    return document_from_json_text(text, where, path.parent)
+    plan = read_plan_json(text)  # a plain, valid plan: read one unit at a time
+    if plan is None:
+        return document_from_json_text(text, where, path.parent)
+    del text  # the checks do not need it (370 MB for 678,700 units)
+    found = KINDS[plan.kind].check(plan, path=where, folder=path.parent)
+    return Document(where, plan.kind, plan, None, found)
 
 
 def document_from_json_text(text: str, where: str = "", folder: Path | None = None) -> Document:

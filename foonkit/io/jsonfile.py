@@ -26,6 +26,7 @@ import math
 import os
 import stat
 import zlib
+from collections.abc import Callable
 from pathlib import Path
 
 from ..diagnostics import Diagnostic, diag
@@ -160,8 +161,8 @@ def load_text(path: str | os.PathLike, limit: int = MAX_FILE_BYTES) -> str:
 # --------------------------------------------------------------------------- JSON
 
 
-class _Refused(Exception):
-    """A JSON value outside the bounds, found while parsing."""
+class OutOfBounds(Exception):
+    """A JSON or YAML value outside the bounds, found while parsing."""
 
     def __init__(self, message: str, token: str = "") -> None:
         super().__init__(message)
@@ -171,11 +172,11 @@ class _Refused(Exception):
 def _bounded_int(token: str) -> int:
     if len(token) > 16:  # below 2^53 has at most 16 digits; only longer ones need a look
         if len(token.lstrip("-")) > 4000:
-            raise _Refused(f"an integer of {len(token)} digits (at most 2^53)", token[:20])
+            raise OutOfBounds(f"an integer of {len(token)} digits (at most 2^53)", token[:20])
         value = int(token)
         if abs(value) > MAX_INT:
             shown = token[:24] + ("..." if len(token) > 24 else "")
-            raise _Refused(f"integer {shown} is beyond 2^53 (JSON numbers are doubles)", token)
+            raise OutOfBounds(f"integer {shown} is beyond 2^53 (JSON numbers are doubles)", token)
         return value
     return int(token)
 
@@ -224,6 +225,15 @@ class _Nested:
 NESTED = _Nested()
 
 
+def bounded_decoder() -> tuple[Callable[[str, int], tuple[object, int]], list]:
+    """``raw_decode(text, at)`` of a JSON decoder within the bounds ``parse_json`` applies
+    (an integer beyond 2^53 raises ``OutOfBounds``; nesting is the caller's to check), and the
+    list it notes keys given twice in one object in, as ``(key, keys of that object)``."""
+    pairs = _Pairs()
+    decoder = json.JSONDecoder(object_pairs_hook=pairs, parse_int=_bounded_int)
+    return decoder.raw_decode, pairs.duplicates
+
+
 def _line_of(text: str, token: str) -> int | None:
     at = text.find(token) if token else -1
     return text.count("\n", 0, at) + 1 if at >= 0 else None
@@ -266,7 +276,7 @@ def _parse(text: str, path, hook) -> tuple[object | None, list[Diagnostic]]:
     except RecursionError:
         message = f"expected JSON nested at most {MAX_DEPTH} levels deep, found deeper"
         return None, [diag("FK003", message, **where)]
-    except _Refused as exc:
+    except OutOfBounds as exc:
         line = _line_of(text, exc.token)
         message = f"expected JSON within foonkit's bounds: {exc}"
         return None, [diag("FK003", message, line=line, **where)]
@@ -361,7 +371,7 @@ def read_yaml(path: Path) -> tuple[object | None, list[Diagnostic]]:
         line = mark.line + 1 if mark is not None else None
         message = f"expected YAML: {getattr(exc, 'problem', None) or exc}"
         return None, [diag("FK003", message, line=line, **where)]
-    except _Refused as exc:
+    except OutOfBounds as exc:
         return None, [diag("FK003", f"expected YAML within foonkit's bounds: {exc}", **where)]
 
 
@@ -387,7 +397,7 @@ def _load_yaml(text: str) -> object:
         if isinstance(event, (yaml.SequenceStartEvent, yaml.MappingStartEvent)):
             depth += 1
             if depth > MAX_DEPTH:
-                raise _Refused(f"nesting deeper than {MAX_DEPTH} levels")
+                raise OutOfBounds(f"nesting deeper than {MAX_DEPTH} levels")
         elif isinstance(event, (yaml.SequenceEndEvent, yaml.MappingEndEvent)):
             depth -= 1
     loader = loader_class(text)
@@ -397,7 +407,7 @@ def _load_yaml(text: str) -> object:
             return None
         count = _expanded_nodes(node)
         if count > MAX_YAML_NODES:
-            raise _Refused(f"more than {MAX_YAML_NODES:,} nodes once its aliases are expanded")
+            raise OutOfBounds(f"more than {MAX_YAML_NODES:,} nodes once its aliases are expanded")
         data = loader.construct_document(node)
     finally:
         loader.dispose()
@@ -439,11 +449,13 @@ def _check_json_types(data: object) -> None:
         if isinstance(node, dict):
             for key in node:
                 if not isinstance(key, (str, int, float, bool)) and key is not None:
-                    raise _Refused(f"a key of YAML type {type(key).__name__} (JSON keys are text)")
+                    raise OutOfBounds(
+                        f"a key of YAML type {type(key).__name__} (JSON keys are text)"
+                    )
             stack.extend(node.values())
         elif isinstance(node, list):
             stack.extend(node)
         elif isinstance(node, float) and not math.isfinite(node):
             continue  # left to the semantic checks, as in JSON
         elif not (node is None or isinstance(node, (str, int, float, bool))):
-            raise _Refused(f"a value of YAML type {type(node).__name__} (expected JSON's types)")
+            raise OutOfBounds(f"a value of YAML type {type(node).__name__} (expected JSON's types)")

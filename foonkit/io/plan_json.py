@@ -1,4 +1,5 @@
-"""Plan JSON files: canonical writing (reading and checking them is ``foonkit.check``).
+"""Plan JSON files: canonical writing (reading them is ``foonkit.io.plan_reader``, checking
+them ``foonkit.check``).
 
 Canonical form: keys sorted, object and action nodes sorted by id (natural order: ``o2``
 before ``o10``), units kept in the plan's order (it is the execution order), default values
@@ -43,49 +44,6 @@ def plan_to_json(plan: Plan) -> str:
 
 def write_plan_json(plan: Plan, path: str | Path, replace: bool = True) -> None:
     write_text_atomic(path, plan_to_json(plan), replace)
-
-
-def share_values(plan: Plan) -> Plan:
-    """Make ``plan`` (just read from JSON) as small in memory as one the FOON reader makes
-    (``foonkit.io.foon_text.FoonBuilder``): units share one ``UnitObject`` per object and
-    motion flag and one list per distinct side, and models one set of given fields per
-    distinct set; equal texts (labels,
-    times) become one string. Values are replaced by equal ones, so the plan is unchanged;
-    nothing else holds it yet. About 4.4 KB per unit become under 2 KB."""
-    refs: dict[tuple[str, bool], object] = {}
-    sides: dict[tuple, list] = {}  # equal sides of units: one list (as the FOON reader does)
-    given: dict[frozenset, set] = {}
-    texts: dict[str, str] = {}
-
-    def share_fields(model) -> None:
-        fields = model.__pydantic_fields_set__
-        shared = given.setdefault(frozenset(fields), fields)
-        if shared is not fields:
-            object.__setattr__(model, "__pydantic_fields_set__", shared)
-
-    for unit in plan.units:
-        values = unit.__dict__
-        for name in ("inputs", "outputs"):
-            side = values[name]
-            key = tuple((ref.object, ref.moving) for ref in side)
-            known = sides.get(key)
-            if known is not None:
-                values[name] = known
-                continue
-            for k, ref in enumerate(side):
-                shared = refs.setdefault((ref.object, ref.moving), ref)
-                if shared is not ref:
-                    side[k] = shared
-            sides[key] = side
-        share_fields(unit)
-    for action in plan.actions:
-        share_fields(action)
-        values = action.__dict__
-        for key in ("label", "start_time", "end_time", "entity"):
-            text = values[key]
-            if text is not None:
-                values[key] = texts.setdefault(text, text)
-    return plan
 
 
 def plan_file_name(video: str) -> Path:
