@@ -184,6 +184,8 @@ class _PlanReader:
             sep, at = self.after(at)
         if sep != "}" or at != len(text) or self.duplicates:
             raise _NotPlain
+        if "kind" not in top and "units" not in top:
+            raise _NotPlain  # not read as a plan (``foonkit.check.load._declared_kind``)
         return Plan.model_validate(top, strict=True)
 
     def value(self, at: int) -> tuple[object, int]:

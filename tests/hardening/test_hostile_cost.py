@@ -90,6 +90,20 @@ def _held_per_unit(path: Path) -> float:
     return held / len(doc.model.units)
 
 
+def _peak_per_unit(path: Path) -> float:
+    """Bytes per unit at the peak of reading ``path``, its text included (traced allocations
+    only: memory that pydantic's JSON parser takes outside Python is not seen)."""
+    read_document(path)  # warm: imports, caches
+    gc.collect()
+    tracemalloc.start()
+    try:
+        doc = read_document(path)
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    return peak / len(doc.model.units)
+
+
 def _network_files(tmp_path, cli, text: str) -> list[Path]:
     foon = tmp_path / "network.txt"
     foon.write_text(text)
@@ -104,6 +118,16 @@ def test_a_network_holds_at_most_2_kb_per_unit(tmp_path, cli):
     for path in _network_files(tmp_path, cli, shared_object_network(20_000)):
         per_unit = _held_per_unit(path)
         assert per_unit < 2048, f"{path.name}: {per_unit:.0f} bytes per unit"
+
+
+def test_reading_a_json_network_peaks_under_2_5_kb_per_unit(tmp_path, cli):
+    """A plan JSON network shaped like MPII (10,000 units, 0.5 KB of JSON text each) at the
+    peak of reading it: about 1.9 KB a unit with its text, as its units are read one at a
+    time and share values as they come; it was 4.8 KB when every unit of the file was built
+    before they shared values (7.4 KB a unit with pydantic's own parse of the text)."""
+    path = _network_files(tmp_path, cli, shared_object_network(10_000))[1]
+    per_unit = _peak_per_unit(path)
+    assert per_unit < 2560, f"{path.name}: {per_unit:.0f} bytes per unit at the peak"
 
 
 def test_the_mpii_network_holds_at_most_2_kb_per_unit(tmp_path, cli):
