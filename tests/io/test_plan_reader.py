@@ -112,35 +112,53 @@ def plan_text(unit: str = UNIT, action: str = ACTION, obj: str = OBJECT, top: st
     )
 
 
+def in_unit(old: str, new: str) -> str:
+    return plan_text(UNIT.replace(old, new))
+
+
+def in_action(fields: str) -> str:
+    return plan_text(action=ACTION[:-1] + fields + "}")
+
+
+def in_object(fields: str) -> str:
+    return plan_text(obj=OBJECT[:-1] + fields + "}")
+
+
+POSE = '"position": [0, 0, 0], "quaternion": [0, 0, 0, 1]'
+DEEP = '{"p": ' + "[" * 150 + "]" * 150 + "}"
+DEEPER = '{"p": ' + "[" * 250 + "]" * 250 + "}"
+IDS = '"action": "a1", "id": "u1"'
+SIDE = '{"object": "o1"}'
+
 HOSTILE_TEXTS = {
     "plain": plan_text(),
-    "unit keys in another order": plan_text(UNIT.replace('"action": "a1", "id": "u1"', '"id": "u1", "action": "a1"')),
-    "moving true": plan_text(UNIT.replace('"o1"}]}', '"o1", "moving": true}]}')),
-    "moving 1": plan_text(UNIT.replace('"o1"}]}', '"o1", "moving": 1}]}')),
-    "moving 1.0": plan_text(UNIT.replace('"o1"}]}', '"o1", "moving": 1.0}]}')),
-    "moving as text": plan_text(UNIT.replace('"o1"}]}', '"o1", "moving": "true"}]}')),
-    "a key twice in a unit": plan_text(UNIT.replace('"id": "u1"', '"id": "u1", "id": "u2"')),
-    "a key twice in a side": plan_text(UNIT.replace('{"object": "o1"}]}', '{"object": "o1", "object": "o2"}]}')),
-    "a key twice in an action": plan_text(action='{"id": "a1", "label": "pour", "label": "mix"}'),
+    "unit keys in another order": in_unit(IDS, '"id": "u1", "action": "a1"'),
+    "moving true": in_unit('"o1"}]}', '"o1", "moving": true}]}'),
+    "moving 1": in_unit('"o1"}]}', '"o1", "moving": 1}]}'),
+    "moving 1.0": in_unit('"o1"}]}', '"o1", "moving": 1.0}]}'),
+    "moving as text": in_unit('"o1"}]}', '"o1", "moving": "true"}]}'),
+    "a key twice in a unit": in_unit('"id": "u1"', '"id": "u1", "id": "u2"'),
+    "a key twice in a side": in_unit(SIDE + "]}", '{"object": "o1", "object": "o2"}]}'),
+    "a key twice in an action": in_action(', "label": "mix"'),
     "a key twice at the top": plan_text(top=', "kind": "network"'),
-    "an escaped id": plan_text(UNIT.replace('"id": "u1"', '"id": "u\\u0031"')),
-    "a bracket in an id": plan_text(UNIT.replace('"object": "o1"}]', '"object": "o]1"}]')),
-    "an empty id": plan_text(UNIT.replace('"id": "u1"', '"id": ""')),
-    "an id that is a number": plan_text(UNIT.replace('"id": "u1"', '"id": 1')),
-    "an object in a side": plan_text(UNIT.replace('"object": "o1"}]}', '"object": {"o": 1}}]}')),
-    "a side that is not a list": plan_text(UNIT.replace('"outputs": [{"object": "o1"}]', '"outputs": {}')),
-    "an extra key in a unit": plan_text(UNIT.replace('"id": "u1"', '"id": "u1", "x": 1')),
-    "NaN confidence": plan_text(action='{"id": "a1", "label": "pour", "confidence": NaN}'),
-    "Infinity success rate": plan_text(action='{"id": "a1", "label": "pour", "success_rate": -Infinity}'),
-    "an integer beyond 2^53": plan_text(action='{"id": "a1", "label": "pour", "params": {"n": 1152921504606846976}}'),
-    "a lone surrogate in params": plan_text(action='{"id": "a1", "label": "pour", "params": {"n": "\\ud800"}}'),
+    "an escaped id": in_unit('"id": "u1"', '"id": "u\\u0031"'),
+    "a bracket in an id": in_unit('"object": "o1"}]', '"object": "o]1"}]'),
+    "an empty id": in_unit('"id": "u1"', '"id": ""'),
+    "an id that is a number": in_unit('"id": "u1"', '"id": 1'),
+    "an object in a side": in_unit('"object": "o1"}]}', '"object": {"o": 1}}]}'),
+    "a side that is not a list": in_unit('"outputs": [' + SIDE + "]", '"outputs": {}'),
+    "an extra key in a unit": in_unit('"id": "u1"', '"id": "u1", "x": 1'),
+    "NaN confidence": in_action(', "confidence": NaN'),
+    "Infinity success rate": in_action(', "success_rate": -Infinity'),
+    "an integer beyond 2^53": in_action(', "params": {"n": 1152921504606846976}'),
+    "a lone surrogate in params": in_action(', "params": {"n": "\\ud800"}'),
     "a lone surrogate in a label": plan_text(action='{"id": "a1", "label": "po\\udfffur"}'),
-    "a surrogate pair in a label": plan_text(action='{"id": "a1", "label": "pour \\ud83d\\ude00"}'),
-    "params 150 deep": plan_text(action='{"id": "a1", "label": "pour", "params": {"p": ' + "[" * 150 + "]" * 150 + "}}"),
-    "params 250 deep": plan_text(action='{"id": "a1", "label": "pour", "params": {"p": ' + "[" * 250 + "]" * 250 + "}}"),
-    "a pose as lists": plan_text(obj='{"id": "o1", "label": "cup", "pose": {"position": [0, 0, 0], "quaternion": [0, 0, 0, 1]}}'),
-    "a short pose": plan_text(obj='{"id": "o1", "label": "cup", "pose": {"position": [0, 0], "quaternion": [0, 0, 0, 1]}}'),
-    "a span of floats": plan_text(action='{"id": "a1", "label": "pour", "span": {"start": 1.0, "end": 2}}'),
+    "a surrogate pair in a label": plan_text(action='{"id": "a1", "label": "\\ud83d\\ude00"}'),
+    "params 150 deep": in_action(', "params": ' + DEEP),
+    "params 250 deep": in_action(', "params": ' + DEEPER),
+    "a pose as lists": in_object(', "pose": {' + POSE + "}"),
+    "a short pose": in_object(', "pose": {' + POSE.replace("[0, 0, 0]", "[0, 0]") + "}"),
+    "a span of floats": in_action(', "span": {"start": 1.0, "end": 2}'),
     "a trailing comma in units": plan_text(UNIT + ","),
     "a missing comma between units": plan_text(UNIT + " " + UNIT),
     "a missing comma at the top": plan_text().replace('"kind": "plan",', '"kind": "plan"'),
@@ -159,9 +177,9 @@ HOSTILE_TEXTS = {
     "a list": "[]",
     "spaces, tabs and CRLF everywhere": plan_text().replace(" ", " \t\r\n "),
     "a BOM": "\ufeff" + plan_text(),
-    "a unit without outputs": plan_text(UNIT.replace('[{"object": "o1"}]}', "[]}")),
-    "a unit naming no object": plan_text(UNIT.replace('"object": "o1"}]}', '"object": "o9"}]}')),
-}  # fmt: skip
+    "a unit without outputs": in_unit("[" + SIDE + "]}", "[]}"),
+    "a unit naming no object": in_unit('"object": "o1"}]}', '"object": "o9"}]}'),
+}
 
 
 @pytest.mark.parametrize("name", sorted(HOSTILE_TEXTS))
