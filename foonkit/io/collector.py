@@ -14,13 +14,25 @@ import gc
 from collections.abc import Iterator
 
 
+#: Objects a paused block may leave behind before they are frozen when the collector resumes.
+FREEZE_ABOVE = 1_000_000
+
+
 @contextlib.contextmanager
 def gc_paused() -> Iterator[None]:
-    """Pause the cyclic garbage collector for the block; its previous state is restored."""
+    """Pause the cyclic garbage collector for the block; its previous state is restored.
+
+    A block that leaves more than ``FREEZE_ABOVE`` new objects (a large network: 678,700 units
+    are about 7 million) has them moved to the collector's permanent generation first
+    (``gc.freeze``): they hold no cycles to collect, and the collector would otherwise go
+    through all of them as soon as it resumes (2 s for 678,700 units) and again in each full
+    collection later. Reference counting still frees them."""
     was_enabled = gc.isenabled()
     gc.disable()
     try:
         yield
     finally:
         if was_enabled:
+            if gc.get_count()[0] > FREEZE_ABOVE:
+                gc.freeze()
             gc.enable()

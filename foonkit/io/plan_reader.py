@@ -123,10 +123,11 @@ def _unit_pattern() -> re.Pattern:
         r"\{"
         + ",".join(f'{space}"{name}"{space}:{space}{value}{space}' for name, value in fields)
         + r"\}"
+        + f"{space}([,\\]]?){space}"  # what follows it, as ``_AFTER``
     )
 
 
-#: A unit as foonkit writes it (see the module docstring).
+#: A unit as foonkit writes it (see the module docstring), and the separator after it.
 _UNIT = _unit_pattern()
 
 
@@ -192,9 +193,10 @@ class _PlanReader:
         """The JSON value at ``at`` and where it ends."""
         text = self.text
         value, end = self.decode(text, at)
-        brackets = text.count("[", at, end) + text.count("{", at, end)  # >= its nesting
-        if brackets > _SHALLOW and json_depth(value) > _SHALLOW:
-            raise _NotPlain
+        if end - at > 2 * _SHALLOW:  # else too short to nest deeper
+            brackets = text.count("[", at, end) + text.count("{", at, end)  # >= its nesting
+            if brackets > _SHALLOW and json_depth(value) > _SHALLOW:
+                raise _NotPlain
         return value, end
 
     def after(self, at: int) -> tuple[str, int]:
@@ -212,21 +214,23 @@ class _PlanReader:
             return items, at
         if sep != "":  # the first element is next
             raise _NotPlain
+        match_unit = _UNIT.match if model is FunctionalUnit else None
         sep = ","
         while sep == ",":
-            unit = _UNIT.match(text, at) if model is FunctionalUnit else None
+            unit = match_unit(text, at) if match_unit else None
             if unit is not None:
-                items += self.validated(model, batch)
-                batch = []
-                action, unit_id, inputs, outputs = unit.groups()
-                items.append(made_unit(unit_id, self.side(inputs), action, self.side(outputs)))
-                end = unit.end()
-            else:
-                value, end = self.value(at)
-                batch.append(text[at:end] if model is ObjectNode else value)
-                if len(batch) == _BATCH:
+                if batch:
                     items += self.validated(model, batch)
                     batch = []
+                action, unit_id, inputs, outputs, sep = unit.groups()
+                items.append(made_unit(unit_id, self.side(inputs), action, self.side(outputs)))
+                at = unit.end()
+                continue
+            value, end = self.value(at)
+            batch.append(text[at:end] if model is ObjectNode else value)
+            if len(batch) == _BATCH:
+                items += self.validated(model, batch)
+                batch = []
             sep, at = self.after(end)
         if sep != "]":
             raise _NotPlain
