@@ -13,7 +13,6 @@ import contextlib
 import gc
 from collections.abc import Iterator
 
-
 #: Objects a paused block may leave behind before they are frozen when the collector resumes.
 FREEZE_ABOVE = 1_000_000
 
