@@ -183,9 +183,10 @@ def _check_units(plan: Plan, where) -> list[Diagnostic]:
                 )
             )
     users = Counter(unit.action for unit in plan.units)
-    misused = {a.id for a in plan.actions if users[a.id] != 1}
+    once = len(users) == len(plan.units) == len(plan.actions) and users.keys() == actions
+    misused = set() if once else {a.id for a in plan.actions if users[a.id] != 1}
     positions: dict[str, list[int]] = {}
-    for i, unit in enumerate(plan.units):
+    for i, unit in enumerate(plan.units if misused else ()):
         if unit.action in misused:
             positions.setdefault(unit.action, []).append(i)
     for j, action in enumerate(plan.actions):

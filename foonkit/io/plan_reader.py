@@ -69,6 +69,16 @@ class ValueSharer:
         self.sides[key] = side
         return side
 
+    def ref(self, object_id: str, flag: str) -> UnitObject:
+        """The shared ``UnitObject`` of ``object_id`` with the motion flag written as ``flag``
+        ("true", "false", or "" where the flag is left out)."""
+        key = (object_id, flag == "true")
+        ref = self.refs.get(key)
+        if ref is None:
+            given = {"moving": key[1]} if flag else {}
+            ref = self.refs[key] = UnitObject(object=object_id, **given)
+        return ref
+
     def fields(self, model) -> None:
         fields = model.__pydantic_fields_set__
         shared = self.given.setdefault(frozenset(fields), fields)
@@ -114,21 +124,38 @@ _SPACE = re.compile(r"[ \t\n\r]*")
 _AFTER = re.compile(r"[ \t\n\r]*([,\]}]?)[ \t\n\r]*")
 
 
+_S = r"[ \t\n\r]*"  # JSON's spaces
+_ID = r'"([^"\\\x00-\x1f]+)"'  # a non-empty JSON string without escapes: its text is its value
+
+
+def _field(name: str, value: str) -> str:
+    return f'{_S}"{name}"{_S}:{_S}{value}{_S}'
+
+
 def _unit_pattern() -> re.Pattern:
-    space = r"[ \t\n\r]*"
-    ident = r'"([^"\\\x00-\x1f]+)"'  # a non-empty JSON string without escapes
-    side = r"(\[[^\]]*\])"  # up to the first "]": decoded and validated as a side
-    fields = (("action", ident), ("id", ident), ("inputs", side), ("outputs", side))
-    return re.compile(
-        r"\{"
-        + ",".join(f'{space}"{name}"{space}:{space}{value}{space}' for name, value in fields)
-        + r"\}"
-        + f"{space}([,\\]]?){space}"  # what follows it, as ``_AFTER``
-    )
+    side = r"(\[[^\]]*\])"  # up to the first "]": the side's text, read by ``_PlanReader.side``
+    fields = [
+        _field("action", _ID),
+        _field("id", _ID),
+        _field("inputs", side),
+        _field("outputs", side),
+    ]
+    return re.compile(r"\{" + ",".join(fields) + r"\}" + f"{_S}([,\\]]?){_S}")  # + as ``_AFTER``
+
+
+def _ref_pattern(groups: bool) -> str:
+    ident, flag = (_ID, "(true|false)") if groups else (_ID.replace("(", "(?:"), "(?:true|false)")
+    return r"\{" + _field("object", ident) + f"(?:,{_field('moving', flag)})?" + r"\}"
 
 
 #: A unit as foonkit writes it (see the module docstring), and the separator after it.
 _UNIT = _unit_pattern()
+#: A side as foonkit writes it: ``[{"object": ID}, {"object": ID, "moving": true}, ...]``, and
+#: one object of it: its id and its motion flag as written ("" when it is not).
+_SIDE = re.compile(
+    r"\[" + _S + f"(?:{_ref_pattern(False)}(?:{_S},{_S}{_ref_pattern(False)})*)?{_S}" + r"\]"
+)
+_REF = re.compile(_ref_pattern(True))
 
 
 class _NotPlain(Exception):
@@ -254,9 +281,16 @@ class _PlanReader:
         """The shared list of ``UnitObject`` s a unit's side text stands for."""
         side = self.side_texts.get(text)
         if side is None:
-            value, end = self.decode(text, 0)
-            if end != len(text):
-                raise _NotPlain
-            refs = _list_adapter(UnitObject).validate_python(value, strict=True)
-            side = self.side_texts[text] = self.sharer.side(refs)
+            side = self.side_texts[text] = self.sharer.side(self.side_objects(text))
         return side
+
+    def side_objects(self, text: str) -> list[UnitObject]:
+        """The ``UnitObject`` s of a side's text: matched when it is written as foonkit writes
+        sides (``_SIDE``; each new object and flag is one model), else decoded and
+        validated."""
+        if _SIDE.fullmatch(text):
+            return [self.sharer.ref(object_id, flag) for object_id, flag in _REF.findall(text)]
+        value, end = self.decode(text, 0)
+        if end != len(text):
+            raise _NotPlain
+        return _list_adapter(UnitObject).validate_python(value, strict=True)
