@@ -22,9 +22,11 @@ problem. A plain document gives the same model either way, by these rules:
 * A unit as foonkit writes it, ``{"action": ID, "id": ID, "inputs": SIDE, "outputs": SIDE}``
   (keys in this order, ids non-empty JSON strings without escapes, so their text is their
   value), is matched as a whole by one pattern (``_UNIT``) and made without pydantic
-  (``foonkit.io.foon_text.made_unit``); each distinct side text is decoded and validated as a
-  list of ``UnitObject`` once. Most of a network is units, and this is what makes a JSON plan
-  read as fast as FOON text.
+  (``foonkit.io.foon_text.made_unit``). Each distinct side text is read once: matched by
+  ``_SIDE`` when written as foonkit writes sides, else decoded and validated as a list of
+  ``UnitObject``; a side text that is not a whole JSON array leaves the document to the
+  general reader. Most of a network is units, and this is what makes a JSON plan read as fast
+  as FOON text.
 * Values nested deeper than ``_SHALLOW`` are left to the general reader, which applies
   ``MAX_DEPTH`` to the document as a whole.
 """
@@ -112,20 +114,18 @@ def share_values(plan: Plan) -> Plan:
 
 #: The plan's lists read one element at a time, and their elements' models.
 _ELEMENTS = {"objects": ObjectNode, "actions": ActionNode, "units": FunctionalUnit}
-#: Elements validated at a time (their decoded data is dropped once they are models; larger
-#: batches are slower, the shared values being looked up in memory no longer cached).
+#: Elements validated at a time: their decoded data is dropped once they are models (50 to 500
+#: read 10x MPII as fast; one at a time is slower).
 _BATCH = 100
 #: Values nested deeper than this are left to the general reader.
 _SHALLOW = MAX_DEPTH // 2
 #: A JSON escape of a UTF-16 surrogate (see the module docstring).
 _SURROGATE = re.compile(r"\\u[dD][89a-fA-F]")
-_SPACE = re.compile(r"[ \t\n\r]*")
-#: What follows a value: a separator or a closing bracket, with the spaces around it.
-_AFTER = re.compile(r"[ \t\n\r]*([,\]}]?)[ \t\n\r]*")
-
-
 _S = r"[ \t\n\r]*"  # JSON's spaces
 _ID = r'"([^"\\\x00-\x1f]+)"'  # a non-empty JSON string without escapes: its text is its value
+_SPACE = re.compile(_S)
+#: What follows a value: a separator or a closing bracket, with the spaces around it.
+_AFTER = re.compile(f"{_S}([,\\]}}]?){_S}")
 
 
 def _field(name: str, value: str) -> str:
@@ -140,7 +140,7 @@ def _unit_pattern() -> re.Pattern:
         _field("inputs", side),
         _field("outputs", side),
     ]
-    return re.compile(r"\{" + ",".join(fields) + r"\}" + f"{_S}([,\\]]?){_S}")  # + as ``_AFTER``
+    return re.compile(r"\{" + ",".join(fields) + r"\}" + f"{_S}([,\\]]?){_S}")  # + as _AFTER
 
 
 def _ref_pattern(groups: bool) -> str:
