@@ -73,7 +73,7 @@ def _value(value: object) -> str:
 
 
 def _print_ikea(result) -> None:
-    typer.echo(f"IKEA demonstration {result.recording} -> {result.out}")
+    typer.echo(f"IKEA demonstration {_from_here(result.recording)} -> {_from_here(result.out)}")
     width = max(len(s.name) for s in result.stages)
     for stage in result.stages:
         figures = ", ".join(f"{k} {_value(v)}" for k, v in stage.figures.items())
