@@ -242,10 +242,12 @@ def test_a_part_behind_the_held_leg_is_where_the_robot_put_it(cell, monkeypatch)
     front = outline & (np.arange(depth.shape[1])[None, :] < cols[len(cols) // 2])
     nearer[front] = depth[front] - 0.2
     monkeypatch.setattr(source, "render", lambda: (rgb, nearer, np.zeros_like(robot)))
-    hidden = source.hidden
+    kept = source.hidden + source.believed
     seen = source.observe(["table_top"], {"table_top": believed})
     np.testing.assert_allclose(cell.T_world_camera @ seen["table_top"], believed, atol=1e-9)
-    assert source.hidden == hidden + 1
+    # kept as hidden, or (the pose estimator reports the half-covered top's weak estimate)
+    # because the belief explains the image better than that estimate
+    assert source.hidden + source.believed == kept + 1
 
 
 def test_a_placed_part_is_where_the_robot_put_it_unless_the_image_says_otherwise(cell):
