@@ -554,32 +554,6 @@ def _key(det) -> str | None:
     return det.id or (str(det.instance) if det.instance is not None else None)
 
 
-def relative_pose(
-    poses,
-    cls,
-    k,
-    anchor,
-    start,
-    end,
-    multi,
-    track_of,
-    anchor_id: str | None = None,
-    taken: list[np.ndarray] | None = None,
-    anchor_from: int | None = None,
-) -> Pose | None:
-    """The assembled pose of an instance of ``cls`` relative to the anchor (class ``anchor``;
-    its instance id ``anchor_id`` names the frame ``object:<anchor id>``): ``T_anchor_part``
-    at the end of the step [start, end] as :func:`assembled_estimate` chooses it; None when
-    the detections there lack the part or the anchor. (``k`` and ``track_of`` are not used:
-    the pose is chosen by agreement, not by track.)"""
-    found = assembled_estimate(
-        poses, cls, anchor, start, end, multi, taken=taken, anchor_from=anchor_from
-    )
-    if found is None:
-        return None
-    return matrix_to_pose(found[0], object_frame(anchor_id or anchor))
-
-
 def assembled_estimate(
     poses,
     cls,

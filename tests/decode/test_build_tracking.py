@@ -41,6 +41,17 @@ def labels_track(seq, gap=3):
     )
 
 
+def frame_track(P, dets) -> Track:
+    """Frame-form detections: one row of action scores per frame, with the posed objects."""
+    return Track(
+        video="posed",
+        labels=ACTION_CLASSES,
+        frame_index=np.arange(len(P)),
+        frame_probs=np.array(P),
+        objects=dets,
+    )
+
+
 def names(plan):
     objects = {o.id: o for o in plan.objects}
     return [f"{a.label}({objects[a.roles['part']].name})" for a in plan.actions]
@@ -179,13 +190,7 @@ def posed_track(moving_track_per_step, seq):
                 )
             )
             t += 1
-    return Track(
-        video="posed",
-        labels=ACTION_CLASSES,
-        frame_index=np.arange(len(P)),
-        frame_probs=np.array(P),
-        objects=dets,
-    )
+    return frame_track(P, dets)
 
 
 def test_poses_name_the_leg_acted_on():
@@ -227,7 +232,7 @@ def test_assembled_pose_survives_wrong_estimates_and_swapped_tracks():
     """The tighten step's pose comes from what most frames agree on: the top's pose when a
     third of its estimates are metres off, the leg that rests beside the top, not the free leg
     whose track the detections mixed up with it."""
-    from foonkit.decode.assemble import relative_pose
+    from foonkit.decode.assemble import assembled_estimate
 
     poses = []
     for f in range(30):
@@ -238,13 +243,12 @@ def test_assembled_pose_survives_wrong_estimates_and_swapped_tracks():
         poses.append((f, _det(far, "leg", 0.6, -0.3, 1.5)))  # a free leg on the bench
         if f == 29:
             poses.append((f, _det("C", "leg", 2.0, 2.0, 4.0)))  # a fragment, metres away
-    pose = relative_pose(poses, "leg", 1, "table_top", 0, 29, True, {("leg", "B"): 1})
-    assert pose.frame == "object:table_top"
-    np.testing.assert_allclose(pose.position, [0.155, 0.155, -0.02], atol=1e-9)
+    T_top_leg, _ = assembled_estimate(poses, "leg", "table_top", 0, 29, True)
+    np.testing.assert_allclose(T_top_leg[:3, 3], [0.155, 0.155, -0.02], atol=1e-9)
     # a pose another leg already has is not this leg's
     taken = [np.array([[1, 0, 0, 0.155], [0, 1, 0, 0.155], [0, 0, 1, -0.02], [0, 0, 0, 1.0]])]
-    other = relative_pose(poses, "leg", 2, "table_top", 0, 29, True, {}, taken=taken)
-    np.testing.assert_allclose(other.position, [0.6, -0.3, 0.0], atol=1e-9)
+    T_top_other, _ = assembled_estimate(poses, "leg", "table_top", 0, 29, True, taken=taken)
+    np.testing.assert_allclose(T_top_other[:3, 3], [0.6, -0.3, 0.0], atol=1e-9)
 
 
 # -- steps that attach a part ----------------------------------------------------------------
@@ -272,13 +276,7 @@ def scene_track(steps, where, after=0):
                 det = _det(leg, "leg", *p).model_copy(update={"instance": int(leg[-1])})
                 dets.append((t, det))
         t += 1
-    return Track(
-        video="posed",
-        labels=ACTION_CLASSES,
-        frame_index=np.arange(len(P)),
-        frame_probs=np.array(P),
-        objects=dets,
-    )
+    return frame_track(P, dets)
 
 
 ATTACH = [

@@ -25,10 +25,18 @@ def model_and_optimizer(config: str = "densefusion"):
     return model, torch.optim.Adam(model.parameters(), lr=1e-3)
 
 
+def saved_checkpoint(folder, model=None, optimizer=None):
+    """A checkpoint of epoch 1 written by training's own writer, and its path."""
+    if model is None:
+        model, optimizer = model_and_optimizer()
+    path = folder / "pose.ckpt.safetensors"
+    _save_checkpoint(path, model, optimizer, 1, META)
+    return path
+
+
 def test_a_checkpoint_resumes_at_its_epoch(tmp_path):
     model, optimizer = model_and_optimizer()
-    path = tmp_path / "pose.ckpt.safetensors"
-    _save_checkpoint(path, model, optimizer, 1, META)
+    path = saved_checkpoint(tmp_path, model, optimizer)
     again, again_optimizer = model_and_optimizer()
     assert _load_checkpoint(path, again, again_optimizer, META) == 1
     for name, tensor in model.state_dict().items():
@@ -44,17 +52,13 @@ def test_a_corrupt_checkpoint_is_one_clear_error(tmp_path, content):
 
 
 def test_a_truncated_checkpoint_is_one_clear_error(tmp_path):
-    model, optimizer = model_and_optimizer()
-    path = tmp_path / "pose.ckpt.safetensors"
-    _save_checkpoint(path, model, optimizer, 1, META)
+    path = saved_checkpoint(tmp_path)
     path.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
     with pytest.raises(InputError, match="cannot resume from the checkpoint"):
         _load_checkpoint(path, *model_and_optimizer(), META)
 
 
 def test_a_checkpoint_of_other_settings_is_refused(tmp_path):
-    model, optimizer = model_and_optimizer()
-    path = tmp_path / "pose.ckpt.safetensors"
-    _save_checkpoint(path, model, optimizer, 1, META)
+    path = saved_checkpoint(tmp_path)
     with pytest.raises(InputError, match="other settings"):
         _load_checkpoint(path, *model_and_optimizer(), {**META, "seed": 1})
