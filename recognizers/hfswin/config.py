@@ -2,7 +2,8 @@
 
 ``t`` is the paper's network: Swin-T (C = 96, depths 2-2-6-2, heads 3-6-12-24, window 7) with a
 Hierarchical Feature Fusion module after stages 2-4. ``small`` is the CPU configuration the
-bundled model uses (C = 32, depths 2-2-2-2, window 4, 128 x 96 input). ``tiny`` is for tests
+bundled model uses (C = 32, depths 2-2-2-2, window 4, 128 x 96 input, a segmentation refiner
+at 256 x 192, a temporal window of 63 steps at 4 fps). ``tiny`` is for tests
 and smoke runs. ``fusion = "none"`` gives the plain Swin-T baseline (``t-plain``,
 ``small-plain``). A config travels inside every weights file (safetensors metadata), so a
 file always says what network it holds.
@@ -39,6 +40,9 @@ class HFSwinConfig:
     # heads
     seg_dim: int = 32  #: common width of the segmentation head
     seg_final_dim: int = 16  #: width after the final x4 patch expanding
+    refine_dim: int = 0  #: width of the segmentation refiner (0: none, the paper's head alone)
+    refine_scale: int = 2  #: the refiner works at this multiple of the input size
+    refine_epochs: int = 4
     feature_dim: int = 256  #: per-frame feature for the action heads
     pool_grid: tuple[int, int] = (3, 4)  #: (rows, cols) of the pooled stage-4 map
     temporal: bool = True  #: train a temporal head over per-frame features
@@ -73,6 +77,13 @@ class HFSwinConfig:
 
     def stage_dims(self) -> list[int]:
         return [self.embed_dim * 2**i for i in range(self.num_stages)]
+
+    @property
+    def refine_size(self) -> tuple[int, int] | None:
+        """(width, height) the refiner works at, None without one."""
+        if self.refine_dim <= 0:
+            return None
+        return (self.input_size[0] * self.refine_scale, self.input_size[1] * self.refine_scale)
 
     @property
     def temporal_window(self) -> int:
@@ -130,8 +141,9 @@ _SMALL = HFSwinConfig(
     drop_path_rate=0.1,
     input_size=(128, 96),
     fps=4.0,
-    temporal_dilations=(1, 3, 9),
+    temporal_dilations=(1, 2, 4, 8, 16),
     temporal_epochs=200,
+    refine_dim=16,
     epochs=1,
     frame_stride=2,
     batch_size=8,
@@ -149,6 +161,9 @@ _TINY = HFSwinConfig(
     pool_grid=(2, 2),
     temporal_dim=16,
     temporal_dilations=(1, 2),
+    refine_dim=8,
+    refine_scale=1,
+    refine_epochs=1,
     input_size=(64, 48),
     epochs=1,
     batch_size=8,

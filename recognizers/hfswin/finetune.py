@@ -28,7 +28,7 @@ from foonkit.io.dataset import dataset_recordings
 from foonkit.io.recording import Recording
 
 from .data import IKEA_PART_IDS, augment, resize_mask, resize_rgb
-from .infer import domains_of
+from .infer import as_batch, domains_of
 from .train import class_weights, lr_at
 from .weights import load_model, read_weights, save_weights
 
@@ -101,8 +101,9 @@ def finetune_segmentation(
     for module in (model.backbone.norm, model.backbone.head, model.frame_feature):
         module.requires_grad_(False)
     model.frame_head.requires_grad_(False)
-    if model.temporal_head is not None:
-        model.temporal_head.requires_grad_(False)
+    for head in (model.temporal_head, model.seg_refine):
+        if head is not None:
+            head.requires_grad_(False)
     trained = [p for p in model.parameters() if p.requires_grad]
     decay = [p for p in trained if p.ndim >= 2]
     no_decay = [p for p in trained if p.ndim < 2]
@@ -216,10 +217,12 @@ def segmentation_scores(weights: Path, data: Path, split: str = "val", threads: 
             for i in range(len(rec)):
                 frame = rec.rgb(i)
                 truth = lut[rec.mask(i)]
-                x = torch.from_numpy(np.array(resize_rgb(frame, tuple(cfg.input_size))))
-                x = x.permute(2, 0, 1)[None].float() / 255.0
+                x = as_batch([resize_rgb(frame, tuple(cfg.input_size))], "cpu")
+                fine = None
+                if model.seg_refine is not None:
+                    fine = as_batch([resize_rgb(frame, tuple(cfg.refine_size))], "cpu")
                 maps = model.stage_maps(normalise(x))
-                logits = model.seg_head(maps, x.shape[-2:])
+                logits = model.segment(maps, x.shape[-2:], fine)
                 logits = F.interpolate(
                     logits, size=truth.shape, mode="bilinear", align_corners=False
                 )

@@ -140,6 +140,13 @@ def part_objects(probs, parts: list[str], min_pixels: int) -> list[ObjectDetecti
     return out
 
 
+def as_batch(frames: list[np.ndarray], device: str):
+    """uint8 (h, w, 3) frames -> (B, 3, h, w) float tensor in [0, 1]."""
+    import torch
+
+    return torch.from_numpy(np.stack(frames)).to(device).permute(0, 3, 1, 2).float() / 255.0
+
+
 def run(model, source: FrameSource, *, device: str, fps: float | None, progress=None, batch=16):
     """Recognize ``source`` with ``model``."""
     import torch
@@ -159,10 +166,13 @@ def run(model, source: FrameSource, *, device: str, fps: float | None, progress=
     with torch.no_grad():
         for lo in range(0, len(indices), batch):
             chunk = indices[lo : lo + batch]
-            rgb = np.stack([resize_rgb(source.rgb(int(i)), tuple(cfg.input_size)) for i in chunk])
-            x = torch.from_numpy(rgb).to(device).permute(0, 3, 1, 2).float() / 255.0
+            frames = [source.rgb(int(i)) for i in chunk]
+            x = as_batch([resize_rgb(f, tuple(cfg.input_size)) for f in frames], device)
+            fine = None
+            if model.seg_refine is not None:
+                fine = as_batch([resize_rgb(f, tuple(cfg.refine_size)) for f in frames], device)
             maps = model.stage_maps(normalise(x))
-            seg = model.seg_head(maps, x.shape[-2:])
+            seg = model.segment(maps, x.shape[-2:], fine)
             seg = F.interpolate(seg, size=(H, W), mode="bilinear", align_corners=False)
             probs = seg.softmax(1).cpu().numpy()
             f = model.features_from(maps[-1])

@@ -7,6 +7,12 @@
 * :class:`SegmentationHead`: per-stage MLP to a common width, Patch Expanding (Swin-Unet's
   ``PatchExpand``: Linear -> rearrange -> LayerNorm) to 1/4, concat, a 1 x 1 projection,
   a final x4 Patch Expanding to the input size and a 1 x 1 conv to the part classes.
+* :class:`SegmentationRefiner` (optional, ``refine_dim`` > 0; not in the paper): the head's
+  logits, upsampled to ``refine_scale`` x the input size, with the frame at that size, through
+  three small residual 3 x 3 convolutions that correct them near the parts' edges. The head's
+  last Patch Expanding turns each 1/4-resolution token into a 4 x 4 block, so without it a
+  part's outline is found to about 4 input pixels: a leg 4 pixels wide at 128 x 96 loses a
+  third of its IoU to its edges.
 * Actions: a per-frame feature (the last fused map pooled to a small grid, then a linear
   layer) feeds a single-frame classifier and, over the sequence of frame features, a
   temporal head (dilated 1-D convolutions, a window of ``temporal_window`` frames at the
@@ -99,6 +105,32 @@ class SegmentationHead(nn.Module):
         return self.classify(self.final(x))[..., : size[0], : size[1]]
 
 
+class SegmentationRefiner(nn.Module):
+    """Coarse logits (B, K, h, w) upsampled + the frame (B, 3, h, w) -> refined logits.
+
+    The correction is added to the upsampled logits (zero at start: the last layer starts at
+    zero), so an untrained refiner gives the head's own masks.
+    """
+
+    def __init__(self, n_classes: int, width: int) -> None:
+        super().__init__()
+        self.inp = nn.Conv2d(n_classes + 3, width, kernel_size=3, padding=1)
+        self.convs = nn.ModuleList(
+            nn.Conv2d(width, width, kernel_size=3, padding=d, dilation=d) for d in (2, 4)
+        )
+        self.out = nn.Conv2d(width, n_classes, kernel_size=1)
+
+    def reset_output(self) -> None:
+        nn.init.zeros_(self.out.weight)
+        nn.init.zeros_(self.out.bias)
+
+    def forward(self, logits: torch.Tensor, image: torch.Tensor) -> torch.Tensor:
+        x = F.gelu(self.inp(torch.cat([logits, image], 1)))
+        for conv in self.convs:
+            x = x + F.gelu(conv(x))
+        return logits + self.out(x)
+
+
 class TemporalHead(nn.Module):
     """Dilated 3-tap 1-D convolutions with residuals over a sequence of frame features."""
 
@@ -143,6 +175,11 @@ class HFSwin(nn.Module):
             for i in range(len(dims))
         )
         self.seg_head = SegmentationHead(dims, c.seg_dim, c.seg_final_dim, len(c.seg_classes))
+        self.seg_refine = (
+            SegmentationRefiner(len(c.seg_classes), c.refine_dim) if c.refine_dim > 0 else None
+        )
+        if self.seg_refine is not None:
+            self.seg_refine.reset_output()
         rows, cols = c.pool_grid
         self.frame_feature = nn.Sequential(
             nn.LayerNorm(dims[-1] * rows * cols), nn.Linear(dims[-1] * rows * cols, c.feature_dim)
@@ -183,6 +220,16 @@ class HFSwin(nn.Module):
         seg = self.seg_head(maps, images.shape[-2:])
         feat = self.features_from(maps[-1])
         return seg, feat, self.frame_head(feat)
+
+    def segment(self, maps: list[torch.Tensor], size, fine: torch.Tensor | None = None):
+        """Part-class logits: the head's at the input ``size`` (h, w); with a refiner and
+        ``fine`` (B, 3, h', w') in [0, 1], the frame at :attr:`HFSwinConfig.refine_size`,
+        refined at that size."""
+        seg = self.seg_head(maps, size)
+        if self.seg_refine is None or fine is None:
+            return seg
+        up = F.interpolate(seg, size=fine.shape[-2:], mode="bilinear", align_corners=False)
+        return self.seg_refine(up, normalise(fine))
 
     def features_from(self, last: torch.Tensor) -> torch.Tensor:
         pooled = F.adaptive_avg_pool2d(last, self.config.pool_grid).flatten(1)

@@ -109,7 +109,7 @@ def train_temporal(model, store, val_store, cfg: HFSwinConfig, seed: int, device
     opt = torch.optim.AdamW(head.parameters(), lr=cfg.temporal_lr, weight_decay=0.01)
     rng = np.random.default_rng(np.random.SeedSequence([seed, 4242]))
     torch.manual_seed(seed + 4242)
-    crop, batch = 64, 8
+    crop, batch = max(64, 2 * cfg.temporal_window), 8  # a crop holds the window twice
     iters = max(1, cfg.temporal_epochs * len(train_seqs) // batch)
     head.train()
     for it in range(iters):

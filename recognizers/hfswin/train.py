@@ -6,7 +6,8 @@ warm-up and a cosine schedule, a class-balanced action loss (inverse square-root
 frequency) and a pixel-weighted segmentation loss. Phase 2 computes every training frame's
 feature once with the trained network and trains the temporal head on the feature sequences
 (resampled to the model's fps, with random speed changes), which is what recognition does:
-features per frame, the temporal head over a window of them.
+features per frame, the temporal head over a window of them. Phase 3 (configs with a
+segmentation refiner) trains the refiner on the frozen network's masks (``refine.py``).
 
 Runs on CPU or CUDA unchanged and under ``torchrun --nproc_per_node N`` (DDP; gloo on CPU,
 NCCL on CUDA; each rank takes its share of every epoch; only rank 0 writes). A checkpoint
@@ -112,7 +113,7 @@ def _param_groups(model, weight_decay: float):
 
 def _freeze_unused(model) -> None:
     """Parameters phase 1 does not use get no gradient (DDP requires every trained one used)."""
-    for module in (model.backbone.norm, model.backbone.head, model.temporal_head):
+    for module in (model.backbone.norm, model.backbone.head, model.temporal_head, model.seg_refine):
         if module is not None:
             module.requires_grad_(False)
 
@@ -290,6 +291,11 @@ def train(
         from .temporal import train_temporal
 
         temporal = train_temporal(model, store, FrameStore(val_paths, cfg), cfg, seed, device)
+        if model.seg_refine is not None:
+            from .refine import RefineSet, train_refiner
+
+            refine_set = RefineSet(train_paths, cfg, cfg.frame_stride)
+            temporal.update(train_refiner(model, refine_set, cfg, seed, device))
         seconds = time.perf_counter() - started
         summary = {
             "config": cfg.name,

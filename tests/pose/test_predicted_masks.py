@@ -1,6 +1,7 @@
 """The bundled models on the bundled demo: hfswin's predicted masks into the pose estimator,
-over the first 48 frames (the table top is turned over in frames 9-16, the legs lie side by
-side in one mask), scored against the recording's true poses."""
+over the first 80 frames (the table top is turned over in frames 9-16, the legs lie side by
+side in one mask, the first leg is screwed in by frame 71), scored against the recording's
+true poses."""
 
 from __future__ import annotations
 
@@ -10,7 +11,11 @@ import pytest
 
 pytest.importorskip("torch", reason="the recognizers need the 'vision' extra (torch)")
 
-FRAMES = 48
+#: Through the first leg's tighten step: while the hand turns the top over and hides half of
+#: it, its masks are poor (IoU 0.2-0.4) and its estimates there 15-25 degrees off, too weak
+#: to tell which way it turned; the leg attached to it decides (a clip that ends before any
+#: leg is attached has the top upside down after the flip).
+FRAMES = 80
 
 
 @pytest.fixture(scope="module")
@@ -51,7 +56,7 @@ def test_poses_from_predicted_masks_hold_up(demo_poses):
         assert row["rot_p90_deg"] < 10.0, (label, row)
         assert row["unmatched"] == 0, (label, row)
     # the top was turned over in the frames the hand hid half of it, and is followed: not one
-    # estimate has it the wrong way up before or after
+    # estimate has it the wrong way up before or after (the first attached leg votes)
     assert scores["table_top"].row()["turned_over"] == 0
     assert scores["table_top"].row()["coverage_pct"] > 85
     top = [f for f in out.frames if any(o.label == "table_top" and o.pose for o in f.objects)]
