@@ -33,6 +33,14 @@ IKEA_PART_IDS = {
 }
 
 
+def class_lut(parts) -> np.ndarray:
+    """IKEA part-class id -> segmentation class of a model with ``parts`` (0 = background)."""
+    lut = np.zeros(256, dtype=np.uint8)
+    for k, part in enumerate(parts, start=1):
+        lut[IKEA_PART_IDS[part]] = k
+    return lut
+
+
 def frame_labels(recording: Recording, n: int) -> tuple[np.ndarray, str | None]:
     """(per-frame action index in ACTION_CLASSES, domain) from annotations.json."""
     data = recording.annotations()
@@ -103,9 +111,7 @@ def load_recording_frames(path: Path, config: HFSwinConfig) -> RecordingFrames:
     if not rec.has_masks:
         raise InputError("training needs masks/ (part classes) in every recording", where=str(path))
     size = tuple(config.input_size)
-    lut = np.zeros(256, dtype=np.uint8)  # IKEA part id -> segmentation class
-    for k, part in enumerate(config.parts, start=1):
-        lut[IKEA_PART_IDS[part]] = k
+    lut = class_lut(config.parts)  # IKEA part id -> segmentation class
     rgb = np.empty((n, size[1], size[0], 3), dtype=np.uint8)
     seg = np.empty((n, size[1], size[0]), dtype=np.uint8)
     first = None

@@ -27,18 +27,10 @@ from foonkit.errors import InputError
 from foonkit.io.dataset import dataset_recordings
 from foonkit.io.recording import Recording
 
-from .data import IKEA_PART_IDS, augment, resize_mask, resize_rgb
+from .data import augment, class_lut, resize_mask, resize_rgb
 from .infer import as_batch, domains_of
 from .train import class_weights, lr_at
 from .weights import load_model, read_weights, save_weights
-
-
-def class_lut(parts) -> np.ndarray:
-    """IKEA part-class id -> segmentation class of a model with ``parts`` (0 = background)."""
-    lut = np.zeros(256, dtype=np.uint8)
-    for k, part in enumerate(parts, start=1):
-        lut[IKEA_PART_IDS[part]] = k
-    return lut
 
 
 def load_frames(paths: list[Path], size: tuple[int, int], parts) -> tuple[np.ndarray, np.ndarray]:

@@ -46,10 +46,18 @@ def phase1_differences(old: HFSwinConfig, new: HFSwinConfig) -> list[str]:
 
 
 def retrain_heads(
-    weights: Path, data: Path, out: Path, *, config: str, seed: int = 0, device: str = "cpu"
+    weights: Path,
+    data: Path,
+    out: Path,
+    *,
+    config: str,
+    seed: int = 0,
+    device: str = "cpu",
+    progress=None,
 ) -> dict:
     """Write ``out``: ``weights``' phase-1 tensors with the heads of ``config`` trained on the
-    train split of ``data``. Returns the training summary stored in its metadata."""
+    train split of ``data``. Returns the training summary stored in its metadata.
+    ``progress(step, total, figures)`` is called while the refiner trains."""
     import json
 
     import torch
@@ -94,9 +102,8 @@ def retrain_heads(
         model, store, FrameStore(dataset_recordings(data, "val"), new), new, seed, device
     )
     if model.seg_refine is not None:
-        summary.update(
-            train_refiner(model, RefineSet(train_paths, new, new.frame_stride), new, seed, device)
-        )
+        refine_set = RefineSet(train_paths, new, new.frame_stride)
+        summary.update(train_refiner(model, refine_set, new, seed, device, progress=progress))
     try:
         base = json.loads(metadata.get("training", "{}"))
     except ValueError:
@@ -128,15 +135,25 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--device", default="cpu")
     args = parser.parse_args(argv)
+    from rich.progress import Progress
+
     try:
-        summary = retrain_heads(
-            args.weights,
-            args.data,
-            args.out,
-            config=args.config,
-            seed=args.seed,
-            device=args.device,
-        )
+        with Progress(transient=True) as bar:
+            task = bar.add_task("temporal head, then the refiner", total=None)
+
+            def report(step: int, total: int, figures: dict) -> None:
+                shown = "  ".join(f"{k} {v:.4g}" for k, v in figures.items())
+                bar.update(task, completed=step, total=total, description=f"refiner  {shown}")
+
+            summary = retrain_heads(
+                args.weights,
+                args.data,
+                args.out,
+                config=args.config,
+                seed=args.seed,
+                device=args.device,
+                progress=report,
+            )
     except FoonkitError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

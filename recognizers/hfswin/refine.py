@@ -18,15 +18,7 @@ import numpy as np
 
 from foonkit.io.recording import Recording
 
-from .data import IKEA_PART_IDS, check_frame_size, resize_mask, resize_rgb
-
-
-def part_lut(parts) -> np.ndarray:
-    """IKEA part-class id -> segmentation class (0 = background) of a model with ``parts``."""
-    lut = np.zeros(256, dtype=np.uint8)
-    for k, part in enumerate(parts, start=1):
-        lut[IKEA_PART_IDS[part]] = k
-    return lut
+from .data import check_frame_size, class_lut, resize_mask, resize_rgb
 
 
 class RefineSet:
@@ -34,7 +26,7 @@ class RefineSet:
     the refiner's size, and the true part classes at the refiner's size."""
 
     def __init__(self, paths: list[Path], config, stride: int) -> None:
-        lut = part_lut(config.parts)
+        lut = class_lut(config.parts)
         small, fine = tuple(config.input_size), tuple(config.refine_size)
         inputs, frames, truth = [], [], []
         for path in paths:

@@ -295,7 +295,7 @@ def train(
             from .refine import RefineSet, train_refiner
 
             refine_set = RefineSet(train_paths, cfg, cfg.frame_stride)
-            temporal.update(train_refiner(model, refine_set, cfg, seed, device))
+            temporal.update(train_refiner(model, refine_set, cfg, seed, device, progress=progress))
         seconds = time.perf_counter() - started
         summary = {
             "config": cfg.name,
