@@ -27,9 +27,9 @@ from foonkit.errors import InputError
 from foonkit.io.dataset import dataset_recordings
 from foonkit.io.recording import Recording
 
-from .data import augment, class_lut, resize_mask, resize_rgb
+from .data import augment, class_lut, class_weights, resize_mask, resize_rgb
 from .infer import as_batch, domains_of
-from .train import class_weights, lr_at
+from .schedule import lr_at
 from .weights import load_model, read_weights, save_weights
 
 

@@ -87,7 +87,7 @@ def train_refiner(
     import torch.nn.functional as F
 
     from .model import normalise
-    from .train import lr_at
+    from .schedule import lr_at
 
     refiner = model.seg_refine
     epochs = cfg.refine_epochs if epochs is None else epochs

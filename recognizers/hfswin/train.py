@@ -19,7 +19,6 @@ rank), so a run, and a resumed run, give the same weights for the same seed.
 from __future__ import annotations
 
 import json
-import math
 import os
 import time
 from pathlib import Path
@@ -31,6 +30,7 @@ from foonkit.io.ikea_asm import ACTION_CLASSES
 
 from .config import HFSwinConfig, get_config
 from .data import FrameStore, augment, class_weights, dataset_recordings
+from .schedule import lr_at
 from .weights import read_weights, save_weights
 
 
@@ -85,15 +85,6 @@ class Distributed:
             import torch.distributed as dist
 
             dist.destroy_process_group()
-
-
-def lr_at(step: int, total: int, base: float, warmup_fraction: float) -> float:
-    """Linear warm-up, then cosine decay to 0."""
-    warm = max(1, int(round(warmup_fraction * total)))
-    if step < warm:
-        return base * (step + 1) / warm
-    progress = (step - warm) / max(1, total - warm)
-    return base * 0.5 * (1 + math.cos(math.pi * min(1.0, progress)))
 
 
 def _param_groups(model, weight_decay: float):

@@ -12,9 +12,10 @@ import pytest
 import torch
 import torch.nn.functional as F
 from foonkit.recognizers.hfswin.config import get_config
-from foonkit.recognizers.hfswin.data import FrameStore, dataset_recordings
+from foonkit.recognizers.hfswin.data import FrameStore, class_weights, dataset_recordings
 from foonkit.recognizers.hfswin.model import HFSwin
-from foonkit.recognizers.hfswin.train import checkpoint_path, class_weights, lr_at, train
+from foonkit.recognizers.hfswin.schedule import lr_at
+from foonkit.recognizers.hfswin.train import checkpoint_path, train
 from foonkit.recognizers.hfswin.weights import load_model, read_weights, save_weights
 
 REPO = Path(__file__).resolve().parents[3]
