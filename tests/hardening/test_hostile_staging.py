@@ -129,7 +129,9 @@ def _wait_for_stage(folder, timeout=60):
 def test_a_second_writer_of_one_output_fails(tmp_path, overwrite):
     """Two synth runs to one -o: the second fails at once, the first writes its recording."""
     extra = ["--overwrite"] if overwrite else []
-    args = ["synth", "-o", tmp_path / "rec", "--size", "32x24", "--fps", "4", *extra]
+    # long enough (about 7 s here) that the first is still writing when the second has
+    # started, on a loaded machine too (at 32 x 24 it wrote in 0.7 s, and once finished first)
+    args = ["synth", "-o", tmp_path / "rec", "--size", "128x96", "--fps", "16", *extra]
     first = subprocess.Popen(command(*args), stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     try:
         _wait_for_stage(tmp_path)
