@@ -16,7 +16,6 @@ at the recordings' resolution, the way recognition produces masks).
 
 from __future__ import annotations
 
-import json
 import math
 import time
 from pathlib import Path
@@ -28,9 +27,9 @@ from foonkit.io.dataset import dataset_recordings
 from foonkit.io.recording import Recording
 
 from .data import augment, class_lut, class_weights, resize_mask, resize_rgb
-from .infer import as_batch, domains_of
+from .infer import domains_of, network_inputs
 from .schedule import lr_at
-from .weights import load_model, read_weights, save_weights
+from .weights import load_model, read_weights, save_weights, training_summary
 
 
 def load_frames(paths: list[Path], size: tuple[int, int], parts) -> tuple[np.ndarray, np.ndarray]:
@@ -79,7 +78,7 @@ def finetune_segmentation(
         raise InputError(f"expected at least one step, found {steps}")
     cfg, tensors, metadata = read_weights(Path(weights))
     # read before the run, not after it: a malformed value fails now, in one line
-    domains, training = domains_of(metadata), _base_training(metadata, Path(weights))
+    domains, training = domains_of(metadata), training_summary(metadata, Path(weights))
     if input_size is not None:
         cfg = cfg.replace(name=f"{cfg.name}-{input_size[0]}x{input_size[1]}", input_size=input_size)
     train_paths = dataset_recordings(data, "train")
@@ -171,19 +170,6 @@ def finetune_segmentation(
     return summary
 
 
-def _base_training(metadata: dict, where: Path) -> dict:
-    """The training summary in the weights' metadata (an object), or an ``InputError``."""
-    try:
-        training = json.loads(metadata.get("training", "{}"))
-    except (ValueError, RecursionError):
-        training = None
-    if not isinstance(training, dict):
-        raise InputError(
-            "malformed weights metadata: 'training' is not a JSON object", where=str(where)
-        )
-    return training
-
-
 def segmentation_scores(weights: Path, data: Path, split: str = "val", threads: int = 1) -> dict:
     """Per-class IoU of ``weights``' masks on the recordings of ``split``, and their mean
     over background and the part classes the frames show: the network at its input size,
@@ -209,10 +195,7 @@ def segmentation_scores(weights: Path, data: Path, split: str = "val", threads: 
             for i in range(len(rec)):
                 frame = rec.rgb(i)
                 truth = lut[rec.mask(i)]
-                x = as_batch([resize_rgb(frame, tuple(cfg.input_size))], "cpu")
-                fine = None
-                if model.seg_refine is not None:
-                    fine = as_batch([resize_rgb(frame, tuple(cfg.refine_size))], "cpu")
+                x, fine = network_inputs(model, [frame], "cpu")
                 maps = model.stage_maps(normalise(x))
                 logits = model.segment(maps, x.shape[-2:], fine)
                 logits = F.interpolate(

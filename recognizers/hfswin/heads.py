@@ -58,8 +58,6 @@ def retrain_heads(
     """Write ``out``: ``weights``' phase-1 tensors with the heads of ``config`` trained on the
     train split of ``data``. Returns the training summary stored in its metadata.
     ``progress(step, total, figures)`` is called while the refiner trains."""
-    import json
-
     import torch
 
     from .data import FrameStore, dataset_recordings
@@ -67,12 +65,13 @@ def retrain_heads(
     from .model import HFSwin
     from .refine import RefineSet, train_refiner
     from .temporal import train_temporal
-    from .weights import read_weights, save_weights
+    from .weights import read_weights, save_weights, training_summary
 
     out = Path(out)
     if not out.parent.is_dir():
         raise InputError("the output folder does not exist", where=str(out))
     old, tensors, metadata = read_weights(Path(weights))
+    base = training_summary(metadata, Path(weights))  # read before the run: fails now
     new = get_config(config)
     differ = phase1_differences(old, new)
     if differ:
@@ -104,10 +103,6 @@ def retrain_heads(
     if model.seg_refine is not None:
         refine_set = RefineSet(train_paths, new, new.frame_stride)
         summary.update(train_refiner(model, refine_set, new, seed, device, progress=progress))
-    try:
-        base = json.loads(metadata.get("training", "{}"))
-    except ValueError:
-        base = {}
     summary = {
         "config": new.name,
         "heads_from": Path(weights).name,

@@ -147,6 +147,16 @@ def as_batch(frames: list[np.ndarray], device: str):
     return torch.from_numpy(np.stack(frames)).to(device).permute(0, 3, 1, 2).float() / 255.0
 
 
+def network_inputs(model, frames: list[np.ndarray], device: str):
+    """(frames at the input size, frames at the refiner's size or None) of uint8 frames, as
+    :meth:`HFSwin.segment` takes them."""
+    cfg = model.config
+    x = as_batch([resize_rgb(f, tuple(cfg.input_size)) for f in frames], device)
+    if model.seg_refine is None:
+        return x, None
+    return x, as_batch([resize_rgb(f, tuple(cfg.refine_size)) for f in frames], device)
+
+
 def run(model, source: FrameSource, *, device: str, fps: float | None, progress=None, batch=16):
     """Recognize ``source`` with ``model``."""
     import torch
@@ -166,11 +176,7 @@ def run(model, source: FrameSource, *, device: str, fps: float | None, progress=
     with torch.no_grad():
         for lo in range(0, len(indices), batch):
             chunk = indices[lo : lo + batch]
-            frames = [source.rgb(int(i)) for i in chunk]
-            x = as_batch([resize_rgb(f, tuple(cfg.input_size)) for f in frames], device)
-            fine = None
-            if model.seg_refine is not None:
-                fine = as_batch([resize_rgb(f, tuple(cfg.refine_size)) for f in frames], device)
+            x, fine = network_inputs(model, [source.rgb(int(i)) for i in chunk], device)
             maps = model.stage_maps(normalise(x))
             seg = model.segment(maps, x.shape[-2:], fine)
             seg = F.interpolate(seg, size=(H, W), mode="bilinear", align_corners=False)

@@ -119,8 +119,6 @@ class SegmentationRefiner(nn.Module):
             nn.Conv2d(width, width, kernel_size=3, padding=d, dilation=d) for d in (2, 4)
         )
         self.out = nn.Conv2d(width, n_classes, kernel_size=1)
-
-    def reset_output(self) -> None:
         nn.init.zeros_(self.out.weight)
         nn.init.zeros_(self.out.bias)
 
@@ -178,8 +176,6 @@ class HFSwin(nn.Module):
         self.seg_refine = (
             SegmentationRefiner(len(c.seg_classes), c.refine_dim) if c.refine_dim > 0 else None
         )
-        if self.seg_refine is not None:
-            self.seg_refine.reset_output()
         rows, cols = c.pool_grid
         self.frame_feature = nn.Sequential(
             nn.LayerNorm(dims[-1] * rows * cols), nn.Linear(dims[-1] * rows * cols, c.feature_dim)

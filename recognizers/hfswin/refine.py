@@ -20,6 +20,9 @@ from foonkit.io.recording import Recording
 
 from .data import check_frame_size, class_lut, resize_mask, resize_rgb
 
+#: the refiner's peak learning rate (AdamW, warm-up then cosine)
+LR = 2e-3
+
 
 class RefineSet:
     """Every ``stride``-th frame of the recordings: the frame at the model's input size and at
@@ -51,16 +54,15 @@ def coarse_logits(model, inputs: np.ndarray, device: str, batch: int = 32):
     """(N, K, h, w) float16 logits of the segmentation head at the input size."""
     import torch
 
+    from .infer import as_batch
     from .model import normalise
 
     out = []
     model.eval()
     with torch.no_grad():
         for lo in range(0, len(inputs), batch):
-            x = torch.from_numpy(inputs[lo : lo + batch]).to(device).permute(0, 3, 1, 2)
-            x = x.float() / 255.0
-            maps = model.stage_maps(normalise(x))
-            out.append(model.seg_head(maps, x.shape[-2:]).half().cpu())
+            x = as_batch(list(inputs[lo : lo + batch]), device)
+            out.append(model.segment(model.stage_maps(normalise(x)), x.shape[-2:]).half().cpu())
     return torch.cat(out)
 
 
@@ -95,7 +97,7 @@ def train_refiner(
     coarse = coarse_logits(model, train.inputs, device)
     refiner.requires_grad_(True)
     refiner.train()
-    opt = torch.optim.AdamW(refiner.parameters(), lr=2e-3, weight_decay=0.01)
+    opt = torch.optim.AdamW(refiner.parameters(), lr=LR, weight_decay=0.01)
     batch = 8
     steps_per_epoch = max(1, len(train) // batch)
     total = steps_per_epoch * epochs
@@ -116,7 +118,7 @@ def train_refiner(
                 target[f] = target[f].flip(-1)
                 logits[f] = logits[f].flip(-1)
             for group in opt.param_groups:
-                group["lr"] = lr_at(epoch * steps_per_epoch + step, total, 2e-3, 0.05)
+                group["lr"] = lr_at(epoch * steps_per_epoch + step, total, LR, 0.05)
             up = F.interpolate(logits, size=fine.shape[-2:], mode="bilinear", align_corners=False)
             loss = F.cross_entropy(refiner(up, normalise(fine)), target)
             opt.zero_grad(set_to_none=True)

@@ -86,6 +86,19 @@ def read_weights(
     return config, tensors, metadata
 
 
+def training_summary(metadata: dict, where: Path) -> dict:
+    """The training summary in the weights' metadata (an object), or an ``InputError``."""
+    try:
+        training = json.loads(metadata.get("training", "{}"))
+    except (ValueError, RecursionError):
+        training = None
+    if not isinstance(training, dict):
+        raise InputError(
+            "malformed weights metadata: 'training' is not a JSON object", where=str(where)
+        )
+    return training
+
+
 def _checked_metadata(metadata: dict, where: str, expect_config: str | None) -> HFSwinConfig:
     """The config of the weights' metadata, with the class lists checked."""
     if metadata.get("format") != FORMAT:

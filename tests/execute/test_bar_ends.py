@@ -91,6 +91,15 @@ def axial_error(T_camera_leg, T_world_leg) -> float:
     return float((T[:3, 3] - T_world_leg[:3, 3]) @ T_world_leg[:3, 2])
 
 
+def leg_local_points(depth, mask, T_world_leg):
+    """(rows, columns, (N, 3) points in the leg's frame) of the depth pixels in ``mask``."""
+    T_camera_leg = invert(CAMERA) @ T_world_leg
+    ys, xs = np.nonzero(mask)
+    rays = np.stack([(xs - K[0, 2]) / K[0, 0], (ys - K[1, 2]) / K[1, 1], np.ones(len(xs))], 1)
+    local = (rays * depth[ys, xs][:, None] - T_camera_leg[:3, 3]) @ T_camera_leg[:3, :3]
+    return ys, xs, local
+
+
 def test_the_leg_model_has_a_full_section_body_and_a_thin_screw():
     assert LEG.axis == 2 and LEG.body == pytest.approx((-0.30, 0.0))
     assert LEG.tips[0] == pytest.approx((0.0, 0.0))
@@ -131,11 +140,8 @@ def test_an_end_in_the_robots_silhouette_does_not_fix_the_leg_and_two_hidden_end
     T_leg = lying_leg()
     depth, ids = render(leg_boxes(T_leg))
     mask = (ids == 0) | (ids == 1)
-    T_camera_leg = invert(CAMERA) @ T_leg
     # the fingers over the screw end: the robot's silhouette covers its last 6 cm
-    ys, xs = np.nonzero(mask)
-    local = (np.stack([(xs - K[0, 2]) / K[0, 0], (ys - K[1, 2]) / K[1, 1], np.ones(len(xs))], 1)
-             * depth[ys, xs][:, None] - T_camera_leg[:3, 3]) @ T_camera_leg[:3, :3]  # fmt: skip
+    ys, xs, local = leg_local_points(depth, mask, T_leg)
     robot = np.zeros(depth.shape, dtype=bool)
     grip = local[:, 2] > -0.06
     robot[ys[grip], xs[grip]] = True
@@ -158,10 +164,7 @@ def test_pieces_the_fingers_cut_a_leg_into_are_one_leg():
     T_leg = lying_leg()
     depth, ids = render(leg_boxes(T_leg))
     mask = (ids == 0) | (ids == 1)
-    T_camera_leg = invert(CAMERA) @ T_leg
-    ys, xs = np.nonzero(mask)
-    rays = np.stack([(xs - K[0, 2]) / K[0, 0], (ys - K[1, 2]) / K[1, 1], np.ones(len(xs))], 1)
-    local = (rays * depth[ys, xs][:, None] - T_camera_leg[:3, 3]) @ T_camera_leg[:3, :3]
+    ys, xs, local = leg_local_points(depth, mask, T_leg)
     robot = np.zeros(depth.shape, dtype=bool)
     fingers = (local[:, 2] > -0.17) & (local[:, 2] < -0.13)  # across the middle
     robot[ys[fingers], xs[fingers]] = True
