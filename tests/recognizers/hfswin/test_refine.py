@@ -121,3 +121,20 @@ def test_training_the_heads_refuses_another_network(tiny_dataset, tiny_weights, 
     )
     assert code == 2 and "embed_dim" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_training_the_heads_refuses_a_malformed_training_summary(
+    tiny_dataset, tiny_weights, tmp_path
+):
+    from safetensors import safe_open
+    from safetensors.torch import save_file
+
+    with safe_open(str(tiny_weights), framework="pt") as f:
+        tensors = {k: f.get_tensor(k) for k in f.keys()}
+        metadata = {**f.metadata(), "training": "[1, 2]"}
+    bad = tmp_path / "bad.safetensors"
+    save_file(tensors, str(bad), metadata=metadata)
+    out = tmp_path / "x.safetensors"
+    with pytest.raises(InputError, match="'training' is not a JSON object"):
+        retrain_heads(bad, tiny_dataset, out, config="tiny")
+    assert not out.exists()
