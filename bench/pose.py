@@ -5,9 +5,12 @@ Baseline: the DenseFusion ablation (``densefusion`` config: PointNet geometry, o
 fusion), trained the same way (data, epochs, seed) and scored in the same run; the bench
 prints the ratio of the paper's network to it.
 
-``.venv/bin/python bench/pose.py accuracy --data /work/data-pose/test --model small=FILE
---model densefusion=FILE [--every 2]``: ADD-S AUC, < 1/2/5 cm, ADD AUC per model, with and
-without the ICP refinement, and the inference time per frame.
+``.venv/bin/python bench/pose.py accuracy --data /work/data-pose/test --model small=FILE[,FILE]
+--model densefusion=FILE[,FILE] [--every 2] [--masks hfswin]``: ADD-S AUC, < 1/2/5 cm, ADD AUC
+per model, with and without the ICP refinement, and the inference time per frame; several
+files per name (models trained with different seeds) also give their mean, and the ratio is
+of the means. ``--masks hfswin``: the bundled segmenter's masks instead of the true ones (a
+part it misses counts as a failure; :mod:`foonkit.recognizers.pose.evaluate`).
 
 ``.venv/bin/python bench/pose.py speed``: inference frames/s (5 parts a frame) and training
 step time of the small and full configs on random inputs of their sizes.
@@ -42,35 +45,68 @@ from pathlib import Path
 import numpy as np
 
 
+def _mask_source(name: str):
+    """None for the true masks, else a cached ``recording -> detections`` of recognizer
+    ``name`` (its bundled model), so that every model is scored on the same masks."""
+    if name == "truth":
+        return None
+    from functools import cache
+
+    from foonkit.plugins import recognizer
+
+    segmenter = recognizer(name)
+    segmenter.require()
+    return cache(segmenter.recognize)
+
+
 def accuracy(args) -> None:
     from foonkit.recognizers.pose.evaluate import evaluate
 
-    rows = {}
+    masks_from = _mask_source(args.masks)
+    rows: dict[tuple[str, int], list[dict]] = {}
     for spec in args.model:
-        name, path = spec.split("=", 1)
-        for refine in [int(v) for v in args.icp.split(",")]:
-            started = time.perf_counter()
-            r = evaluate(
-                Path(args.data),
-                split=args.split,
-                weights=Path(path),
-                refine=refine,
-                stride=args.every,
-            )
-            r["wall_s"] = round(time.perf_counter() - started, 1)
-            rows[(name, r["refine"])] = r
-            print(
-                f"{name:<12} ICP {r['refine']:>2}: ADD-S AUC {r['adds_auc']:6.2f}  "
-                f"<1cm {r['adds_lt_1cm']:6.2f}  <2cm {r['adds_lt_2cm']:6.2f}  "
-                f"<5cm {r['adds_lt_5cm']:6.2f}  ADD AUC {r['add_auc']:6.2f}  "
-                f"ADD(sym) AUC {r['add_sym_auc']:6.2f}  n {r['count']}  "
-                f"{1000 * r['seconds_per_frame']:.0f} ms/frame",
-                flush=True,
-            )
-            for c in r["classes"]:
+        name, paths = spec.split("=", 1)
+        for path in paths.split(","):
+            for refine in [int(v) for v in args.icp.split(",")]:
+                started = time.perf_counter()
+                r = evaluate(
+                    Path(args.data),
+                    split=args.split,
+                    weights=Path(path),
+                    refine=refine,
+                    stride=args.every,
+                    masks_from=masks_from,
+                    masks_name=args.masks,
+                )
+                r["wall_s"] = round(time.perf_counter() - started, 1)
+                rows.setdefault((name, r["refine"]), []).append(r)
                 print(
-                    f"    {c['object']:<22} ADD-S AUC {c['adds_auc']:6.2f}  <1cm "
-                    f"{c['adds_lt_1cm']:6.2f}  <2cm {c['adds_lt_2cm']:6.2f}  n {c['count']}"
+                    f"{name:<12} ICP {r['refine']:>2}: ADD-S AUC {r['adds_auc']:6.2f}  "
+                    f"<1cm {r['adds_lt_1cm']:6.2f}  <2cm {r['adds_lt_2cm']:6.2f}  "
+                    f"<5cm {r['adds_lt_5cm']:6.2f}  ADD AUC {r['add_auc']:6.2f}  "
+                    f"ADD(sym) AUC {r['add_sym_auc']:6.2f}  n {r['count']} "
+                    f"(missed {r['missed']})  {1000 * r['seconds_per_frame']:.0f} ms/frame  "
+                    f"[{Path(path).name}, masks {args.masks}]",
+                    flush=True,
+                )
+                if "found" in r:
+                    f = r["found"]
+                    print(
+                        f"    found instances only: ADD-S AUC {f['adds_auc']:6.2f}  <1cm "
+                        f"{f['adds_lt_1cm']:6.2f}  <2cm {f['adds_lt_2cm']:6.2f}  n {f['count']}"
+                    )
+                for c in r["classes"]:
+                    print(
+                        f"    {c['object']:<22} ADD-S AUC {c['adds_auc']:6.2f}  <1cm "
+                        f"{c['adds_lt_1cm']:6.2f}  <2cm {c['adds_lt_2cm']:6.2f}  n {c['count']}"
+                    )
+    if any(len(v) > 1 for v in rows.values()):
+        for (name, refine), runs in sorted(rows.items()):
+            for key in ("adds_auc", "adds_lt_1cm"):
+                values = [r[key] for r in runs]
+                print(
+                    f"{name:<12} ICP {refine:>2} {key:<12} mean {np.mean(values):6.2f} over "
+                    f"{len(values)} models (min {min(values):.2f}, max {max(values):.2f})"
                 )
     names = [s.split("=", 1)[0] for s in args.model]
     if "densefusion" in names and len(names) > 1:
@@ -80,10 +116,14 @@ def accuracy(args) -> None:
             for refine in sorted({k[1] for k in rows}):
                 a, b = rows.get((other, refine)), rows.get(("densefusion", refine))
                 if a and b:
+                    ratios = []
+                    for key in ("adds_auc", "adds_lt_1cm"):
+                        ma = np.mean([r[key] for r in a])
+                        mb = np.mean([r[key] for r in b])
+                        ratios.append(f"{key} {ma / max(mb, 1e-9):.3f}")
                     print(
-                        f"ratio {other} / densefusion (ICP {refine}): ADD-S AUC "
-                        f"{a['adds_auc'] / b['adds_auc']:.3f}, <1cm "
-                        f"{a['adds_lt_1cm'] / max(b['adds_lt_1cm'], 1e-9):.3f}"
+                        f"ratio {other} / densefusion (ICP {refine}, masks {args.masks}, "
+                        f"means over {len(a)} and {len(b)} models): {', '.join(ratios)}"
                     )
     if args.json:
         Path(args.json).write_text(
@@ -372,6 +412,7 @@ def main() -> None:
     a.add_argument("--every", type=int, default=1)
     a.add_argument("--json")
     a.add_argument("--icp", default="10,0", help="ICP iterations to score, comma-separated")
+    a.add_argument("--masks", default="truth", help="truth, or a recognizer (hfswin)")
     s = sub.add_parser("speed")
     s.add_argument("--repeat", type=int, default=6)
     b = sub.add_parser("build")

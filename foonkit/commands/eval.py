@@ -7,7 +7,14 @@ from pathlib import Path
 
 import typer
 
-from ._common import FORMAT_OPTION, OutputFormat, examples, print_json, print_table
+from ._common import (
+    FORMAT_OPTION,
+    OutputFormat,
+    backend_options,
+    examples,
+    print_json,
+    print_table,
+)
 from ._progress import progress_bar
 
 eval_app = typer.Typer(
@@ -238,6 +245,7 @@ def _plan_domain(plan):
     epilog=examples(
         "foonkit eval pose --data examples/ikea/demo",
         "foonkit eval pose --data data/ --split test --every 2 --format json",
+        "foonkit eval pose --data data/ --masks hfswin",
     ),
 )
 def pose(
@@ -260,11 +268,19 @@ def pose(
         None, "--refine", min=0, help="ICP iterations (default: the model's)"
     ),
     every: int = typer.Option(1, "--every", min=1, help="score every k-th frame"),
+    masks: str = typer.Option(
+        "truth",
+        "--masks",
+        metavar="SOURCE",
+        help="part masks: truth (the recordings' instance masks) or a recognizer that "
+        "segments parts (e.g. hfswin, its bundled model); a part it misses counts as a failure",
+    ),
     fmt: OutputFormat = FORMAT_OPTION,
 ) -> None:
     """ADD-S AUC, ADD-S < 1/2/5 cm and ADD AUC (percent, 0.1 m maximum), per part model."""
     from ..errors import InputError
     from ..plugins import load_backend
+    from ..plugins import recognizer as make_recognizer
 
     if not data.exists():
         raise InputError("no such recording or dataset", where=str(data))
@@ -272,6 +288,13 @@ def pose(
     if not hasattr(cls, "evaluate"):
         raise InputError(f"recognizer {model!r} has no pose evaluation")
     cls().require()
+    masks_from = None
+    if masks != "truth":
+        takes_device = "device" in load_backend("recognizer", masks).options
+        given = {"device": device} if takes_device else {}
+        segmenter = make_recognizer(masks, **backend_options("recognizer", masks, given))
+        segmenter.require()
+        masks_from = segmenter.recognize
     with progress_bar(f"pose: {data.name}") as advance:
         result = cls.evaluate(
             data,
@@ -280,6 +303,8 @@ def pose(
             device=device,
             refine=refine,
             stride=every,
+            masks_from=masks_from,
+            masks_name=masks,
             progress=advance,
         )
     if fmt is OutputFormat.json:
@@ -287,7 +312,9 @@ def pose(
         return
     typer.echo(
         f"{result['count']} poses in {result['frames']} frames of {result['recordings']} "
-        f"recording(s); model {result['config']}, ICP {result['refine']} iterations"
+        f"recording(s); model {result['config']}, ICP {result['refine']} iterations; "
+        f"masks: {result['masks']}"
+        + (f", {result['missed']} parts missed" if result["masks"] != "truth" else "")
     )
     keys = ["count", "adds_auc", "adds_lt_1cm", "adds_lt_2cm", "adds_lt_5cm", "add_auc"]
     print_table(

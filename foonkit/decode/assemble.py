@@ -495,11 +495,15 @@ class Assembler:
         many as the step's own window (:func:`assembled_estimate`: a third of its frames,
         at least 3), the most supported estimate, which at least two thirds of those frames
         (and at least 2) must agree with (:data:`AGREE_RADIUS`); estimates where another
-        attached instance is (``taken``) do not count. None when there is none."""
+        attached instance is (``taken``) do not count, nor, with several instances, those
+        in a place where parts of the class lay before this one was taken
+        (:data:`LYING_FRAMES`, as :meth:`_assembled`): a track that swapped to a leg still
+        lying on the bench after the step is not the leg attached. None when there is none."""
         keys = self._tracks_of(cls, obj.k)
         if multi and not keys:
             return None
         anchor = self.domain.anchor
+        lying = self._lying_before(cls, obj.away_from) if multi else np.zeros((0, 3))
         tops: dict[int, list[np.ndarray]] = {}
         for f, det in self.poses:
             if det.label == anchor and det.pose is not None:
@@ -509,6 +513,8 @@ class Assembler:
             if det.label != cls or det.pose is None or f not in tops:
                 continue
             if multi and _key(det) not in keys:
+                continue
+            if _lay_there(lying, det.pose.position):
                 continue
             T = geometry.relative_pose(tops[f][0], pose_to_matrix(det.pose))
             if any(np.linalg.norm(T[:3, 3] - t[:3, 3]) <= TAKEN_RADIUS for t in taken):
@@ -599,13 +605,8 @@ def assembled_estimate(
         return None
     window = set(frames[-max(3, -(-len(frames) // 3)) :])
     mine = [(f, det) for f, det in in_step if det.label == cls and f in window]
-    if multi and lying is not None and len(lying):
-        mine = [
-            (f, det)
-            for f, det in mine
-            if np.sum(np.linalg.norm(lying - np.asarray(det.pose.position), axis=1) <= AGREE_RADIUS)
-            < LYING_FRAMES
-        ]
+    if multi and lying is not None:
+        mine = [(f, det) for f, det in mine if not _lay_there(lying, det.pose.position)]
     found = [
         (f, _key(det), geometry.relative_pose(T_anchor, pose_to_matrix(det.pose)))
         for f, det in mine
@@ -629,6 +630,15 @@ def assembled_estimate(
     if pick is None:
         pick = _best_supported(found)
     return pick[-1], pick[1]
+
+
+def _lay_there(lying: np.ndarray, position) -> bool:
+    """Whether :data:`LYING_FRAMES` of the ``lying`` positions ((N, 3), camera frame) are
+    within :data:`AGREE_RADIUS` of ``position``: a part lay there before."""
+    if not len(lying):
+        return False
+    near = np.linalg.norm(lying - np.asarray(position, dtype=float), axis=1) <= AGREE_RADIUS
+    return int(near.sum()) >= LYING_FRAMES
 
 
 def _close(T_a: np.ndarray, T_b: np.ndarray) -> bool:

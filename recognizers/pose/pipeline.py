@@ -126,7 +126,8 @@ def _class_masks_truth(rec: Recording, index: int) -> dict[str, np.ndarray]:
     return out
 
 
-def _class_masks_detections(frame: Frame, shape: tuple[int, int], where: str) -> dict:
+def class_masks_of_detections(frame: Frame, shape: tuple[int, int], where: str) -> dict:
+    """Class label -> (H, W) bool mask of one detections frame (its objects' RLE masks)."""
     out: dict[str, np.ndarray] = {}
     for k, obj in enumerate(frame.objects):
         if obj.mask is None:
@@ -160,7 +161,7 @@ def _frame_data(rec, i, masks, frames_in, keys, estimator, shape, rgb=True):
     if masks == "truth":
         cmasks = _class_masks_truth(rec, i)
     else:
-        cmasks = _class_masks_detections(frames_in[i], shape, f"/frames/{i}")
+        cmasks = class_masks_of_detections(frames_in[i], shape, f"/frames/{i}")
     known = {lab: m for lab, m in cmasks.items() if lab in keys and estimator.knows(keys[lab])}
     return FrameData(image, depth, rec.camera.K, known, seed=i), sorted(set(cmasks) - set(known))
 

@@ -102,9 +102,12 @@ class PoseRecognizer(Recognizer, Trainable):
         device: str = "cpu",
         refine: int | None = None,
         stride: int = 1,
+        masks_from=None,
+        masks_name: str = "truth",
         progress: Progress | None = None,
     ) -> dict:
-        """ADD, ADD-S and their AUCs of the model on the true poses of ``data``."""
+        """ADD, ADD-S and their AUCs of the model on the true poses of ``data``, from the true
+        instance masks or, with ``masks_from`` (recording -> detections), predicted ones."""
         from .evaluate import evaluate
 
         return evaluate(
@@ -114,6 +117,8 @@ class PoseRecognizer(Recognizer, Trainable):
             device=device,
             refine=refine,
             stride=stride,
+            masks_from=masks_from,
+            masks_name=masks_name,
             progress=progress,
         )
 

@@ -358,6 +358,21 @@ def test_without_a_pose_after_the_step_the_pose_before_it_at_the_top_is_taken():
     assert res.notes[0].endswith("its pose in frames 73-79, before the step")
 
 
+def test_a_track_that_swapped_to_a_leg_lying_on_the_bench_is_not_the_attached_leg():
+    """Leg#1 is hidden in its tighten step; after it, its track follows leg#2, which has
+    lain on the bench all along: that place is not where leg#1 was screwed in, so the pose
+    comes from before the step, at the top."""
+
+    def where(leg, n, k):
+        if leg == "leg#2" or n is None:
+            return np.array([1.0, 0.0, 0.0])
+        return None if n == 4 else leg_a(n, k)
+
+    res = build_plan(scene_track(ATTACH, where, after=10), SIDE, decode_mode="none")
+    np.testing.assert_allclose(target_position(res.plan), [HOLE - TOP], atol=1e-9)
+    assert res.notes[0].endswith("its pose in frames 73-79, before the step")
+
+
 def test_a_leg_never_seen_at_the_top_is_an_error_naming_it_and_the_frames():
     """Leg#1 is seen only on the bench and in the hand, never at the top: nothing says where
     it was screwed in (its pose on the bench, before it reached the top, is not that)."""
