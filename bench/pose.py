@@ -28,8 +28,10 @@ recording's annotations.json (:mod:`foonkit.recognizers.pose.score`: per class m
 p90 translation error, p90 rotation error under the part's symmetries, estimates turned over,
 coverage of the visible instances) and through ``build`` (assembled legs within 1 cm of the
 true plan's). Baseline: the estimator at ``--baseline`` (default :data:`BASELINE`, main's),
-imported from git and run in the same process on the same masks; the bench prints the ratio
-current / baseline. CPU time of each pose step is printed.
+imported from git and run in the same process on the same masks, with the model of
+``--weights`` or of ``--baseline-weights`` (to compare two models on the same code, give
+``--baseline HEAD``); the bench prints the ratio current / baseline. CPU time of each pose
+step is printed.
 """
 
 from __future__ import annotations
@@ -335,10 +337,12 @@ def predicted(args) -> None:
         keep = Path(args.keep) if args.keep else tmp
         keep.mkdir(parents=True, exist_ok=True)
         base_pipeline, base_estimate = _baseline_package(args.baseline, tmp)
+        base_weights = Path(args.baseline_weights) if args.baseline_weights else weights
+        base_name = args.baseline + (f", {base_weights.name}" if args.baseline_weights else "")
         runs = {
-            f"baseline ({args.baseline})": (
+            f"baseline ({base_name})": (
                 base_pipeline.estimate_recording,
-                base_estimate.Estimator(weights),
+                base_estimate.Estimator(base_weights),
             ),
             "current": (estimate_recording, Estimator(weights)),
         }
@@ -423,6 +427,9 @@ def main() -> None:
     p.add_argument("recording", nargs="*", help="recordings (default: the bundled demo)")
     p.add_argument("--baseline", default=BASELINE, help="commit of the baseline estimator")
     p.add_argument("--weights", help="pose model (default: the bundled one)")
+    p.add_argument(
+        "--baseline-weights", help="the baseline's pose model (default: the one of --weights)"
+    )
     p.add_argument("--keep", help="folder to keep the detections in")
     p.add_argument("--json", help="write the scores here")
     args = parser.parse_args()
