@@ -114,7 +114,7 @@ CONFIGS: dict[str, PoseConfig] = {
         head=(64,),
         model_points=48,
         batch=16,
-        epochs=3,
+        epochs=40,
         stride=8,
     ),
     "full": PoseConfig(
@@ -154,7 +154,7 @@ CONFIGS: dict[str, PoseConfig] = {
         head=(64,),
         model_points=48,
         batch=16,
-        epochs=3,
+        epochs=40,
         stride=8,
     ),
 }
