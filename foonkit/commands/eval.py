@@ -317,11 +317,13 @@ def pose(
         + (f", {result['missed']} parts missed" if result["masks"] != "truth" else "")
     )
     keys = ["count", "adds_auc", "adds_lt_1cm", "adds_lt_2cm", "adds_lt_5cm", "add_auc"]
+    rows = [*result["classes"], {"object": "all", **result}]
+    if "found" in result:
+        rows.append({"object": "all found", **result["found"]})
     print_table(
         ["object", "poses", "ADD-S AUC", "< 1 cm %", "< 2 cm %", "< 5 cm %", "ADD AUC"],
-        [[row["object"], *(row[k] for k in keys)]
-         for row in [*result["classes"], {"object": "all", **result}]],
-    )  # fmt: skip
+        [[row["object"], *(row[k] for k in keys)] for row in rows],
+    )
 
 
 @eval_app.command(

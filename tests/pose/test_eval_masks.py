@@ -116,6 +116,10 @@ def test_eval_pose_cli_with_the_segmenter_masks(pose_recording, untrained_model,
     assert r.code == 0, r
     doc = json.loads(r.out)
     assert doc["masks"] == "hfswin" and 0 <= doc["missed"] <= doc["count"]
+    assert doc["found"]["count"] == doc["count"] - doc["missed"]
+    r = cli(*args, "--masks", "hfswin", "--every", "6", "--refine", "0")
+    assert r.code == 0, r
+    assert "masks: hfswin" in r.out and "parts missed" in r.out and "all found" in r.out
     r = cli(*args, "--masks", "annotations", "--every", "4")
     assert r.code == 2 and "expected detections with part masks" in r.err
     r = cli(*args, "--masks", "hfswinn")
