@@ -93,8 +93,9 @@ def test_evaluate_on_predicted_masks_counts_misses_as_failures(pose_recording, u
 
 
 def test_a_mask_source_without_masks_is_an_error(pose_recording, untrained_model):
-    from foonkit.plugins import recognizer
     from foonkit.recognizers.pose.evaluate import evaluate
+
+    from foonkit.plugins import recognizer
 
     def bare(path):
         return recognizer("annotations").recognize(path)
