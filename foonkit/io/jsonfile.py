@@ -170,7 +170,7 @@ class OutOfBounds(Exception):
 
 
 def _bounded_int(token: str) -> int:
-    if len(token) > 16:  # below 2^53 has at most 16 digits; only longer ones need a look
+    if len(token) >= 16:  # 2^53 has 16 digits: shorter integers are below it, others need a look
         if len(token.lstrip("-")) > 4000:
             raise OutOfBounds(f"an integer of {len(token)} digits (at most 2^53)", token[:20])
         value = int(token)

@@ -72,6 +72,8 @@ def test_yaml_types_that_are_not_json_are_refused(cli, tmp_path):
         ('{"kind": "plan", "metadata": {"extra": ' + "[" * 300 + "]" * 300 + "}}", "nested"),
         ('{"kind": "plan", "units": [], "n": ' + "9" * 5000 + "}", "an integer of 5000 digits"),
         ('{"kind": "plan", "units": [], "n": 18446744073709551616}', "beyond 2^53"),
+        ('{"kind": "plan", "units": [], "n": 9007199254740993}', "beyond 2^53"),  # 16 digits
+        ('{"kind": "plan", "units": [], "n": -9999999999999999}', "beyond 2^53"),
     ],
 )
 def test_json_nesting_and_numbers_are_bounded(cli, tmp_path, text, message):
