@@ -95,7 +95,7 @@ class PyBulletExecutor(Executor):
     # ------------------------------------------------------------------ lifecycle
 
     def setup(self, program: Program, *, scene: Path | None = None) -> None:
-        from .planner import make_planner
+        from .planners import make_planner
         from .robot_model import combined_urdf
 
         self.program = program

@@ -306,16 +306,3 @@ class RRTConnect(Planner):
             f"{time_limit:.0f} s at most)",
             nodes=nodes,
         )
-
-
-def make_planner(name: str) -> Planner:
-    """A planner by name: ``rrtconnect`` (foonkit's) or ``ompl`` (OMPL's RRTConnect)."""
-    from ...errors import UnknownName
-
-    if name == "rrtconnect":
-        return RRTConnect()
-    if name == "ompl":
-        from .ompl_planner import OMPLRRTConnect
-
-        return OMPLRRTConnect()
-    raise UnknownName("planner", name, ["rrtconnect", "ompl"])
