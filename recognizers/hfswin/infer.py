@@ -140,8 +140,9 @@ def part_objects(probs, parts: list[str], min_pixels: int) -> list[ObjectDetecti
     return out
 
 
-def as_batch(frames: list[np.ndarray], device: str):
-    """uint8 (h, w, 3) frames -> (B, 3, h, w) float tensor in [0, 1]."""
+def as_batch(frames, device: str):
+    """uint8 (h, w, 3) frames (a list, or an array of them) -> (B, 3, h, w) float tensor in
+    [0, 1]."""
     import torch
 
     return torch.from_numpy(np.stack(frames)).to(device).permute(0, 3, 1, 2).float() / 255.0

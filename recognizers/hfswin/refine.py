@@ -88,6 +88,7 @@ def train_refiner(
     import torch
     import torch.nn.functional as F
 
+    from .infer import as_batch
     from .model import normalise
     from .schedule import lr_at
 
@@ -107,8 +108,7 @@ def train_refiner(
         order = torch.randperm(len(train), generator=gen)
         for step in range(steps_per_epoch):
             idx = order[step * batch : (step + 1) * batch].numpy()
-            fine = torch.from_numpy(train.frames[idx]).to(device).permute(0, 3, 1, 2).float()
-            fine = jitter(fine / 255.0, gen)
+            fine = jitter(as_batch(train.frames[idx], device), gen)
             target = torch.from_numpy(train.truth[idx]).to(device).long()
             logits = coarse[idx].to(device).float()
             flip = torch.rand(len(idx), generator=gen) < 0.5
